@@ -6,6 +6,10 @@
 #include <math.h>
 #include <string.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 
 namespace {
@@ -125,17 +129,71 @@ struct CholCtx {
     double inv;  // 1 / L[k][k]
 };
 
+// Four dot products of a0 .. a3 with b, each exactly as dot() (the same four running sums, the
+// same final adds): the same bits, with four times the independent chains (dot alone waits on
+// its adds' latency).
+inline void dot4(const double* a0, const double* a1, const double* a2, const double* a3, const double* b,
+                 uint32_t n, double* out) {
+    double s[4][4] = {{0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}};
+    const double* a[4] = {a0, a1, a2, a3};
+    uint32_t p = 0;
+#if defined(__SSE2__)
+    // The running sums two to a register, lane by lane the same IEEE operations.
+    __m128d x[4][2];
+    for (int r = 0; r < 4; ++r) x[r][0] = x[r][1] = _mm_setzero_pd();
+    for (; p + 4 <= n; p += 4) {
+        const __m128d b0 = _mm_loadu_pd(b + p), b1 = _mm_loadu_pd(b + p + 2);
+        for (int r = 0; r < 4; ++r) {
+            x[r][0] = _mm_add_pd(x[r][0], _mm_mul_pd(_mm_loadu_pd(a[r] + p), b0));
+            x[r][1] = _mm_add_pd(x[r][1], _mm_mul_pd(_mm_loadu_pd(a[r] + p + 2), b1));
+        }
+    }
+    for (int r = 0; r < 4; ++r) {
+        _mm_storeu_pd(s[r], x[r][0]);
+        _mm_storeu_pd(s[r] + 2, x[r][1]);
+    }
+#else
+    for (; p + 4 <= n; p += 4)
+        for (int r = 0; r < 4; ++r)
+            for (int c = 0; c < 4; ++c) s[r][c] += a[r][p + c] * b[p + c];
+#endif
+    for (; p < n; ++p)
+        for (int r = 0; r < 4; ++r) s[r][0] += a[r][p] * b[p];
+    for (int r = 0; r < 4; ++r) out[r] = (s[r][0] + s[r][1]) + (s[r][2] + s[r][3]);
+}
+
 void column_rows(void* ctx, uint32_t part, uint32_t) {
     const CholCtx& cc = *(const CholCtx*)ctx;
     const uint32_t k = cc.k, n = cc.n, fk = cc.env[k];
     const double* rk = cc.A + (size_t)k * n;
+    // Rows whose dot products start at the same column go four at a time (dot4); each entry is
+    // the same dot product as alone.
+    uint32_t pend[4], np = 0, plo = 0;
+    auto flush = [&]() {
+        if (np == 4) {
+            double* r[4];
+            for (int q = 0; q < 4; ++q) r[q] = cc.A + (size_t)pend[q] * n;
+            double d[4];
+            dot4(r[0] + plo, r[1] + plo, r[2] + plo, r[3] + plo, rk + plo, k - plo, d);
+            for (int q = 0; q < 4; ++q) r[q][k] = (r[q][k] - d[q]) * cc.inv;
+        } else {
+            for (uint32_t q = 0; q < np; ++q) {
+                double* ri = cc.A + (size_t)pend[q] * n;
+                ri[k] = (ri[k] - dot(ri + plo, rk + plo, k - plo)) * cc.inv;
+            }
+        }
+        np = 0;
+    };
     for (uint32_t i = k + 1 + part; i < n; i += cc.parts) {
         const uint32_t fi = cc.env[i];
         if (fi > k) continue;
-        double* ri = cc.A + (size_t)i * n;
         const uint32_t lo = fi > fk ? fi : fk;
-        ri[k] = (ri[k] - dot(ri + lo, rk + lo, k - lo)) * cc.inv;
+        if (np > 0 && lo != plo) flush();
+        plo = lo;
+        pend[np++] = i;
+        if (np == 4) flush();
     }
+    flush();
 }
 
 // From this order on, the columns are computed by the workers (below, one task per column
@@ -331,7 +389,32 @@ struct AssembleCtx {
     uint32_t n_facets;
     uint32_t parts;
     bool halves;  // split by items into two halves (small m), else by block rows
+    uint32_t mid; // halves: the first half is items [0, mid)
 };
+
+// The halves' split: where the items' estimated costs reach half their sum. An item's block
+// updates grow as the square of its merged row's length, estimated by the sum of the three
+// vertices' row lengths, times the operations per block. Depends only on the attachments, not on the workers.
+uint32_t balanced_mid(const Problem& pr, uint32_t n_facets) {
+    const dffd_fit* f = pr.f;
+    const dffd_binding* b = pr.b;
+    const uint32_t E = pr.n_edge_hits, items = E + n_facets;
+    auto cost = [&](uint32_t item) -> double {
+        const uint32_t t = item < E ? f->hit_tri[f->sort_tmp[item]] : f->facet_list[item - E];
+        const uint32_t* v = b->triangles + 3 * (size_t)t;
+        double len = 0.0;
+        for (int k = 0; k < 3; ++k) len += (double)(b->row_start[v[k] + 1] - b->row_start[v[k]]);
+        // An edge or vertex hit's rank-one update does about 7 operations a block, a facet's
+        // about 11 (its G entry, then the block).
+        return (item < E ? 7.0 : 11.0) * len * len;
+    };
+    double total = 0.0;
+    for (uint32_t q = 0; q < items; ++q) total += cost(q);
+    double acc = 0.0;
+    uint32_t mid = 0;
+    while (mid < items && acc + 0.5 * cost(mid) < 0.5 * total) acc += cost(mid++);
+    return mid;
+}
 
 // Accumulates items [lo, hi) (the edge and vertex hits 0 .. E - 1 in attractor order, then the
 // facets E .. E + F - 1 in f->facet_list order) into H6 and bp, in the block rows
@@ -423,7 +506,7 @@ void assemble_task(void* ctx, uint32_t part, uint32_t w) {
     if (ac.halves) {
         double* H6 = part == 0 ? f->A : f->H;
         memset(H6, 0, sizeof(double) * 6 * (size_t)pr.m * pr.m);
-        const uint32_t mid = items / 2;
+        const uint32_t mid = ac.mid;
         accumulate(pr, ac.n_facets, H6, bp, part == 0 ? 0 : mid, part == 0 ? mid : items, 0, 1, w);
     } else {
         accumulate(pr, ac.n_facets, f->A, bp, 0, items, part, ac.parts, w);
@@ -470,9 +553,10 @@ void assemble(Problem& pr) {
     }
     pr.E0 = pr.c3 * E0;
     pr.n_edge_hits = n_edge;
-    AssembleCtx ac{&pr, n_facets, pr.workers, m < kEnvelopeMin};
+    AssembleCtx ac{&pr, n_facets, pr.workers, m < kEnvelopeMin, 0};
     if (ac.halves) {
         ac.parts = 2;
+        ac.mid = balanced_mid(pr, n_facets);
     } else {
         memset(H6, 0, sizeof(double) * (size_t)m * m * 6);
     }

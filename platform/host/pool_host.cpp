@@ -1,7 +1,8 @@
 // dffd platform layer, host variant: a small POSIX thread pool behind the core's dffd_parallel
 // hook. The caller's thread is worker 0 and takes tasks like the others; tasks are handed out
-// one at a time from an atomic counter. Between jobs the workers spin briefly (the fit's jobs
-// come a fraction of a millisecond apart) and then sleep on a condition variable.
+// one at a time from an atomic counter. Between jobs the workers spin for up to 2 ms (the fit's
+// jobs come a fraction of a millisecond to a millisecond apart, and waking a sleeping thread
+// costs tens of microseconds on a virtual machine) and then sleep on a condition variable.
 //
 // A job never waits for a worker that has not joined it: a worker joins (joined + 1) and only
 // then checks that the job is still open; the caller, out of tasks, closes the job and waits for
@@ -11,6 +12,7 @@
 
 #include <pthread.h>
 #include <stdlib.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -45,7 +47,28 @@ struct dffd_platform_pool {
 
 namespace {
 
-constexpr int kSpin = 20000;  // pause instructions before sleeping (some tens of microseconds)
+// How long to spin before sleeping, in nanoseconds of the monotonic clock (read every 64 pauses:
+// a pause takes from about 10 to about 50 ns depending on the processor). Measured on the fit at
+// 10^4 observations on two threads: 20 000 pauses (0.23 ms here) cost 0.3 ms a fit in wake-ups.
+constexpr uint64_t kSpinNs = 2000000;
+
+uint64_t now_ns() {
+    timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
+}
+
+// Spins while done() is false, for at most kSpinNs; returns done().
+template <class Done>
+bool spin_until(Done done) {
+    if (done()) return true;
+    const uint64_t t0 = now_ns();
+    for (uint32_t s = 1;; ++s) {
+        DFFD_PAUSE();
+        if (done()) return true;
+        if ((s & 63) == 0 && now_ns() - t0 > kSpinNs) return false;
+    }
+}
 
 struct WorkerArg {
     dffd_platform_pool* pool;
@@ -67,11 +90,8 @@ void* worker_main(void* arg) {
     free(arg);
     uint64_t seen = 0;
     for (;;) {
-        uint64_t g = p->generation.load(std::memory_order_acquire);
-        for (int s = 0; g == seen && s < kSpin; ++s) {
-            DFFD_PAUSE();
-            g = p->generation.load(std::memory_order_acquire);
-        }
+        uint64_t g = seen;
+        spin_until([&] { return (g = p->generation.load(std::memory_order_acquire)) != seen; });
         if (g == seen) {
             pthread_mutex_lock(&p->mu);
             while ((g = p->generation.load(std::memory_order_acquire)) == seen) pthread_cond_wait(&p->cv_work, &p->mu);
@@ -114,8 +134,7 @@ void pool_run(void* user, uint32_t n_tasks, uint32_t max_workers, dffd_task_fn f
     // Out of tasks: close the job, then wait for the workers inside it (they may still be
     // running a task) before the next job resets it.
     p->open.store(false, std::memory_order_seq_cst);
-    for (int s = 0; p->joined.load(std::memory_order_seq_cst) != 0 && s < kSpin; ++s) DFFD_PAUSE();
-    if (p->joined.load(std::memory_order_seq_cst) != 0) {
+    if (!spin_until([&] { return p->joined.load(std::memory_order_seq_cst) == 0; })) {
         pthread_mutex_lock(&p->mu);
         while (p->joined.load(std::memory_order_seq_cst) != 0) pthread_cond_wait(&p->cv_done, &p->mu);
         pthread_mutex_unlock(&p->mu);
