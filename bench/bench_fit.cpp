@@ -32,6 +32,7 @@ namespace {
 
 struct OurRun {
     double seconds = 0, cost = 0, median = 0;
+    double attach = 0, assemble = 0, lm = 0;  // the report's phase times, summed over the iterations
     uint32_t lm_steps = 0;
     std::vector<double> state;
 };
@@ -49,6 +50,7 @@ bool run_ours(const bench::FitScenario& s, const double* pts, uint32_t n, double
     o.lambda = lambda;
     o.iterations = iterations;
     o.parallel = par;
+    o.clock = [](void*) { return bench::now(); };
     dffd_fit_report rep;
     const double t0 = bench::now();
     dffd_arena a;
@@ -67,7 +69,14 @@ bool run_ours(const bench::FitScenario& s, const double* pts, uint32_t n, double
     out.cost = rep.cost_final;
     out.median = rep.median_final;
     out.lm_steps = 0;
-    for (uint32_t i = 0; i < rep.iterations; ++i) out.lm_steps += rep.it[i].lm_steps;
+    out.attach = rep.final_attach_seconds;
+    out.assemble = out.lm = 0.0;
+    for (uint32_t i = 0; i < rep.iterations; ++i) {
+        out.lm_steps += rep.it[i].lm_steps;
+        out.attach += rep.it[i].attach_seconds;
+        out.assemble += rep.it[i].assemble_seconds;
+        out.lm += rep.it[i].solve_seconds;
+    }
     out.state.assign(3 * (size_t)b->n_mesh_controls, 0.0);
     for (size_t i = 0; i < out.state.size(); ++i) out.state[i] = disp[i] / rep.scale;
     return true;
@@ -142,10 +151,14 @@ int main(int argc, char** argv) {
 #else
     std::printf("# peer: Ceres Solver not built in (libceres-dev missing): its rows are skipped\n");
 #endif
+    std::printf("# attach_ms, assemble_ms, lm_ms: medians of the fit report's phase times (options' clock), summed over"
+                " the iterations: the deforms and closest-point passes with the distances and weights (the final pass"
+                " included), the assemblies of the normal equations, the Levenberg-Marquardt steps\n");
     std::printf("# threads: workers of the host thread pool (platform/), the caller's thread included; the machine has"
                 " %u CPUs\n", dffd_platform_cpus());
     std::printf("impl,threads,observations,controls,iterations,lambda,repeats,median_ms,min_ms,max_ms,solve_ms,lm_steps,"
-                "cost_final,median_final,arena_bytes,bytes_per_observation,speedup_vs_ceres,cost_rel_diff\n");
+                "cost_final,median_final,arena_bytes,bytes_per_observation,speedup_vs_ceres,cost_rel_diff,attach_ms,assemble_ms,"
+                "lm_ms\n");
     std::vector<unsigned char> mem;
     for (uint32_t n : sizes)
       for (uint32_t threads : thread_counts) {
@@ -157,7 +170,7 @@ int main(int argc, char** argv) {
         const dffd_parallel par = dffd_platform_pool_parallel(pool);
         if ((size_t)n * 3 > s.scan.size()) continue;
         const double* pts = s.scan.data();
-        std::vector<double> ours, peer, peer_solve;
+        std::vector<double> ours, peer, peer_solve, t_attach, t_assemble, t_lm;
         OurRun o;
         size_t arena = 0;
 #ifdef DFFD_WITH_CERES
@@ -166,6 +179,9 @@ int main(int argc, char** argv) {
         for (int r = 0; r < repeats; ++r) {
             if (!run_ours(s, pts, n, lambda, iterations, pool ? &par : nullptr, mem, &arena, o)) return 1;
             ours.push_back(o.seconds);
+            t_attach.push_back(o.attach);
+            t_assemble.push_back(o.assemble);
+            t_lm.push_back(o.lm);
 #ifdef DFFD_WITH_CERES
             const double t0 = bench::now();
             if (!bench::ceres_fit(s, pts, n, lambda, iterations, true, solver.c_str(), ceres_its, (int)threads, cr, err)) {
@@ -191,13 +207,15 @@ int main(int argc, char** argv) {
         speed = buf;
         std::snprintf(buf, sizeof buf, "%.2e", (o.cost - cr.cost_final) / cr.cost_final);
         rel = buf;
-        std::printf("ceres,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,%.3f,%u,%.12g,%.6g,,,,\n", threads, n, b->n_controls, iterations,
+        std::printf("ceres,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,%.3f,%u,%.12g,%.6g,,,,,,,\n", threads, n, b->n_controls, iterations,
                     lambda, peer.size(), 1e3 * sp.median, 1e3 * sp.min, 1e3 * sp.max, 1e3 * ss.median,
                     cr.lm_iterations, cr.cost_final, cr.median_final);
 #endif
-        std::printf("dffd,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,,%u,%.12g,%.6g,%zu,%.1f,%s,%s\n", threads, n, b->n_controls,
-                    iterations, lambda, ours.size(), 1e3 * so.median, 1e3 * so.min, 1e3 * so.max, o.lm_steps, o.cost,
-                    o.median, arena, per_obs, speed.c_str(), rel.c_str());
+        std::printf("dffd,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,,%u,%.12g,%.6g,%zu,%.1f,%s,%s,%.3f,%.3f,%.3f\n", threads, n,
+                    b->n_controls, iterations, lambda, ours.size(), 1e3 * so.median, 1e3 * so.min, 1e3 * so.max,
+                    o.lm_steps, o.cost, o.median, arena, per_obs, speed.c_str(), rel.c_str(),
+                    1e3 * bench::summarize(t_attach).median, 1e3 * bench::summarize(t_assemble).median,
+                    1e3 * bench::summarize(t_lm).median);
         std::fflush(stdout);
     }
     return 0;

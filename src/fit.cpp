@@ -1088,6 +1088,8 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->progress = nullptr;
     o->parallel = nullptr;
     o->progress_user = nullptr;
+    o->clock = nullptr;
+    o->clock_user = nullptr;
 }
 
 dffd_status dffd_stiffness(const double* xyz, uint32_t m, const uint32_t* triangles, uint32_t nt,
@@ -1191,7 +1193,10 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
     for (uint32_t j = 0; j < n_points; ++j) f->hit_tri[j] = kNone;
     const uint32_t n3 = pr.n3;
 
+    // The options' clock, if any (0 without one).
+    auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
     for (uint32_t it = 0; it <= o->iterations; ++it) {
+        const double t_start = tick();
         deform(pr, S, f->verts);
         if (n_points) {
             const dffd_status st = attach(pr, it > 0);
@@ -1205,20 +1210,25 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
             // attachment, which only gives the final figures).
             if (it < o->iterations) set_weights(pr, o, med);
         }
+        const double t_attached = tick();
         if (it == o->iterations) {
             report->median_final = med;
             report->rms_final = rms;
+            report->final_attach_seconds = t_attached - t_start;
             break;
         }
         dffd_fit_iteration& rep = report->it[it];
         rep.median_distance = med;
         rep.rms_distance = rms;
+        rep.attach_seconds = t_attached - t_start;
         if (n_points) assemble(pr);
         else {
             memset(f->H, 0, sizeof(double) * (size_t)n3 * n3);
             memset(f->b, 0, sizeof(double) * n3);
             pr.E0 = 0.0;
         }
+        const double t_assembled = tick();
+        rep.assemble_seconds = t_assembled - t_attached;
         // Levenberg-Marquardt on the linearised problem, from S0 = S.
         double* S0 = f->trial;  // keep the linearisation point
         memcpy(S0, S, sizeof(double) * n3);
@@ -1314,6 +1324,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                 }
             }
         }
+        rep.solve_seconds = tick() - t_assembled;
         rep.cost_after = cost;
         rep.lm_steps = steps;
         rep.lm_accepted = accepted;

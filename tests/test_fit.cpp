@@ -505,6 +505,26 @@ TEST_CASE("no heap allocation inside freeze and fit; the same bits twice") {
     REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
                          (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted2.data(), &rep) == DFFD_OK);
     CHECK(std::memcmp(fitted.data(), fitted2.data(), fitted.size() * sizeof(double)) == 0);
+    for (uint32_t i = 0; i < rep.iterations; ++i) {  // no clock: no phase times
+        CHECK(rep.it[i].attach_seconds == 0.0);
+        CHECK(rep.it[i].solve_seconds == 0.0);
+    }
+    // With a clock (here one that ticks once per reading), the phases read it in turn, and the
+    // answer is the same bits.
+    double ticks = 0.0;
+    o.clock = [](void* u) { return ++*(double*)u; };
+    o.clock_user = &ticks;
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
+                         (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted2.data(), &rep) == DFFD_OK);
+    CHECK(std::memcmp(fitted.data(), fitted2.data(), fitted.size() * sizeof(double)) == 0);
+    REQUIRE(rep.iterations == 3);
+    for (uint32_t i = 0; i < rep.iterations; ++i) {
+        CHECK(rep.it[i].attach_seconds == 1.0);
+        CHECK(rep.it[i].assemble_seconds == 1.0);
+        CHECK(rep.it[i].solve_seconds == 1.0);
+    }
+    CHECK(rep.final_attach_seconds == 1.0);
+    CHECK(ticks == 4.0 * 3 + 2.0);  // start, attached, assembled, solved per iteration; start, attached at the end
     // The allocation counter works (so the check above can fail).
     std::vector<int>* probe = new std::vector<int>(3);
     CHECK(g_allocations > before);

@@ -217,6 +217,7 @@ int cmd_fit(int argc, char** argv) {
     prog.t0 = prog.last = now_seconds();
     opt.progress = on_iteration;
     opt.progress_user = &prog;
+    opt.clock = [](void*) { return now_seconds(); };
     Pool pool(threads);
     opt.parallel = pool.hook();
     const double t0 = now_seconds();
@@ -257,15 +258,18 @@ int cmd_fit(int argc, char** argv) {
             std::snprintf(buf, sizeof buf,
                           "%s\n    {\"iteration\": %u, \"median_distance\": %.17g, \"rms_distance\": %.17g, "
                           "\"cost_before\": %.17g, \"cost_after\": %.17g, \"lm_steps\": %u, \"lm_accepted\": %u, "
-                          "\"termination\": \"%s\", \"seconds\": %.6f}",
+                          "\"termination\": \"%s\", \"seconds\": %.6f, \"attach_s\": %.6f, \"assemble_s\": %.6f, "
+                          "\"solve_s\": %.6f}",
                           i ? "," : "", i + 1, it.median_distance, it.rms_distance, it.cost_before, it.cost_after,
                           it.lm_steps, it.lm_accepted, termination_name(it.termination),
-                          i < prog.seconds.size() ? prog.seconds[i] : 0.0);
+                          i < prog.seconds.size() ? prog.seconds[i] : 0.0, it.attach_seconds, it.assemble_seconds,
+                          it.solve_seconds);
             j += buf;
         }
         std::snprintf(buf, sizeof buf,
-                      "\n  ],\n  \"final\": {\"median_distance\": %.17g, \"rms_distance\": %.17g, \"cost\": %.17g}",
-                      rep.median_final, rep.rms_final, rep.cost_final);
+                      "\n  ],\n  \"final\": {\"median_distance\": %.17g, \"rms_distance\": %.17g, \"cost\": %.17g, "
+                      "\"attach_s\": %.6f}",
+                      rep.median_final, rep.rms_final, rep.cost_final, rep.final_attach_seconds);
         j += buf;
         if (truth_before >= 0) {
             std::snprintf(buf, sizeof buf, ",\n  \"truth\": {\"rms_before\": %.17g, \"rms_after\": %.17g}", truth_before,

@@ -73,7 +73,8 @@ typedef enum dffd_fit_kernel {
 } dffd_fit_kernel;
 
 struct dffd_fit_iteration;
-/* Called after every outer iteration (the core has no clock: a caller times them here). */
+/* Called after every outer iteration (the core has no clock: a caller times them here, or gives
+ * the options a clock, which fills the phase times of the report). */
 typedef void (*dffd_fit_progress_fn)(void* user, uint32_t iteration, const struct dffd_fit_iteration* it);
 
 typedef struct dffd_fit_options {
@@ -90,6 +91,10 @@ typedef struct dffd_fit_options {
      * calling thread only). Up to the limits' max_workers are used; the results are the same
      * bits with any number. */
     const dffd_parallel* parallel;
+    /* Optional clock (seconds, any origin; NULL by default): with it the report's iterations
+     * carry the time of each phase. Read a few times per outer iteration. */
+    double (*clock)(void* user);
+    void* clock_user;
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -110,6 +115,12 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
     uint32_t lm_steps;      /* factorisations */
     uint32_t lm_accepted;
     uint32_t termination;   /* dffd_fit_termination */
+    /* Phase times in seconds, from the options' clock (0 without one): the deform and the
+     * closest-point pass with the distances and weights; the assembly of the normal equations;
+     * the Levenberg-Marquardt steps. */
+    double attach_seconds;
+    double assemble_seconds;
+    double solve_seconds;
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {
@@ -117,6 +128,7 @@ typedef struct dffd_fit_report {
     dffd_fit_iteration it[DFFD_FIT_MAX_ITERATIONS];
     double median_final;    /* distances after the last iteration (input units) */
     double rms_final;
+    double final_attach_seconds; /* the last deform and closest-point pass (options' clock) */
     double cost_final;
     double scale;           /* L, the normalisation length */
     uint32_t degenerate_control_facets; /* zero-area control facets, skipped by the regulariser */
