@@ -2,9 +2,10 @@
 //
 // Besl & McKay (PAMI 1992) with the model fixed and the data mapped by T^-1, so the model's
 // closest-point hierarchy (closest.h) is built once per run; weights exp(-d / median d) and a
-// cut-off at `trim` medians (Zhang, IJCV 1994, uses a similar adaptive distance threshold); the
-// update is the weighted closed form of align_internal.h; the acceleration is Besl & McKay's
-// section IV.C.
+// cut-off at `trim` medians (Zhang, IJCV 1994, uses a similar adaptive distance threshold). The
+// starts and the first iterations use the weighted closed form of align_internal.h
+// (point-to-point) with Besl & McKay's acceleration (section IV.C); near the answer the
+// iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
 #include "align_internal.h"
 #include "spatial_sort.h"
 
@@ -28,6 +29,7 @@ dffd_status icp_layout_own(dffd_icp* icp, dffd_arena* a, uint32_t n, uint32_t wo
     if (st != DFFD_OK) return st;                                                \
     icp->field = (type*)p;
     DFFD_CARVE(matched, double, 3 * (size_t)n);
+    DFFD_CARVE(normal, double, 3 * (size_t)n);
     DFFD_CARVE(dist, double, n);
     DFFD_CARVE(scratch, double, n);
     DFFD_CARVE(hint, uint32_t, n);
@@ -78,6 +80,8 @@ double select_kth(double* a, uint32_t m, uint32_t k) {
 
 struct IcpProblem {
     dffd_icp* icp;
+    const double* model;         // vertices and triangles (the facet normals of the matches)
+    const uint32_t* triangles;
     const double* points;
     uint32_t n;
     const dffd_parallel* par;  // the caller's workers (NULL: none)
@@ -140,9 +144,23 @@ void match_task(void* ctx, uint32_t t, uint32_t w) {
         }
         for (uint32_t b = 0; b < nb; ++b) {
             const uint32_t j = bi[b];
-            icp->hint[j] = hits[b].triangle;
-            for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = hits[b].point[k];
-            icp->dist[j] = scale * sqrt(hits[b].dist2);
+            const dffd_closest_hit& h = hits[b];
+            icp->hint[j] = h.triangle;
+            for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = h.point[k];
+            icp->dist[j] = scale * sqrt(h.dist2);
+            // The gradient of the distance to the model at the query (model frame): the facet's
+            // normal on a face (either side: the residual's sign follows), the direction from
+            // the closest point on an edge or a vertex; the facet's normal for a query on the
+            // surface, or a zero vector for a zero-area facet (that pair then pulls nothing).
+            const uint32_t* tv = pr.triangles + 3 * (size_t)h.triangle;
+            const Vec3 a = load3(pr.model + 3 * (size_t)tv[0]);
+            Vec3 nv = (load3(pr.model + 3 * (size_t)tv[1]) - a).cross(load3(pr.model + 3 * (size_t)tv[2]) - a);
+            const double ln = nv.norm();
+            nv = ln > 0 ? Vec3(nv / ln) : Vec3::Zero();
+            const Vec3 dq(bq[3 * b] - h.point[0], bq[3 * b + 1] - h.point[1], bq[3 * b + 2] - h.point[2]);
+            const double ld = dq.norm();
+            if (h.feature != DFFD_CLOSEST_FACE && ld > 1e-12 * pr.diagonal) nv = dq / ld;
+            for (int k = 0; k < 3; ++k) icp->normal[3 * (size_t)j + k] = nv(k);
         }
         nb = 0;
     }
@@ -215,6 +233,69 @@ dffd_status update(const IcpProblem& pr, const dffd_similarity& T, uint32_t stri
     return DFFD_OK;
 }
 
+// The point-to-plane update (Chen & Medioni, IVC 1992): one Gauss-Newton step on
+// sum w (n . (T^-1 y - x))^2 over the pose, the matches x, their normals n (the distance's
+// gradient) and the weights fixed. The data map to the model frame by T^-1; the step is a small
+// similarity D about the model's box centre c, D(z) = c + e^sigma R(omega) (z - c) + tau,
+// linearised as z + omega x (z - c) + sigma (z - c) + tau, and the new pose is T o D^-1. The
+// rotation and scale unknowns are scaled by the box diagonal so that the 7 x 7 (rigid: 6 x 6)
+// system is well conditioned; steps are capped at 0.25 rad, 10% of the diagonal and 10% of scale.
+// At the distance's minimum the residual n . (z - x) is the distance itself, so its fixed points
+// are those of point-to-point ICP; near them it converges in a few iterations where
+// point-to-point ICP crawls (linear convergence along the surface).
+dffd_status update_plane(const IcpProblem& pr, const dffd_similarity& T, const Matched& mt, dffd_similarity& next) {
+    const dffd_icp* icp = pr.icp;
+    dffd_similarity inv;
+    dffd_similarity_inverse(&T, &inv);
+    const Vec3 c = 0.5 * (pr.lo + pr.hi);
+    const double D = pr.diagonal;
+    Mat7 H = Mat7::Zero();
+    Vec7 g = Vec7::Zero();
+    uint32_t used = 0;
+    for (uint32_t j = 0; j < pr.n; ++j) {
+        const double w = icp_weight(pr, icp->dist[j], mt.median);
+        if (!(w > 0)) continue;
+        const Vec3 nv = load3(icp->normal + 3 * (size_t)j);
+        const Vec3 z = apply(inv, load3(pr.points + 3 * (size_t)j));
+        const Vec3 p = z - c;
+        const double r = nv.dot(z - load3(icp->matched + 3 * (size_t)j));
+        Vec7 J;
+        J.head<3>() = p.cross(nv) / D;
+        J.segment<3>(3) = nv;
+        J(6) = pr.with_scale ? nv.dot(p) / D : 0.0;
+        H.selfadjointView<Eigen::Lower>().rankUpdate(J, w);
+        g += (w * r) * J;
+        ++used;
+    }
+    if (used < 7) return DFFD_ERR_DEGENERATE;
+    H = H.selfadjointView<Eigen::Lower>();
+    if (!pr.with_scale) H(6, 6) = 1.0;  // the scale stays
+    // A relative floor on the diagonal keeps the directions the data leave free (a planar cloud's
+    // slide) at rest instead of singular.
+    const double floor_d = 1e-12 * H.diagonal().maxCoeff() + 1e-300;
+    for (int k = 0; k < 7; ++k) H(k, k) += floor_d;
+    Eigen::LDLT<Mat7> ldlt(H);
+    if (ldlt.info() != Eigen::Success) return DFFD_ERR_DEGENERATE;
+    Vec7 x = -ldlt.solve(g);
+    if (!x.allFinite()) return DFFD_ERR_NUMERIC;
+    Vec3 omega = x.head<3>() / D, tau = x.segment<3>(3);
+    double sigma = pr.with_scale ? x(6) / D : 0.0;
+    double cap = 1.0;
+    if (omega.norm() > 0.25) cap = fmin(cap, 0.25 / omega.norm());
+    if (tau.norm() > 0.1 * D) cap = fmin(cap, 0.1 * D / tau.norm());
+    if (fabs(sigma) > 0.1) cap = fmin(cap, 0.1 / fabs(sigma));
+    omega *= cap;
+    tau *= cap;
+    sigma *= cap;
+    const Mat3 R = quaternion_rotation(quaternion_exp(omega));
+    const double s = exp(sigma);
+    dffd_similarity step, step_inv;
+    set_similarity(R, s, Vec3(c + tau - s * (R * c)), &step);
+    dffd_similarity_inverse(&step, &step_inv);
+    dffd_similarity_compose(&T, &step_inv, &next);
+    return dffd_similarity_check(&next) == DFFD_OK ? DFFD_OK : DFFD_ERR_NUMERIC;
+}
+
 // Largest displacement of a corner of the model's box between a and b.
 double motion(const IcpProblem& pr, const dffd_similarity& a, const dffd_similarity& b) {
     double worst = 0;
@@ -282,8 +363,16 @@ double acceleration(const Vec8 x[3], const double d[3]) {
 // Runs ICP iterations from T (every stride-th data point), accelerated; *done iterations.
 // A jump whose objective turns out higher than before it is undone (a safeguard the paper
 // does not need for its monotone unweighted objective; ours is reweighted).
+// plane: once a point-to-point update moves the model's box by at most kPlaneSwitch of its
+// diagonal, the remaining iterations are point-to-plane (update_plane; stride 1 only): the
+// point-to-point steps, robust from far, bring the pose near; the point-to-plane steps finish.
+// (Measured on the tests' noisy heads: switching at 1e-2 or from the first iteration gives the
+// same poses, 25 to 33 iterations instead of 46 to 79; at 1e-3, 28 to 49.)
+constexpr double kPlaneSwitch = 1e-2;
+
 dffd_status icp_iterate(const IcpProblem& pr, dffd_similarity& T, uint32_t stride, uint32_t iterations,
-                        double tolerance, uint32_t* done, bool* converged) {
+                        double tolerance, bool plane, uint32_t* done, bool* converged) {
+    bool plane_mode = false;
     *converged = false;
     *done = 0;
     Vec8 hist_x[3];
@@ -307,7 +396,7 @@ dffd_status icp_iterate(const IcpProblem& pr, dffd_similarity& T, uint32_t strid
         jumped = false;
         dffd_similarity next;
         double d = 0;
-        st = update(pr, T, stride, mt, next, &d);
+        st = plane_mode ? update_plane(pr, T, mt, next) : update(pr, T, stride, mt, next, &d);
         if (st != DFFD_OK) return st;
         ++*done;
         const double mv = motion(pr, T, next);
@@ -315,6 +404,11 @@ dffd_status icp_iterate(const IcpProblem& pr, dffd_similarity& T, uint32_t strid
         if (mv <= tolerance * pr.diagonal * T.scale) {
             *converged = true;
             break;
+        }
+        if (plane_mode) continue;
+        if (plane && stride == 1 && mv <= kPlaneSwitch * pr.diagonal * T.scale) {
+            plane_mode = true;
+            continue;
         }
         // History of (registration, objective after it).
         if (hist == 3) {
@@ -458,6 +552,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
 
     IcpProblem pr;
     pr.icp = icp;
+    pr.model = model;
+    pr.triangles = triangles;
     pr.points = points;
     pr.n = n;
     pr.par = options->parallel && options->parallel->run && options->parallel->workers > 1 ? options->parallel : nullptr;
@@ -545,10 +641,10 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
             dffd_similarity Ts;
             make_start(s, Ts);
             dffd::morton_order_3d(points, n, icp->order, icp->hint, icp->sort_tmp, icp->sort_tmp + n);
-    for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
+            for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
             uint32_t done = 0;
             bool conv = false;
-            if (icp_iterate(pr, Ts, stride, options->start_iterations, options->tolerance, &done, &conv) != DFFD_OK)
+            if (icp_iterate(pr, Ts, stride, options->start_iterations, options->tolerance, false, &done, &conv) != DFFD_OK)
                 continue;
             Matched mt;
             if (match(pr, Ts, stride, mt) != DFFD_OK) continue;
@@ -561,13 +657,13 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
         if (!(best_score < INFINITY)) return DFFD_ERR_DEGENERATE;
         total_iterations = options->start_iterations;
         dffd::morton_order_3d(points, n, icp->order, icp->hint, icp->sort_tmp, icp->sort_tmp + n);
-    for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
+        for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
     }
     uint32_t termination = DFFD_ALIGN_MAX_ITERATIONS;
     if (total_iterations < options->max_iterations) {
         uint32_t done = 0;
         bool conv = false;
-        st = icp_iterate(pr, T, 1, options->max_iterations - total_iterations, options->tolerance, &done, &conv);
+        st = icp_iterate(pr, T, 1, options->max_iterations - total_iterations, options->tolerance, true, &done, &conv);
         if (st != DFFD_OK) return st;
         total_iterations += done;
         if (conv) termination = DFFD_ALIGN_CONVERGED_STEP;

@@ -704,10 +704,13 @@ TEST_CASE("icp: exact surface samples give the transform back") {
     REQUIRE(icp.run(c, o, nullptr, &T, &rep) == DFFD_OK);
     const double diag = head().diagonal();
     INFO("iterations " << rep.iterations << " termination " << rep.termination << " rms " << rep.rms_after);
-    CHECK(rotation_error(T, c.truth) < 1e-4);
-    CHECK(std::fabs(T.scale / c.truth.scale - 1) < 1e-4);
-    CHECK(max_point_error(T, c.truth, head().xyz) < 1e-4 * diag);
-    CHECK(rep.rms_after < 1e-4 * diag);
+    // The point-to-plane steps converge quadratically on exact data (measured: 1e-15 in 13
+    // iterations; point-to-point ICP alone stopped at 1e-7 after 186).
+    CHECK(rotation_error(T, c.truth) < 1e-9);
+    CHECK(std::fabs(T.scale / c.truth.scale - 1) < 1e-9);
+    CHECK(max_point_error(T, c.truth, head().xyz) < 1e-9 * diag);
+    CHECK(rep.rms_after < 1e-9 * diag);
+    CHECK(rep.iterations < 40);
     MESSAGE("icp exact: rotation " << rotation_error(T, c.truth) << " rad, scale " << T.scale / c.truth.scale - 1
                                    << ", vertices " << max_point_error(T, c.truth, head().xyz) / diag << " diag, "
                                    << rep.iterations << " iterations");

@@ -205,6 +205,7 @@ typedef struct dffd_icp {
     dffd_icp_limits limits;
     dffd_closest closest; /* the model's closest-point structure */
     double* matched;      /* 3 per data point: its closest model point (model frame) */
+    double* normal;       /* 3 per data point: the distance's gradient there (model frame) */
     double* dist;         /* per data point: data-space distance to the model */
     double* scratch;      /* per data point: selection buffer for the median */
     uint32_t* hint;       /* per data point: its last closest triangle */
