@@ -11,6 +11,7 @@
 #include "dffd/platform.h"
 
 #include <pthread.h>
+#include <sched.h>
 #include <stdlib.h>
 #include <time.h>
 #include <unistd.h>
@@ -58,6 +59,10 @@ uint64_t now_ns() {
     return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
 }
 
+// After this long, the spin yields the processor every 64 pauses (sched_yield returns at once
+// on an idle machine; on a loaded one it lets the other threads run instead of the spin).
+constexpr uint64_t kYieldAfterNs = 50000;
+
 // Spins while done() is false, for at most kSpinNs; returns done().
 template <class Done>
 bool spin_until(Done done) {
@@ -66,7 +71,11 @@ bool spin_until(Done done) {
     for (uint32_t s = 1;; ++s) {
         DFFD_PAUSE();
         if (done()) return true;
-        if ((s & 63) == 0 && now_ns() - t0 > kSpinNs) return false;
+        if ((s & 63) == 0) {
+            const uint64_t dt = now_ns() - t0;
+            if (dt > kSpinNs) return false;
+            if (dt > kYieldAfterNs) sched_yield();
+        }
     }
 }
 
