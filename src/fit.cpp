@@ -117,18 +117,16 @@ inline double dot(const double* a, const double* b, uint32_t n) {
 // Envelope (profile) Cholesky of the lower triangle in place: row i of A holds its entries from
 // column env[i] (non-decreasing is not required; env[i] <= i) to the diagonal, and the factor L
 // has no entry left of env[i] either (no fill outside the envelope). Only those entries are read
-// or written. env = 0 everywhere is the dense factorisation. Column k's entries below the
-// diagonal depend only on rows k and i, so they may be computed by several workers (rows dealt
-// in turn, see column_rows): each entry is the same dot product either way, the same bits.
-struct CholCtx {
-    double* A;
-    uint32_t n;
-    const uint32_t* env;
-    uint32_t k;
-    uint32_t parts;
-    double inv;  // 1 / L[k][k]
-};
-
+// or written. env = 0 everywhere is the dense factorisation. Entry (i, j), j < i, is
+// (A_ij - dot(row i, row j over [lo, j))) / L_jj, lo = max(env[i], env[j]): it needs row i's
+// entries left of j and row j up to its diagonal, nothing else.
+//
+// The columns go in panels of kPanel. For each panel, first (serially) the panel's own rows:
+// their entries in the panel's columns, then their diagonals; then every later row's entries in
+// the panel's columns, in column order, rows in groups of four (one task a group: dealt to the
+// workers when there are some). Every entry is the same dot product whatever the order, so the
+// same bits with any number of workers (and as the column-by-column loop this replaced); a
+// panel is one hand-off to the workers instead of kPanel.
 // Four dot products of a0 .. a3 with b, each exactly as dot() (the same four running sums, the
 // same final adds): the same bits, with four times the independent chains (dot alone waits on
 // its adds' latency).
@@ -162,60 +160,88 @@ inline void dot4(const double* a0, const double* a1, const double* a2, const dou
     for (int r = 0; r < 4; ++r) out[r] = (s[r][0] + s[r][1]) + (s[r][2] + s[r][3]);
 }
 
-void column_rows(void* ctx, uint32_t part, uint32_t) {
-    const CholCtx& cc = *(const CholCtx*)ctx;
-    const uint32_t k = cc.k, n = cc.n, fk = cc.env[k];
-    const double* rk = cc.A + (size_t)k * n;
-    // Rows whose dot products start at the same column go four at a time (dot4); each entry is
-    // the same dot product as alone.
-    uint32_t pend[4], np = 0, plo = 0;
-    auto flush = [&]() {
-        if (np == 4) {
-            double* r[4];
-            for (int q = 0; q < 4; ++q) r[q] = cc.A + (size_t)pend[q] * n;
-            double d[4];
-            dot4(r[0] + plo, r[1] + plo, r[2] + plo, r[3] + plo, rk + plo, k - plo, d);
-            for (int q = 0; q < 4; ++q) r[q][k] = (r[q][k] - d[q]) * cc.inv;
-        } else {
-            for (uint32_t q = 0; q < np; ++q) {
-                double* ri = cc.A + (size_t)pend[q] * n;
-                ri[k] = (ri[k] - dot(ri + plo, rk + plo, k - plo)) * cc.inv;
-            }
-        }
-        np = 0;
-    };
-    for (uint32_t i = k + 1 + part; i < n; i += cc.parts) {
-        const uint32_t fi = cc.env[i];
-        if (fi > k) continue;
-        const uint32_t lo = fi > fk ? fi : fk;
-        if (np > 0 && lo != plo) flush();
-        plo = lo;
-        pend[np++] = i;
-        if (np == 4) flush();
+constexpr uint32_t kPanel = 32;
+
+struct CholCtx {
+    double* A;
+    uint32_t n;
+    const uint32_t* env;
+    uint32_t p0, p1;  // the panel's columns
+};
+
+// Row i's entries in the columns [j0, j1) (those right of env[i]), in column order.
+inline void row_entries(double* A, uint32_t n, const uint32_t* env, uint32_t i, uint32_t j0, uint32_t j1) {
+    double* ri = A + (size_t)i * n;
+    const uint32_t fi = env[i];
+    for (uint32_t j = j0 > fi ? j0 : fi; j < j1; ++j) {
+        const double* rj = A + (size_t)j * n;
+        const uint32_t lo = fi > env[j] ? fi : env[j];
+        ri[j] = (ri[j] - dot(ri + lo, rj + lo, j - lo)) * (1.0 / rj[j]);
     }
-    flush();
 }
 
-// From this order on, the columns are computed by the workers (below, one task per column
-// costs more in hand-offs than it saves).
-constexpr uint32_t kParallelCholesky = 384;
+// Task g: rows p1 + 4 g .. + 3 (below the panel), their entries in the panel's columns; four
+// rows that start at the same column for a given column share its dot4.
+void panel_rows(void* ctx, uint32_t g, uint32_t) {
+    const CholCtx& cc = *(const CholCtx*)ctx;
+    const uint32_t n = cc.n;
+    const uint32_t i0 = cc.p1 + 4 * g;
+    const uint32_t cnt = n - i0 < 4 ? n - i0 : 4;
+    if (cnt < 4) {
+        for (uint32_t q = 0; q < cnt; ++q) row_entries(cc.A, n, cc.env, i0 + q, cc.p0, cc.p1);
+        return;
+    }
+    double* r[4];
+    uint32_t f[4];
+    for (uint32_t q = 0; q < 4; ++q) {
+        r[q] = cc.A + (size_t)(i0 + q) * n;
+        f[q] = cc.env[i0 + q];
+    }
+    for (uint32_t j = cc.p0; j < cc.p1; ++j) {
+        const double* rj = cc.A + (size_t)j * n;
+        const uint32_t fj = cc.env[j];
+        uint32_t lo[4];
+        bool same = true;
+        for (uint32_t q = 0; q < 4; ++q) {
+            lo[q] = f[q] > fj ? f[q] : fj;
+            same = same && f[q] <= j && lo[q] == lo[0];
+        }
+        const double inv = 1.0 / rj[j];
+        if (same) {
+            double d[4];
+            dot4(r[0] + lo[0], r[1] + lo[0], r[2] + lo[0], r[3] + lo[0], rj + lo[0], j - lo[0], d);
+            for (uint32_t q = 0; q < 4; ++q) r[q][j] = (r[q][j] - d[q]) * inv;
+        } else {
+            for (uint32_t q = 0; q < 4; ++q)
+                if (f[q] <= j) r[q][j] = (r[q][j] - dot(r[q] + lo[q], rj + lo[q], j - lo[q])) * inv;
+        }
+    }
+}
+
+// From this order on, the panels' rows are dealt to the workers.
+constexpr uint32_t kParallelCholesky = 128;
 
 bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const dffd_parallel* par, uint32_t workers) {
     const bool parallel = par && workers > 1 && n >= kParallelCholesky;
-    CholCtx cc{A, n, env, 0, parallel ? workers : 1, 0.0};
-    for (uint32_t k = 0; k < n; ++k) {
-        double* rk = A + (size_t)k * n;
-        const uint32_t fk = env[k];
-        const double d = rk[k] - dot(rk + fk, rk + fk, k - fk);
-        if (!(d > 0.0) || !isfinite(d)) return false;
-        const double lkk = sqrt(d);
-        rk[k] = lkk;
-        cc.k = k;
-        cc.inv = 1.0 / lkk;
+    CholCtx cc{A, n, env, 0, 0};
+    for (uint32_t p0 = 0; p0 < n; p0 += kPanel) {
+        const uint32_t p1 = n - p0 < kPanel ? n : p0 + kPanel;
+        for (uint32_t k = p0; k < p1; ++k) {
+            row_entries(A, n, env, k, p0, k);
+            double* rk = A + (size_t)k * n;
+            const uint32_t fk = env[k];
+            const double d = rk[k] - dot(rk + fk, rk + fk, k - fk);
+            if (!(d > 0.0) || !isfinite(d)) return false;
+            rk[k] = sqrt(d);
+        }
+        if (p1 == n) break;
+        cc.p0 = p0;
+        cc.p1 = p1;
+        const uint32_t groups = (n - p1 + 3) / 4;
         if (parallel)
-            par->run(par->user, workers, workers, column_rows, &cc);
+            par->run(par->user, groups, workers, panel_rows, &cc);
         else
-            column_rows(&cc, 0, 0);
+            for (uint32_t g = 0; g < groups; ++g) panel_rows(&cc, g, 0);
     }
     return true;
 }

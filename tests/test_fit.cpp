@@ -577,8 +577,12 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
     REQUIRE(run(S, pts, o, got, rgot) == DFFD_OK);
     same("scrambled");
     CHECK(sc.max_seen == 3);  // capped by the limits' max_workers
-    if (controls == 60) CHECK(sc.calls == 4 + 3 + 3);  // 4 closest-point passes, 3 weightings, 3 assemblies
-    else CHECK(sc.calls > 4 + 3 + 3 + 3 * 3 * (controls - 8));  // and each factorisation's columns
+    // 4 closest-point passes, 3 weightings, 3 assemblies, and in each of the 3 factorisations one
+    // job per panel of 32 columns but the last (3 m unknowns, m the mesh controls); from 128
+    // controls on, the dense passes too.
+    const uint32_t panel_jobs = 3 * ((3 * S.b.n_mesh_controls + 31) / 32 - 1);
+    if (controls == 60) CHECK(sc.calls == 4 + 3 + 3 + panel_jobs);
+    else CHECK(sc.calls > 4 + 3 + 3 + panel_jobs);
     CHECK(sc.tasks > 4 * (pts.size() / 3) / 64);
     for (uint32_t threads : {2u, 3u}) {
         dffd_platform_pool* pool = dffd_platform_pool_create(threads);
