@@ -535,8 +535,41 @@ void assemble_task(void* ctx, uint32_t part, uint32_t w) {
         const uint32_t mid = ac.mid;
         accumulate(pr, ac.n_facets, H6, bp, part == 0 ? 0 : mid, part == 0 ? mid : items, 0, 1, w);
     } else {
+        // This task's block rows of H6, zeroed here (their only writer).
+        for (uint32_t i = part; i < pr.m; i += ac.parts) memset(f->A + (size_t)i * pr.m * 6, 0, sizeof(double) * 6 * (size_t)pr.m);
         accumulate(pr, ac.n_facets, f->A, bp, 0, items, part, ac.parts, w);
     }
+}
+
+// The dense passes over the 3m x 3m matrices (the expansion of H6 into H, the cost's and the
+// gradient's products with H, the copy of H into the factorisation's matrix) go to the workers
+// in runs of kRowRun rows from kEnvelopeMin controls on (below, they take microseconds); each
+// row is computed as alone.
+constexpr uint32_t kRowRun = 32;
+
+void for_rows(const Problem& pr, uint32_t rows, dffd_task_fn fn, void* ctx) {
+    const uint32_t runs = (rows + kRowRun - 1) / kRowRun;
+    if (pr.m >= kEnvelopeMin) {
+        run_tasks(pr, runs, fn, ctx);
+        return;
+    }
+    for (uint32_t t = 0; t < runs; ++t) fn(ctx, t, 0);
+}
+
+// Block rows [t kRowRun, ...) of H from H6: block (i, k) is H6's (i, k) for k >= i, else its
+// (k, i) (the blocks are symmetric 3 x 3). Each task writes only its own rows.
+void expand_rows(void* ctx, uint32_t t, uint32_t) {
+    const Problem& pr = *(const Problem*)ctx;
+    const uint32_t m = pr.m, n3 = pr.n3;
+    const double* H6 = pr.f->A;
+    const uint32_t end = (t + 1) * kRowRun < m ? (t + 1) * kRowRun : m;
+    for (uint32_t i = t * kRowRun; i < end; ++i)
+        for (uint32_t k = 0; k < m; ++k) {
+            const double* blk = H6 + (i <= k ? (size_t)i * m + k : (size_t)k * m + i) * 6;
+            const double B[3][3] = {{blk[0], blk[1], blk[2]}, {blk[1], blk[3], blk[4]}, {blk[2], blk[4], blk[5]}};
+            for (int a = 0; a < 3; ++a)
+                for (int c = 0; c < 3; ++c) pr.f->H[(size_t)(3 * i + a) * n3 + 3 * k + c] = B[a][c];
+        }
 }
 
 // Assembles H3, b3 and E0 from the attachments: a serial pass over the attractors (E0, the face
@@ -583,8 +616,6 @@ void assemble(Problem& pr) {
     if (ac.halves) {
         ac.parts = 2;
         ac.mid = balanced_mid(pr, n_facets);
-    } else {
-        memset(H6, 0, sizeof(double) * (size_t)m * m * 6);
     }
     run_tasks(pr, ac.parts, assemble_task, &ac);
     if (ac.halves) {
@@ -598,17 +629,8 @@ void assemble(Problem& pr) {
         }
     }
     for (uint32_t q = 0; q < n_facets; ++q) f->facet_used[f->facet_list[q]] = 0;
-    // Expand: block (i, k), k >= i, from H6; block (k, i) its transpose (the blocks are symmetric).
-    for (uint32_t i = 0; i < m; ++i)
-        for (uint32_t k = i; k < m; ++k) {
-            const double* blk = H6 + ((size_t)i * m + k) * 6;
-            const double B[3][3] = {{blk[0], blk[1], blk[2]}, {blk[1], blk[3], blk[4]}, {blk[2], blk[4], blk[5]}};
-            for (int a = 0; a < 3; ++a)
-                for (int c = 0; c < 3; ++c) {
-                    f->H[(size_t)(3 * i + a) * n3 + 3 * k + c] = B[a][c];
-                    f->H[(size_t)(3 * k + c) * n3 + 3 * i + a] = B[a][c];
-                }
-        }
+    // Expand H6 into H (for_rows: on the workers from kEnvelopeMin controls on).
+    for_rows(pr, m, expand_rows, &pr);
 }
 
 // 2D observations at state S: cost, and (if Hout / gout not NULL) the Gauss-Newton Hessian,
@@ -692,19 +714,6 @@ double regulariser(const Problem& pr, const double* S, double* gout) {
 }
 
 // Cost of the linearised problem at S = S0 + d (S0 the linearisation point, d = S - S0).
-// The dense passes over the 3m x 3m matrices (the cost's and the gradient's products with H, the
-// copy of H into the factorisation's matrix) go to the workers in runs of kRowRun rows from
-// kEnvelopeMin controls on (below, they take microseconds); each row is computed as alone.
-constexpr uint32_t kRowRun = 32;
-
-void for_rows(const Problem& pr, uint32_t rows, dffd_task_fn fn, void* ctx) {
-    const uint32_t runs = (rows + kRowRun - 1) / kRowRun;
-    if (pr.m >= kEnvelopeMin) {
-        run_tasks(pr, runs, fn, ctx);
-        return;
-    }
-    for (uint32_t t = 0; t < runs; ++t) fn(ctx, t, 0);
-}
 
 struct RowCtx {
     const Problem* pr;
