@@ -250,6 +250,13 @@ mf=$(sed -nE 's/.* median_final=([0-9.e+-]+) .*/\1/p' "$tmp/err")
 tb=$(sed -nE 's/.* truth_rms_before=([0-9.e+-]+) .*/\1/p' "$tmp/err")
 ta=$(sed -nE 's/.* truth_rms_after=([0-9.e+-]+).*/\1/p' "$tmp/err")
 awk -v a="$mi" -v b="$mf" 'BEGIN { exit !(b < 0.5 * a) }' || fail "fit: median distance $mi -> $mf"
+# The phase times (from the options' clock) are positive and add up to no more than the fit.
+fs=$(sed -nE 's/.* fit_s=([0-9.]+) .*/\1/p' "$tmp/err")
+pa=$(sed -nE 's/.* attach_s=([0-9.]+) assemble_s=([0-9.]+) solve_s=([0-9.]+).*/\1 \2 \3/p' "$tmp/err")
+[ -n "$pa" ] || fail "fit stats line: no phase times: $(cat "$tmp/err")"
+echo "$pa" | awk -v f="$fs" '{ exit !($1 > 0 && $2 > 0 && $3 >= 0 && $1 + $2 + $3 <= f + 1e-6) }' ||
+    fail "fit phase times $pa against fit_s=$fs"
+grep -q '"attach_s"' "$tmp/fit.json" && grep -q '"solve_s"' "$tmp/fit.json" || fail "fit report: no phase times"
 awk -v a="$tb" -v b="$ta" 'BEGIN { exit !(b < 0.6 * a) }' || fail "fit: truth rms $tb -> $ta"
 # OUT: the model's vertices in order and its faces (the truth was written from the same faces).
 [ "$(grep -c '^v ' "$tmp/fit.obj")" = 1487 ] || fail "fit output vertex count"

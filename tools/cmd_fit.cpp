@@ -288,6 +288,13 @@ int cmd_fit(int argc, char** argv) {
                      rep.iterations ? rep.it[0].median_distance : rep.median_final, rep.median_final,
                      rep.iterations ? rep.it[0].rms_distance : rep.rms_final, rep.rms_final, obs.size(), opt.lambda,
                      fa.high_water, pool.workers());
+        double attach_s = rep.final_attach_seconds, assemble_s = 0, solve_s = 0;
+        for (uint32_t i = 0; i < rep.iterations; ++i) {
+            attach_s += rep.it[i].attach_seconds;
+            assemble_s += rep.it[i].assemble_seconds;
+            solve_s += rep.it[i].solve_seconds;
+        }
+        std::fprintf(stderr, " attach_s=%.6f assemble_s=%.6f solve_s=%.6f", attach_s, assemble_s, solve_s);
         if (truth_before >= 0) std::fprintf(stderr, " truth_rms_before=%.6g truth_rms_after=%.6g", truth_before, truth_after);
         std::fputc('\n', stderr);
     }
