@@ -1010,38 +1010,95 @@ void add_stats(dffd_closest_stats* stats, uint64_t queries, const Counters& ctr)
     stats->triangles_tested += ctr.tris;
 }
 
-// The nodes' boxes, bottom up (children have larger indices than their parents), from the
+// Node i's four slot boxes, from its children's (nodes: their slots must be filled) or the
 // triangles in tri_cache.
-void fill_boxes(dffd_closest* c, uint32_t n_nodes) {
-    for (uint32_t i = n_nodes; i-- > 0;) {
-        dffd_closest_node* nd = c->nodes + i;
-        for (uint32_t k = 0; k < 4; ++k) {
-            double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // unused slots: a defined box, masked out by count
-            if (k < nd->count) {
-                const uint32_t ch = nd->child[k];
-                if (ch & kLeaf) {
-                    const double* v = c->tri_cache + 9 * (size_t)(ch & ~kLeaf);
-                    for (int a = 0; a < 3; ++a) {
-                        lo[a] = min3(v[a], v[3 + a], v[6 + a]);
-                        hi[a] = max3(v[a], v[3 + a], v[6 + a]);
+void fill_node(dffd_closest* c, uint32_t i) {
+    dffd_closest_node* nd = c->nodes + i;
+    for (uint32_t k = 0; k < 4; ++k) {
+        double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // unused slots: a defined box, masked out by count
+        if (k < nd->count) {
+            const uint32_t ch = nd->child[k];
+            if (ch & kLeaf) {
+                const double* v = c->tri_cache + 9 * (size_t)(ch & ~kLeaf);
+                for (int a = 0; a < 3; ++a) {
+                    lo[a] = min3(v[a], v[3 + a], v[6 + a]);
+                    hi[a] = max3(v[a], v[3 + a], v[6 + a]);
+                }
+            } else {
+                const dffd_closest_node* cn = c->nodes + ch;
+                for (int a = 0; a < 3; ++a) {
+                    float l = cn->lo[a][0], h = cn->hi[a][0];
+                    for (uint32_t j = 1; j < cn->count; ++j) {
+                        l = std::min(l, cn->lo[a][j]);
+                        h = std::max(h, cn->hi[a][j]);
                     }
-                } else {
-                    const dffd_closest_node* cn = c->nodes + ch;
-                    for (int a = 0; a < 3; ++a) {
-                        float l = cn->lo[a][0], h = cn->hi[a][0];
-                        for (uint32_t j = 1; j < cn->count; ++j) {
-                            l = std::min(l, cn->lo[a][j]);
-                            h = std::max(h, cn->hi[a][j]);
-                        }
-                        lo[a] = l;
-                        hi[a] = h;
-                    }
+                    lo[a] = l;
+                    hi[a] = h;
                 }
             }
-            set_slot_box(nd, (int)k, lo, hi);
         }
+        set_slot_box(nd, (int)k, lo, hi);
     }
 }
+
+// The build's and the refit's work that the workers may share: the leaves' vertices and plane
+// data (per leaf position, in chunks), then the nodes' boxes level by level from the deepest
+// (a node's children are one level deeper), each level in chunks. Every item is computed as
+// alone: the same bits however it is split.
+constexpr uint32_t kLeafChunk = 512;
+constexpr uint32_t kNodeChunk = 64;
+
+struct FillCtx {
+    dffd_closest* c;
+    const double* xyz;
+    const uint32_t* triangles;
+    uint32_t n_triangles;
+    uint32_t lo, hi;  // the current level's nodes
+};
+
+void leaves_task(void* ctx, uint32_t t, uint32_t) {
+    const FillCtx& fc = *(const FillCtx*)ctx;
+    dffd_closest* c = fc.c;
+    const uint32_t end = (t + 1) * kLeafChunk < fc.n_triangles ? (t + 1) * kLeafChunk : fc.n_triangles;
+    for (uint32_t p = t * kLeafChunk; p < end; ++p) {
+        const uint32_t* v = fc.triangles + 3 * (size_t)c->order[p];
+        double* dst = c->tri_cache + 9 * (size_t)p;
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) dst[3 * j + k] = fc.xyz[3 * (size_t)v[j] + k];
+        plane_of(dst, c->tri_plane + 4 * (size_t)p);
+    }
+}
+
+void nodes_task(void* ctx, uint32_t t, uint32_t) {
+    const FillCtx& fc = *(const FillCtx*)ctx;
+    const uint32_t b = fc.lo + t * kNodeChunk;
+    const uint32_t e = b + kNodeChunk < fc.hi ? b + kNodeChunk : fc.hi;
+    for (uint32_t i = b; i < e; ++i) fill_node(fc.c, i);
+}
+
+void run_chunks(const dffd_parallel* par, uint32_t workers, uint32_t n, dffd_task_fn fn, void* ctx) {
+    if (par && workers > 1 && n > 1)
+        par->run(par->user, n, workers, fn, ctx);
+    else
+        for (uint32_t t = 0; t < n; ++t) fn(ctx, t, 0);
+}
+
+void fill_leaves(dffd_closest* c, const double* xyz, const uint32_t* triangles, uint32_t nt,
+                 const dffd_parallel* par, uint32_t workers) {
+    FillCtx fc{c, xyz, triangles, nt, 0, 0};
+    run_chunks(par, workers, (nt + kLeafChunk - 1) / kLeafChunk, leaves_task, &fc);
+}
+
+void fill_boxes(dffd_closest* c, const dffd_parallel* par, uint32_t workers) {
+    FillCtx fc{c, nullptr, nullptr, 0, 0, 0};
+    for (uint32_t d = c->max_depth + 1; d-- > 0;) {
+        fc.lo = c->level_start[d];
+        fc.hi = c->level_start[d + 1];
+        run_chunks(par, workers, (fc.hi - fc.lo + kNodeChunk - 1) / kNodeChunk, nodes_task, &fc);
+    }
+}
+
+bool valid_parallel(const dffd_parallel* par) { return !par || par->run; }
 
 }  // namespace
 
@@ -1072,7 +1129,13 @@ dffd_status dffd_closest_init(dffd_closest* c, dffd_arena* arena, const dffd_clo
 
 dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_vertices,
                                const uint32_t* triangles, uint32_t n_triangles) {
-    if (!c) return DFFD_ERR_INVALID_ARGUMENT;
+    return dffd_closest_build_parallel(c, xyz, n_vertices, triangles, n_triangles, nullptr, 1);
+}
+
+dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint32_t n_vertices,
+                                        const uint32_t* triangles, uint32_t n_triangles,
+                                        const dffd_parallel* par, uint32_t max_workers) {
+    if (!c || !valid_parallel(par)) return DFFD_ERR_INVALID_ARGUMENT;
     if (!c->nodes) return DFFD_ERR_STATE;
     c->built = 0;
     c->n_nodes = 0;
@@ -1113,15 +1176,8 @@ dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_ve
     dffd::radix_sort_30(code, c->order, code2, order2, n_triangles);  // codes below 2^30
     for (int k = 0; k < 3; ++k) c->morton_origin[k] = cmin[k];
     c->morton_scale = scale;
-    for (uint32_t p = 0; p < n_triangles; ++p) {
-        const uint32_t t = c->order[p];
-        const uint32_t* v = triangles + 3 * (size_t)t;
-        double* dst = c->tri_cache + 9 * (size_t)p;
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) dst[3 * j + k] = xyz[3 * (size_t)v[j] + k];
-        c->leaf_of[t] = p;
-        plane_of(dst, c->tri_plane + 4 * (size_t)p);
-    }
+    for (uint32_t p = 0; p < n_triangles; ++p) c->leaf_of[c->order[p]] = p;
+    fill_leaves(c, xyz, triangles, n_triangles, par, max_workers);
 
     // Topology, breadth first: node i's children get the next free indices and the loop reaches
     // them in turn, so the node array is its own queue (no build stack); a level ends where the
@@ -1131,9 +1187,11 @@ dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_ve
     memset(root, 0, sizeof *root);
     root->n_tris = n_triangles;
     uint32_t n_nodes = 1, depth = 0, level_end = 1;
+    c->level_start[0] = 0;
     for (uint32_t i = 0; i < n_nodes; ++i) {
         if (i == level_end) {
             ++depth;
+            c->level_start[depth] = i;  // level depth - 1 ended here
             level_end = n_nodes;
         }
         dffd_closest_node* nd = c->nodes + i;
@@ -1177,17 +1235,24 @@ dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_ve
         }
     }
 
-    fill_boxes(c, n_nodes);
+    c->level_start[depth + 1] = n_nodes;
+    c->max_depth = depth;
+    fill_boxes(c, par, max_workers);
     c->n_nodes = n_nodes;
     c->n_triangles = n_triangles;
-    c->max_depth = depth;
     c->built = 1;
     return DFFD_OK;
 }
 
 dffd_status dffd_closest_refit(dffd_closest* c, const double* xyz, uint32_t n_vertices,
                                const uint32_t* triangles, uint32_t n_triangles) {
-    if (!c) return DFFD_ERR_INVALID_ARGUMENT;
+    return dffd_closest_refit_parallel(c, xyz, n_vertices, triangles, n_triangles, nullptr, 1);
+}
+
+dffd_status dffd_closest_refit_parallel(dffd_closest* c, const double* xyz, uint32_t n_vertices,
+                                        const uint32_t* triangles, uint32_t n_triangles,
+                                        const dffd_parallel* par, uint32_t max_workers) {
+    if (!c || !valid_parallel(par)) return DFFD_ERR_INVALID_ARGUMENT;
     if (!c->built) return DFFD_ERR_STATE;
     if (!xyz || !triangles || n_triangles != c->n_triangles) return DFFD_ERR_INVALID_ARGUMENT;
     if (n_vertices > c->limits.max_vertices) return DFFD_ERR_CAPACITY;
@@ -1195,14 +1260,8 @@ dffd_status dffd_closest_refit(dffd_closest* c, const double* xyz, uint32_t n_ve
         if (!coord_ok(xyz[i])) return DFFD_ERR_INVALID_ARGUMENT;
     for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
         if (triangles[i] >= n_vertices) return DFFD_ERR_INVALID_ARGUMENT;
-    for (uint32_t p = 0; p < n_triangles; ++p) {
-        const uint32_t* v = triangles + 3 * (size_t)c->order[p];
-        double* dst = c->tri_cache + 9 * (size_t)p;
-        for (int j = 0; j < 3; ++j)
-            for (int k = 0; k < 3; ++k) dst[3 * j + k] = xyz[3 * (size_t)v[j] + k];
-        plane_of(dst, c->tri_plane + 4 * (size_t)p);
-    }
-    fill_boxes(c, c->n_nodes);
+    fill_leaves(c, xyz, triangles, n_triangles, par, max_workers);
+    fill_boxes(c, par, max_workers);
     return DFFD_OK;
 }
 

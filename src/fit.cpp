@@ -880,8 +880,10 @@ dffd_status attach(Problem& pr, bool refit) {
     dffd_fit* f = pr.f;
     const dffd_binding* b = pr.b;
     // The first pass builds the hierarchy; later passes (the same facets, moved) refit it.
-    dffd_status st = refit ? dffd_closest_refit(&f->closest, f->verts, b->n_vertices, b->triangles, b->n_triangles)
-                           : dffd_closest_build(&f->closest, f->verts, b->n_vertices, b->triangles, b->n_triangles);
+    dffd_status st = refit ? dffd_closest_refit_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
+                                                         b->n_triangles, pr.par, pr.workers)
+                           : dffd_closest_build_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
+                                                         b->n_triangles, pr.par, pr.workers);
     if (st != DFFD_OK) return st;
     for (uint32_t w = 0; w < f->workers; ++w) f->worker_status[w] = DFFD_OK;
     run_tasks(pr, (pr.n_points + kBatch - 1) / kBatch, attach_batch, &pr);

@@ -1032,6 +1032,53 @@ TEST_CASE("determinism: same structure and answers from separate builds; rebuild
     MESSAGE("answers hash " << h1);
 }
 
+namespace {
+// Runs the tasks last first, on worker t % max_workers, and counts the calls.
+struct Backwards {
+    uint32_t calls = 0;
+};
+void backwards_run(void* user, uint32_t n, uint32_t max_workers, dffd_task_fn fn, void* ctx) {
+    ++((Backwards*)user)->calls;
+    for (uint32_t t = n; t-- > 0;) fn(ctx, t, t % max_workers);
+}
+bool same_structure(const dffd_closest& a, const dffd_closest& b, uint32_t nt) {
+    return a.n_nodes == b.n_nodes && a.max_depth == b.max_depth &&
+           std::memcmp(a.level_start, b.level_start, sizeof a.level_start) == 0 &&
+           std::memcmp(a.nodes, b.nodes, sizeof(dffd_closest_node) * a.n_nodes) == 0 &&
+           std::memcmp(a.tri_cache, b.tri_cache, sizeof(double) * 9 * nt) == 0 &&
+           std::memcmp(a.tri_plane, b.tri_plane, sizeof(double) * 4 * nt) == 0 &&
+           std::memcmp(a.order, b.order, sizeof(uint32_t) * nt) == 0;
+}
+}  // namespace
+
+TEST_CASE("parallel build and refit: the same structure, bit for bit, with the tasks run backwards") {
+    const Mesh& m = head();
+    const Mesh d = deformed(m, 810, 0.03);
+    Built serial, par;
+    REQUIRE(build(serial, m) == DFFD_OK);
+    REQUIRE(build(par, d) == DFFD_OK);  // a different start: every array is rewritten below
+    Backwards bw;
+    const dffd_parallel hook{3, backwards_run, &bw};
+    REQUIRE(dffd_closest_build_parallel(&par.c, m.xyz.data(), m.nv(), m.tri.data(), m.nt(), &hook, 3) == DFFD_OK);
+    CHECK(same_structure(serial.c, par.c, m.nt()));
+    CHECK(bw.calls > 1);  // the leaves and the larger levels went to the hook
+    // The levels partition the nodes, deepest last.
+    CHECK(par.c.level_start[0] == 0);
+    CHECK(par.c.level_start[1] == 1);
+    CHECK(par.c.level_start[par.c.max_depth + 1] == par.c.n_nodes);
+    for (uint32_t k = 0; k <= par.c.max_depth; ++k) CHECK(par.c.level_start[k] < par.c.level_start[k + 1]);
+    // Refit both to the deformed head.
+    REQUIRE(dffd_closest_refit(&serial.c, d.xyz.data(), d.nv(), d.tri.data(), d.nt()) == DFFD_OK);
+    const uint32_t before = bw.calls;
+    REQUIRE(dffd_closest_refit_parallel(&par.c, d.xyz.data(), d.nv(), d.tri.data(), d.nt(), &hook, 3) == DFFD_OK);
+    CHECK(bw.calls > before);
+    CHECK(same_structure(serial.c, par.c, m.nt()));
+    // A hook without a run function is refused.
+    const dffd_parallel broken{2, nullptr, nullptr};
+    CHECK(dffd_closest_refit_parallel(&par.c, d.xyz.data(), d.nv(), d.tri.data(), d.nt(), &broken, 2) ==
+          DFFD_ERR_INVALID_ARGUMENT);
+}
+
 TEST_CASE("regression: float boxes must round outward (a vertex just beyond the nearest float)") {
     // T0 has a vertex at x = 1 + 2^-40, which rounds to the float 1.0 below it: a box rounded to
     // nearest would leave that vertex outside, its box distance 2^-80 would exceed the bound of

@@ -581,8 +581,15 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
     // job per panel of 32 columns but the last (3 m unknowns, m the mesh controls); from 128
     // controls on, the dense passes too.
     const uint32_t panel_jobs = 3 * ((3 * S.b.n_mesh_controls + 31) / 32 - 1);
-    if (controls == 60) CHECK(sc.calls == 4 + 3 + 3 + panel_jobs);
-    else CHECK(sc.calls > 4 + 3 + 3 + panel_jobs);
+    // And in each of the 4 builds or refits of the closest-point hierarchy, one job for the
+    // leaves (2918 in chunks of 512) and one per level of more than 64 nodes (a chunk).
+    uint32_t level_jobs = 0;
+    for (uint32_t d = 0; d <= S.f.closest.max_depth; ++d)
+        level_jobs += S.f.closest.level_start[d + 1] - S.f.closest.level_start[d] > 64 ? 1 : 0;
+    CHECK(S.f.closest.level_start[S.f.closest.max_depth + 1] == S.f.closest.n_nodes);
+    const uint32_t hierarchy_jobs = 4 * (1 + level_jobs);
+    if (controls == 60) CHECK(sc.calls == 4 + 3 + 3 + panel_jobs + hierarchy_jobs);
+    else CHECK(sc.calls > 4 + 3 + 3 + panel_jobs + hierarchy_jobs);
     CHECK(sc.tasks > 4 * (pts.size() / 3) / 64);
     for (uint32_t threads : {2u, 3u}) {
         dffd_platform_pool* pool = dffd_platform_pool_create(threads);

@@ -38,6 +38,7 @@
 #include <stdint.h>
 
 #include "dffd/arena.h"
+#include "dffd/parallel.h"
 #include "dffd/status.h"
 
 #ifdef __cplusplus
@@ -110,6 +111,7 @@ typedef struct dffd_closest {
     uint32_t n_nodes;
     uint32_t n_triangles;
     uint32_t max_depth;       /* deepest node (root 0); at most 30 by construction */
+    uint32_t level_start[32]; /* nodes of depth d: [level_start[d], level_start[d + 1]) */
     int built;
 } dffd_closest;
 
@@ -132,6 +134,16 @@ dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_ve
  * when n_triangles differs from the build's. On an error the structure is unchanged. */
 dffd_status dffd_closest_refit(dffd_closest* c, const double* xyz, uint32_t n_vertices,
                                const uint32_t* triangles, uint32_t n_triangles);
+
+/* The same as build and refit, with the per-triangle work and the boxes (level by level, from
+ * the deepest) on up to max_workers of the caller's workers (par may be NULL: the calling
+ * thread only). The same structure, bit for bit. */
+dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint32_t n_vertices,
+                                        const uint32_t* triangles, uint32_t n_triangles,
+                                        const dffd_parallel* par, uint32_t max_workers);
+dffd_status dffd_closest_refit_parallel(dffd_closest* c, const double* xyz, uint32_t n_vertices,
+                                        const uint32_t* triangles, uint32_t n_triangles,
+                                        const dffd_parallel* par, uint32_t max_workers);
 
 /* The closest point of the mesh to q. `hint` (a triangle index, or DFFD_CLOSEST_NONE) only
  * speeds up the search (its distance bounds it; without one, the triangle next to q in the
