@@ -547,9 +547,6 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
         return DFFD_ERR_CAPACITY;
     if (!finite_array(points, 3 * (size_t)n)) return DFFD_ERR_INVALID_ARGUMENT;
     if (n < 3) return DFFD_ERR_DEGENERATE;
-    dffd_status st = dffd_closest_build(&icp->closest, model, n_vertices, triangles, n_triangles);
-    if (st != DFFD_OK) return st;
-
     IcpProblem pr;
     pr.icp = icp;
     pr.model = model;
@@ -558,6 +555,9 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     pr.n = n;
     pr.par = options->parallel && options->parallel->run && options->parallel->workers > 1 ? options->parallel : nullptr;
     pr.workers = pr.par ? (pr.par->workers < icp->workers ? pr.par->workers : icp->workers) : 1;
+    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles, pr.par,
+                                                 pr.workers);
+    if (st != DFFD_OK) return st;
     pr.with_scale = options->with_scale ? 1 : 0;
     pr.trim = options->trim;
     pr.lo = pr.hi = load3(model);
