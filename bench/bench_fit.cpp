@@ -37,11 +37,21 @@ struct OurRun {
     std::vector<double> state;
 };
 
+// The normal matrices' envelope of the scenario (the blocks the limits need).
+uint64_t envelope_of(const bench::FitScenario& s) {
+    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(s.binding.n_mesh_controls) / 8 + 1);
+    uint64_t blocks = 0;
+    if (dffd_fit_envelope_blocks(&s.binding, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3), scratch.data(),
+                                 scratch.size() * 8, &blocks) != DFFD_OK)
+        return 0;
+    return blocks;
+}
+
 bool run_ours(const bench::FitScenario& s, const double* pts, uint32_t n, double lambda, uint32_t iterations,
               const dffd_parallel* par, std::vector<unsigned char>& mem, size_t* arena_bytes, OurRun& out) {
     const dffd_binding* b = &s.binding;
     dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                       par ? par->workers : 1};
+                       par ? par->workers : 1, envelope_of(s)};
     const size_t bytes = dffd_fit_size(&fl);
     if (mem.size() < bytes + DFFD_ARENA_ALIGN) mem.resize(bytes + DFFD_ARENA_ALIGN);
     std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
@@ -194,7 +204,7 @@ int main(int argc, char** argv) {
         }
         dffd_platform_pool_destroy(pool);
         dffd_fit_limits l1{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                           threads};
+                           threads, envelope_of(s)};
         dffd_fit_limits l2 = l1;
         l2.max_observations += 1000;
         const double per_obs = (double)(dffd_fit_size(&l2) - dffd_fit_size(&l1)) / 1000.0;

@@ -17,8 +17,8 @@ namespace {
 constexpr uint32_t kNone = 0xffffffffu;
 constexpr uint32_t kBatch = 64;  // closest-point queries per batch
 constexpr uint32_t kMaxWorkers = 256;
-// From this many controls on, the factorisation is reordered (order_controls) and the assembly
-// splits by block rows (assemble_task).
+// From this many controls on, the factorisation is reordered (order_controls) and the passes
+// over the matrices go to the workers (for_rows).
 constexpr uint32_t kEnvelopeMin = 128;
 
 struct Layout {
@@ -50,8 +50,18 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(verts, double, 3 * (size_t)l->max_vertices);
     DFFD_CARVE(state, double, n3);
     DFFD_CARVE(trial, double, n3);
-    DFFD_CARVE(H, double, n3 * n3);
-    DFFD_CARVE(A, double, n3 * n3);
+    // The matrices: 9 doubles a block at most (a block row I of width w holds 9 w - 3 entries).
+    const uint64_t full = (uint64_t)l->max_controls * ((uint64_t)l->max_controls + 1) / 2;
+    f->cap_blocks = l->max_envelope_blocks && l->max_envelope_blocks < full ? l->max_envelope_blocks : full;
+    if (f->cap_blocks > (uint64_t)SIZE_MAX / 72) return DFFD_ERR_CAPACITY;
+    DFFD_CARVE(H, double, 9 * (size_t)f->cap_blocks);
+    DFFD_CARVE(A, double, 9 * (size_t)f->cap_blocks);
+    DFFD_CARVE(row_off, uint64_t, n3 + 1);
+    DFFD_CARVE(block_off, uint64_t, (size_t)l->max_controls + 1);
+    DFFD_CARVE(bfirst, uint32_t, l->max_controls);
+    DFFD_CARVE(cover_end, uint32_t, n3);
+    DFFD_CARVE(gpos, uint32_t, (size_t)l->max_controls * nw);
+    DFFD_CARVE(dperm, double, n3);
     DFFD_CARVE(b, double, n3);
     DFFD_CARVE(g, double, n3);
     DFFD_CARVE(step, double, n3);
@@ -67,7 +77,7 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(batch_hint, uint32_t, kBatch * nw);
     DFFD_CARVE(batch_hit, dffd_closest_hit, kBatch * nw);
     DFFD_CARVE(worker_status, dffd_status, nw);
-    DFFD_CARVE(bpart, double, n3 * (nw > 2 ? nw : 2));
+    DFFD_CARVE(bpart, double, 2 * n3);
     DFFD_CARVE(hit_face, uint8_t, no);
     DFFD_CARVE(hit_bary, double, 3 * no);
     DFFD_CARVE(hit_n, double, 3 * no);
@@ -89,6 +99,9 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
 #undef DFFD_CARVE
     return DFFD_OK;
 }
+
+// Entry (R, C), fenv[R] <= C <= R, of a matrix stored as H and A are (fit.h).
+inline size_t at(const dffd_fit* f, uint32_t R, uint32_t C) { return (size_t)f->row_off[R] + (C - f->fenv[R]); }
 
 bool finite_all(const double* x, size_t n) {
     for (size_t i = 0; i < n; ++i)
@@ -166,17 +179,19 @@ struct CholCtx {
     double* A;
     uint32_t n;
     const uint32_t* env;
-    uint32_t p0, p1;  // the panel's columns
+    const uint64_t* off;  // row i's entries env[i] .. i start at A + off[i]
+    uint32_t p0, p1;      // the panel's columns
 };
 
 // Row i's entries in the columns [j0, j1) (those right of env[i]), in column order.
-inline void row_entries(double* A, uint32_t n, const uint32_t* env, uint32_t i, uint32_t j0, uint32_t j1) {
-    double* ri = A + (size_t)i * n;
+inline void row_entries(double* A, const uint32_t* env, const uint64_t* off, uint32_t i, uint32_t j0, uint32_t j1) {
+    double* ri = A + off[i];
     const uint32_t fi = env[i];
     for (uint32_t j = j0 > fi ? j0 : fi; j < j1; ++j) {
-        const double* rj = A + (size_t)j * n;
-        const uint32_t lo = fi > env[j] ? fi : env[j];
-        ri[j] = (ri[j] - dot(ri + lo, rj + lo, j - lo)) * (1.0 / rj[j]);
+        const double* rj = A + off[j];
+        const uint32_t fj = env[j];
+        const uint32_t lo = fi > fj ? fi : fj;
+        ri[j - fi] = (ri[j - fi] - dot(ri + (lo - fi), rj + (lo - fj), j - lo)) * (1.0 / rj[j - fj]);
     }
 }
 
@@ -188,17 +203,18 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
     const uint32_t i0 = cc.p1 + 4 * g;
     const uint32_t cnt = n - i0 < 4 ? n - i0 : 4;
     if (cnt < 4) {
-        for (uint32_t q = 0; q < cnt; ++q) row_entries(cc.A, n, cc.env, i0 + q, cc.p0, cc.p1);
+        for (uint32_t q = 0; q < cnt; ++q) row_entries(cc.A, cc.env, cc.off, i0 + q, cc.p0, cc.p1);
         return;
     }
+    // r[q]: row i0 + q shifted so that r[q][j] is its column j (for j >= f[q] only).
     double* r[4];
     uint32_t f[4];
     for (uint32_t q = 0; q < 4; ++q) {
-        r[q] = cc.A + (size_t)(i0 + q) * n;
         f[q] = cc.env[i0 + q];
+        r[q] = cc.A + cc.off[i0 + q];
     }
     for (uint32_t j = cc.p0; j < cc.p1; ++j) {
-        const double* rj = cc.A + (size_t)j * n;
+        const double* rj = cc.A + cc.off[j];
         const uint32_t fj = cc.env[j];
         uint32_t lo[4];
         bool same = true;
@@ -206,14 +222,17 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
             lo[q] = f[q] > fj ? f[q] : fj;
             same = same && f[q] <= j && lo[q] == lo[0];
         }
-        const double inv = 1.0 / rj[j];
+        const double inv = 1.0 / rj[j - fj];
         if (same) {
             double d[4];
-            dot4(r[0] + lo[0], r[1] + lo[0], r[2] + lo[0], r[3] + lo[0], rj + lo[0], j - lo[0], d);
-            for (uint32_t q = 0; q < 4; ++q) r[q][j] = (r[q][j] - d[q]) * inv;
+            const uint32_t l0 = lo[0];
+            dot4(r[0] + (l0 - f[0]), r[1] + (l0 - f[1]), r[2] + (l0 - f[2]), r[3] + (l0 - f[3]), rj + (l0 - fj),
+                 j - l0, d);
+            for (uint32_t q = 0; q < 4; ++q) r[q][j - f[q]] = (r[q][j - f[q]] - d[q]) * inv;
         } else {
             for (uint32_t q = 0; q < 4; ++q)
-                if (f[q] <= j) r[q][j] = (r[q][j] - dot(r[q] + lo[q], rj + lo[q], j - lo[q])) * inv;
+                if (f[q] <= j)
+                    r[q][j - f[q]] = (r[q][j - f[q]] - dot(r[q] + (lo[q] - f[q]), rj + (lo[q] - fj), j - lo[q])) * inv;
         }
     }
 }
@@ -221,18 +240,19 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
 // From this order on, the panels' rows are dealt to the workers.
 constexpr uint32_t kParallelCholesky = 128;
 
-bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const dffd_parallel* par, uint32_t workers) {
+bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const dffd_parallel* par,
+                  uint32_t workers) {
     const bool parallel = par && workers > 1 && n >= kParallelCholesky;
-    CholCtx cc{A, n, env, 0, 0};
+    CholCtx cc{A, n, env, off, 0, 0};
     for (uint32_t p0 = 0; p0 < n; p0 += kPanel) {
         const uint32_t p1 = n - p0 < kPanel ? n : p0 + kPanel;
         for (uint32_t k = p0; k < p1; ++k) {
-            row_entries(A, n, env, k, p0, k);
-            double* rk = A + (size_t)k * n;
-            const uint32_t fk = env[k];
-            const double d = rk[k] - dot(rk + fk, rk + fk, k - fk);
+            row_entries(A, env, off, k, p0, k);
+            double* rk = A + off[k];
+            const uint32_t w = k - env[k];  // the diagonal's place in the row
+            const double d = rk[w] - dot(rk, rk, w);
             if (!(d > 0.0) || !isfinite(d)) return false;
-            rk[k] = sqrt(d);
+            rk[w] = sqrt(d);
         }
         if (p1 == n) break;
         cc.p0 = p0;
@@ -247,16 +267,18 @@ bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const dffd_paralle
 }
 
 // Solves L L^T x = x with the factor of cholesky_env.
-void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, double* x) {
+void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, const uint64_t* off, double* x) {
     for (uint32_t i = 0; i < n; ++i) {
-        const double* ri = L + (size_t)i * n;
-        x[i] = (x[i] - dot(ri + env[i], x + env[i], i - env[i])) / ri[i];
+        const double* ri = L + off[i];
+        const uint32_t w = i - env[i];
+        x[i] = (x[i] - dot(ri, x + env[i], w)) / ri[w];
     }
     for (uint32_t i = n; i-- > 0;) {
-        const double* ri = L + (size_t)i * n;
-        const double xi = x[i] / ri[i];
+        const double* ri = L + off[i];
+        const uint32_t w = i - env[i];
+        const double xi = x[i] / ri[w];
         x[i] = xi;
-        for (uint32_t p = env[i]; p < i; ++p) x[p] -= ri[p] * xi;
+        for (uint32_t p = 0; p < w; ++p) x[env[i] + p] -= ri[p] * xi;
     }
 }
 
@@ -383,28 +405,26 @@ inline void nn6(const double* n, double out[6]) {
     out[5] = n[2] * n[2];
 }
 
-// The assembly's tasks own the block rows of H6 and b dealt in turn (a block row of H6 is m
-// blocks long: tasks never share its cache lines). Each task sums its rows of b in a vector of its
-// own (f->bpart), copied into b afterwards: tasks that wrote to b directly fought over its cache
-// lines (a quarter of the assembly's time on 2 cores).
-inline uint32_t owner(uint32_t i, uint32_t parts) { return i % parts; }
+// Adds c * (g g^T) kron (n n^T) to H6 and c * r g kron n to b.
+// Block (i, k) of H (controls i <= k, at positions P_i, P_k of the factorisation's order) in the
+// packed blocks: the lower one of the pair, (max, min) (the blocks are symmetric).
+inline double* block_of(const dffd_fit* f, double* H6, uint32_t Pi, uint32_t Pk) {
+    const uint32_t I = Pi > Pk ? Pi : Pk, J = Pi > Pk ? Pk : Pi;
+    return H6 + 6 * ((size_t)f->block_off[I] + (J - f->bfirst[I]));
+}
 
-// Adds c * (g g^T) kron (n n^T) to H6 and c * r g kron n to b, in the block rows of task
-// `part` of `parts` (owner(i, parts) == part).
-void add_rank1(double* H6, double* bvec, uint32_t m, const uint32_t* idx, const double* val, uint32_t n,
-               const double* nrm, double c, double r, uint32_t part, uint32_t parts) {
+// P: the controls' positions (P[s] = f->pos[idx[s]]).
+void add_rank1(const dffd_fit* f, double* H6, double* bvec, const uint32_t* idx, const uint32_t* P, const double* val,
+               uint32_t n, const double* nrm, double c, double r) {
     double nn[6];
     nn6(nrm, nn);
     for (uint32_t s = 0; s < n; ++s) {
         const uint32_t i = idx[s];
-        if (owner(i, parts) != part) continue;
         const double gi = c * val[s];
         for (int a = 0; a < 3; ++a) bvec[3 * i + a] += gi * r * nrm[a];
-        double* Hi = H6 + (size_t)i * m * 6;
-        for (uint32_t t = s; t < n; ++t) {  // idx increasing: the upper blocks
-            const uint32_t k = idx[t];
+        for (uint32_t t = s; t < n; ++t) {  // idx increasing: the blocks (i, k >= i)
             const double gik = gi * val[t];
-            double* blk = Hi + (size_t)k * 6;
+            double* blk = block_of(f, H6, P[s], P[t]);
             for (int q = 0; q < 6; ++q) blk[q] += gik * nn[q];
         }
     }
@@ -413,9 +433,7 @@ void add_rank1(double* H6, double* bvec, uint32_t m, const uint32_t* idx, const 
 struct AssembleCtx {
     const Problem* pr;
     uint32_t n_facets;
-    uint32_t parts;
-    bool halves;  // split by items into two halves (small m), else by block rows
-    uint32_t mid; // halves: the first half is items [0, mid)
+    uint32_t mid;  // the first half is items [0, mid)
 };
 
 // The halves' split: where the items' estimated costs reach half their sum. An item's block
@@ -443,15 +461,14 @@ uint32_t balanced_mid(const Problem& pr, uint32_t n_facets) {
 }
 
 // Accumulates items [lo, hi) (the edge and vertex hits 0 .. E - 1 in attractor order, then the
-// facets E .. E + F - 1 in f->facet_list order) into H6 and bp, in the block rows
-// owner(i, parts) == part only; w: the worker (its scratch).
-void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, uint32_t lo, uint32_t hi, uint32_t part,
-                uint32_t parts, uint32_t w) {
+// facets E .. E + F - 1 in f->facet_list order) into H6 and bp; w: the worker (its scratch).
+void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, uint32_t lo, uint32_t hi, uint32_t w) {
     dffd_fit* f = pr.f;
     const dffd_binding* b = pr.b;
     const uint32_t m = pr.m;
     const uint32_t mc = f->limits.max_controls;
     uint32_t* idx = f->gidx + (size_t)mc * w;
+    uint32_t* P = f->gpos + (size_t)mc * w;
     double* val = f->gsum + 3 * (size_t)mc * w;
     double* Us = f->gmat + 3 * (size_t)mc * w;  // 3 per control
     const uint32_t E = pr.n_edge_hits;
@@ -463,8 +480,9 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
         for (uint32_t s = 0; s < fr.n; ++s) {
             const double* u = fr.U + 3 * (size_t)s;
             val[s] = (beta[0] * u[0] + beta[1] * u[1]) + beta[2] * u[2];
+            P[s] = f->pos[fr.idx[s]];
         }
-        add_rank1(H6, bp, m, fr.idx, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j], part, parts);
+        add_rank1(f, H6, bp, fr.idx, P, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j]);
     }
     // Per facet: (U^T M U) kron (n n^T), U the facet vertices' Sibson rows.
     const uint32_t q0 = lo > E ? lo - E : 0, q1 = hi > E ? hi - E : 0;
@@ -500,28 +518,25 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
         for (int v = 0; v < 3; ++v)
             for (uint32_t s = 0; s < n; ++s)
                 MU[(size_t)v * n + s] = Ms[v][0] * U[3 * s] + Ms[v][1] * U[3 * s + 1] + Ms[v][2] * U[3 * s + 2];
+        for (uint32_t s = 0; s < n; ++s) P[s] = f->pos[ix[s]];
         for (uint32_t s = 0; s < n; ++s) {
             const uint32_t i = ix[s];
-            if (owner(i, parts) != part) continue;
             const double ub = (M[6] * U[3 * s] + M[7] * U[3 * s + 1]) + M[8] * U[3 * s + 2];
             for (int a = 0; a < 3; ++a) bp[3 * i + a] += pr.c3 * ub * n_f[a];
             const double U0 = pr.c3 * U[3 * s], U1 = pr.c3 * U[3 * s + 1], U2 = pr.c3 * U[3 * s + 2];
-            double* Hi = H6 + (size_t)i * m * 6;
-            for (uint32_t u = s; u < n; ++u) {  // idx increasing: the upper blocks
-                const uint32_t k = ix[u];
+            for (uint32_t u = s; u < n; ++u) {  // idx increasing: the blocks (i, k >= i)
                 const double G = (U0 * MU[u] + U1 * MU[n + u]) + U2 * MU[2 * (size_t)n + u];
-                double* blk = Hi + (size_t)k * 6;
+                double* blk = block_of(f, H6, P[s], P[u]);
                 for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
             }
         }
     }
 }
 
-// The assembly's tasks. Block rows (m >= kEnvelopeMin): task `part` takes the rows
-// owner(i, parts) == part of every item, into the one H6; the result does not depend on the
-// number of parts. Halves (smaller m): task `part` of 2 takes half of the items, whole, into its
-// own H6 (f->A, or f->H, free until the expansion) summed afterwards: always two halves, so the
-// result does not depend on the number of workers either.
+// The assembly's two tasks: task `part` takes half of the items, whole, into its own H6 (f->A,
+// or f->H, free until the expansion) and its own part of b, summed afterwards: always two
+// halves, so the result does not depend on the number of workers. (Dealing the block rows to
+// the workers instead, into one H6, made them share cache lines in the packed storage: slower.)
 void assemble_task(void* ctx, uint32_t part, uint32_t w) {
     const AssembleCtx& ac = *(const AssembleCtx*)ctx;
     const Problem& pr = *ac.pr;
@@ -529,16 +544,9 @@ void assemble_task(void* ctx, uint32_t part, uint32_t w) {
     double* bp = f->bpart + (size_t)pr.n3 * part;
     memset(bp, 0, sizeof(double) * pr.n3);
     const uint32_t items = pr.n_edge_hits + ac.n_facets;
-    if (ac.halves) {
-        double* H6 = part == 0 ? f->A : f->H;
-        memset(H6, 0, sizeof(double) * 6 * (size_t)pr.m * pr.m);
-        const uint32_t mid = ac.mid;
-        accumulate(pr, ac.n_facets, H6, bp, part == 0 ? 0 : mid, part == 0 ? mid : items, 0, 1, w);
-    } else {
-        // This task's block rows of H6, zeroed here (their only writer).
-        for (uint32_t i = part; i < pr.m; i += ac.parts) memset(f->A + (size_t)i * pr.m * 6, 0, sizeof(double) * 6 * (size_t)pr.m);
-        accumulate(pr, ac.n_facets, f->A, bp, 0, items, part, ac.parts, w);
-    }
+    double* H6 = part == 0 ? f->A : f->H;
+    memset(H6, 0, sizeof(double) * 6 * (size_t)f->block_off[pr.m]);
+    accumulate(pr, ac.n_facets, H6, bp, part == 0 ? 0 : ac.mid, part == 0 ? ac.mid : items, w);
 }
 
 // The dense passes over the 3m x 3m matrices (the expansion of H6 into H, the cost's and the
@@ -560,20 +568,25 @@ void for_rows(const Problem& pr, uint32_t rows, dffd_task_fn fn, void* ctx) {
 // (k, i) (the blocks are symmetric 3 x 3). Each task writes only its own rows.
 void expand_rows(void* ctx, uint32_t t, uint32_t) {
     const Problem& pr = *(const Problem*)ctx;
-    const uint32_t m = pr.m, n3 = pr.n3;
-    const double* H6 = pr.f->A;
+    const dffd_fit* f = pr.f;
+    const uint32_t m = pr.m;
+    const double* H6 = f->A;
     const uint32_t end = (t + 1) * kRowRun < m ? (t + 1) * kRowRun : m;
-    for (uint32_t i = t * kRowRun; i < end; ++i)
-        for (uint32_t k = 0; k < m; ++k) {
-            const double* blk = H6 + (i <= k ? (size_t)i * m + k : (size_t)k * m + i) * 6;
+    for (uint32_t I = t * kRowRun; I < end; ++I)
+        for (uint32_t J = f->bfirst[I]; J <= I; ++J) {
+            const double* blk = H6 + 6 * ((size_t)f->block_off[I] + (J - f->bfirst[I]));
             const double B[3][3] = {{blk[0], blk[1], blk[2]}, {blk[1], blk[3], blk[4]}, {blk[2], blk[4], blk[5]}};
-            for (int a = 0; a < 3; ++a)
-                for (int c = 0; c < 3; ++c) pr.f->H[(size_t)(3 * i + a) * n3 + 3 * k + c] = B[a][c];
+            for (int a = 0; a < 3; ++a) {
+                const uint32_t R = 3 * I + a;
+                double* row = f->H + f->row_off[R] - f->fenv[R];  // row[C] for C >= fenv[R]
+                const int cmax = J == I ? a : 2;
+                for (int c = 0; c <= cmax; ++c) row[3 * J + c] = B[a][c];
+            }
         }
 }
 
 // Assembles H3, b3 and E0 from the attachments: a serial pass over the attractors (E0, the face
-// hits' per-facet sums, the list of edge and vertex hits), then the block rows in parallel.
+// hits' per-facet sums, the list of edge and vertex hits), then the two halves in parallel.
 void assemble(Problem& pr) {
     dffd_fit* f = pr.f;
     const uint32_t n3 = pr.n3;
@@ -612,22 +625,11 @@ void assemble(Problem& pr) {
     }
     pr.E0 = pr.c3 * E0;
     pr.n_edge_hits = n_edge;
-    AssembleCtx ac{&pr, n_facets, pr.workers, m < kEnvelopeMin, 0};
-    if (ac.halves) {
-        ac.parts = 2;
-        ac.mid = balanced_mid(pr, n_facets);
-    }
-    run_tasks(pr, ac.parts, assemble_task, &ac);
-    if (ac.halves) {
-        const double* H6b = f->H;
-        for (size_t k = 0; k < 6 * (size_t)m * m; ++k) H6[k] += H6b[k];
-        for (uint32_t r = 0; r < n3; ++r) f->b[r] = f->bpart[r] + f->bpart[n3 + r];
-    } else {
-        for (uint32_t i = 0; i < m; ++i) {
-            const double* bp = f->bpart + (size_t)n3 * owner(i, ac.parts);
-            for (int a = 0; a < 3; ++a) f->b[3 * i + a] = bp[3 * i + a];
-        }
-    }
+    AssembleCtx ac{&pr, n_facets, balanced_mid(pr, n_facets)};
+    run_tasks(pr, 2, assemble_task, &ac);
+    const double* H6b = f->H;
+    for (size_t k = 0; k < 6 * (size_t)f->block_off[m]; ++k) H6[k] += H6b[k];
+    for (uint32_t r = 0; r < n3; ++r) f->b[r] = f->bpart[r] + f->bpart[n3 + r];
     for (uint32_t q = 0; q < n_facets; ++q) f->facet_used[f->facet_list[q]] = 0;
     // Expand H6 into H (for_rows: on the workers from kEnvelopeMin controls on).
     for_rows(pr, m, expand_rows, &pr);
@@ -684,7 +686,7 @@ double obs2d_terms(const Problem& pr, const double* S, double* Hout, double* gou
                 if (C > I) continue;
                 for (int a = 0; a < 3; ++a)
                     for (int c = 0; c < 3; ++c)
-                        if (I > C || c <= a) Hout[(size_t)(3 * I + a) * pr.n3 + 3 * C + c] += uu * JtJ[a][c];
+                        if (I > C || c <= a) Hout[at(f, 3 * I + a, 3 * C + c)] += uu * JtJ[a][c];
             }
         }
     }
@@ -723,16 +725,41 @@ struct RowCtx {
 };
 
 // out[r] = H_r . (S - S0) for the rows with S_r != S0_r (the others are not read).
+// s + (H d)_R for row R of the factorisation's order, d in that order (f->dperm): the row's
+// stored entries (columns fenv[R] .. R), then its entries right of the diagonal, read down
+// column R (the rows C > R whose envelope reaches R, up to cover_end[R]): one running sum in
+// column order. (Below kEnvelopeMin controls the order is the controls' own and every entry is
+// stored: the same sum, term by term, as over a full row.)
+inline double h_row(const dffd_fit* f, uint32_t R, double s) {
+    const double* dp = f->dperm;
+    const double* row = f->H + f->row_off[R];
+    const uint32_t fr = f->fenv[R];
+    for (uint32_t C = fr; C <= R; ++C) s += row[C - fr] * dp[C];
+    for (uint32_t C = R + 1; C <= f->cover_end[R]; ++C) {
+        const uint32_t fc = f->fenv[C];
+        if (fc > R) continue;
+        s += f->H[f->row_off[C] + (R - fc)] * dp[C];
+    }
+    return s;
+}
+
+// Row r of the controls' order in the factorisation's.
+inline uint32_t spos(const dffd_fit* f, uint32_t r) { return 3 * f->pos[r / 3] + r % 3; }
+
+// f->dperm = S - S0 in the factorisation's order.
+void set_dperm(const Problem& pr, const double* S0, const double* S) {
+    dffd_fit* f = pr.f;
+    for (uint32_t i = 0; i < pr.m; ++i)
+        for (int a = 0; a < 3; ++a) f->dperm[3 * f->pos[i] + a] = S[3 * i + a] - S0[3 * i + a];
+}
+
 void h_rows(void* ctx, uint32_t t, uint32_t) {
     const RowCtx& rc = *(const RowCtx*)ctx;
     const uint32_t n3 = rc.pr->n3;
     const uint32_t end = (t + 1) * kRowRun < n3 ? (t + 1) * kRowRun : n3;
     for (uint32_t r = t * kRowRun; r < end; ++r) {
         if (rc.S[r] - rc.S0[r] == 0.0) continue;
-        const double* Hr = rc.pr->f->H + (size_t)r * n3;
-        double s = 0.0;
-        for (uint32_t c = 0; c < n3; ++c) s += Hr[c] * (rc.S[c] - rc.S0[c]);
-        rc.out[r] = s;
+        rc.out[r] = h_row(rc.pr->f, spos(rc.pr->f, r), 0.0);
     }
 }
 
@@ -741,6 +768,7 @@ double cost_at(const Problem& pr, const double* S0, const double* S) {
     const uint32_t n3 = pr.n3;
     // 3D: 1/2 (E0 - 2 b.d + d^T H d)
     RowCtx rc{&pr, S0, S, f->rowdot};
+    set_dperm(pr, S0, S);
     for_rows(pr, n3, h_rows, &rc);
     double bd = 0.0, dHd = 0.0;
     for (uint32_t r = 0; r < n3; ++r) {
@@ -768,35 +796,16 @@ void grad_rows(void* ctx, uint32_t t, uint32_t) {
     const dffd_fit* f = gc.pr->f;
     const uint32_t n3 = gc.pr->n3;
     const uint32_t end = (t + 1) * kRowRun < n3 ? (t + 1) * kRowRun : n3;
-    for (uint32_t r = t * kRowRun; r < end; ++r) {
-        const double* Hr = f->H + (size_t)r * n3;
-        double s = -f->b[r];
-        for (uint32_t c = 0; c < n3; ++c) s += Hr[c] * (gc.S[c] - gc.S0[c]);
-        gc.g[r] = s;
-    }
+    for (uint32_t r = t * kRowRun; r < end; ++r) gc.g[r] = h_row(f, spos(f, r), -f->b[r]);
 }
 
-// Block rows I of the factorisation's matrix (runs of kRowRun): H's entries within the envelope,
-// reordered.
+// Block rows I of the factorisation's matrix (runs of kRowRun): H's, stored the same way.
 void copy_rows(void* ctx, uint32_t t, uint32_t) {
     const Problem& pr = *(const Problem*)ctx;
-    const dffd_fit* f = pr.f;
-    const uint32_t n3 = pr.n3;
+    dffd_fit* f = pr.f;
     const uint32_t end = (t + 1) * kRowRun < pr.m ? (t + 1) * kRowRun : pr.m;
-    for (uint32_t I = t * kRowRun; I < end; ++I) {
-        const uint32_t oi = f->perm[I];
-        for (int a = 0; a < 3; ++a) {
-            const uint32_t R = 3 * I + a;
-            const double* Hr = f->H + (size_t)(3 * oi + a) * n3;
-            double* Ar = f->A + (size_t)R * n3;
-            for (uint32_t J = f->fenv[R] / 3; J <= I; ++J) {
-                const double* h = Hr + 3 * (size_t)f->perm[J];
-                double* out = Ar + 3 * (size_t)J;
-                const int cmax = J == I ? a : 2;
-                for (int c = 0; c <= cmax; ++c) out[c] = h[c];
-            }
-        }
-    }
+    const uint64_t b = f->row_off[3 * t * kRowRun], e = f->row_off[3 * end];
+    memcpy(f->A + b, f->H + b, sizeof(double) * (size_t)(e - b));
 }
 
 // One batch of attractors (task t: positions t kBatch .. in f->order) attached to their closest
@@ -900,17 +909,29 @@ dffd_status attach(Problem& pr, bool refit) {
 // whose envelope is a small fraction of the dense triangle for surface-like coupling, and the
 // envelope factorisation then costs sum over rows of (row width)^2 / 2 instead of n^3 / 6.
 
-void order_controls(const Problem& pr, const uint32_t* control_triangles, uint32_t n_control_triangles) {
-    dffd_fit* f = pr.f;
-    const dffd_binding* b = pr.b;
-    const uint32_t m = pr.m;
+// The working arrays of envelope_order (m controls): the coupling bits (m ceil(m / 64) words),
+// degree, perm, pos, first (m each), and a facet's merged rows (idx: m, U: 3 m).
+struct OrderArrays {
+    uint64_t* adj;
+    uint32_t* degree;
+    uint32_t* perm;
+    uint32_t* pos;
+    uint32_t* first;  // per block row of the new order: its first coupled block column
+    uint32_t* idx;
+    double* U;
+};
+
+void envelope_order(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles,
+                    uint32_t n_control_triangles, const OrderArrays& w) {
     if (m < kEnvelopeMin) {
-        for (uint32_t i = 0; i < m; ++i) f->perm[i] = f->pos[i] = i;
-        memset(f->fenv, 0, sizeof(uint32_t) * pr.n3);
+        for (uint32_t i = 0; i < m; ++i) {
+            w.perm[i] = w.pos[i] = i;
+            w.first[i] = 0;
+        }
         return;
     }
     const size_t W = ((size_t)m + 63) / 64;
-    uint64_t* adj = f->coupling;
+    uint64_t* adj = w.adj;
     memset(adj, 0, sizeof(uint64_t) * W * m);
     auto couple_all = [&](const uint32_t* idx, uint32_t n) {
         for (uint32_t s = 0; s < n; ++s) {
@@ -918,9 +939,9 @@ void order_controls(const Problem& pr, const uint32_t* control_triangles, uint32
             for (uint32_t t = 0; t < n; ++t) row[idx[t] >> 6] |= 1ull << (idx[t] & 63);
         }
     };
-    uint32_t* idx = f->gidx;
+    uint32_t* idx = w.idx;
     for (uint32_t t = 0; t < b->n_triangles; ++t)
-        couple_all(idx, facet_union(b, m, b->triangles + 3 * (size_t)t, idx, f->gmat));
+        couple_all(idx, facet_union(b, m, b->triangles + 3 * (size_t)t, idx, w.U));
     for (uint32_t k = 0; k < b->n_vertices; ++k) {  // vertices in no facet (2D observations)
         uint32_t n = 0;
         for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e)
@@ -928,57 +949,99 @@ void order_controls(const Problem& pr, const uint32_t* control_triangles, uint32
         couple_all(idx, n);
     }
     for (uint32_t t = 0; t < n_control_triangles; ++t) couple_all(control_triangles + 3 * (size_t)t, 3);
+    uint32_t* degree = w.degree;
+    uint32_t* perm = w.perm;
+    uint32_t* pos = w.pos;
     for (uint32_t i = 0; i < m; ++i) {
         uint32_t d = 0;
-        for (size_t w = 0; w < W; ++w) d += (uint32_t)__builtin_popcountll(adj[i * W + w]);
-        f->degree[i] = d;
+        for (size_t q = 0; q < W; ++q) d += (uint32_t)__builtin_popcountll(adj[i * W + q]);
+        degree[i] = d;
     }
     // Cuthill-McKee into perm (perm doubles as the BFS queue); pos marks the visited.
-    for (uint32_t i = 0; i < m; ++i) f->pos[i] = kNone;
+    for (uint32_t i = 0; i < m; ++i) pos[i] = kNone;
     uint32_t head = 0, tail = 0;
     while (tail < m) {
         uint32_t start = kNone;
         for (uint32_t i = 0; i < m; ++i)
-            if (f->pos[i] == kNone && (start == kNone || f->degree[i] < f->degree[start])) start = i;
-        f->pos[start] = tail;
-        f->perm[tail++] = start;
+            if (pos[i] == kNone && (start == kNone || degree[i] < degree[start])) start = i;
+        pos[start] = tail;
+        perm[tail++] = start;
         while (head < tail) {
-            const uint32_t x = f->perm[head++];
+            const uint32_t x = perm[head++];
             const uint32_t first = tail;
             const uint64_t* row = adj + (size_t)x * W;
-            for (size_t w = 0; w < W; ++w)
-                for (uint64_t bits = row[w]; bits; bits &= bits - 1) {
-                    const uint32_t y = (uint32_t)(w * 64 + (size_t)__builtin_ctzll(bits));
-                    if (f->pos[y] != kNone) continue;
+            for (size_t q = 0; q < W; ++q)
+                for (uint64_t bits = row[q]; bits; bits &= bits - 1) {
+                    const uint32_t y = (uint32_t)(q * 64 + (size_t)__builtin_ctzll(bits));
+                    if (pos[y] != kNone) continue;
                     // Insert y into [first, tail) by (degree, index).
-                    uint32_t q = tail++;
-                    while (q > first && (f->degree[f->perm[q - 1]] > f->degree[y] ||
-                                         (f->degree[f->perm[q - 1]] == f->degree[y] && f->perm[q - 1] > y))) {
-                        f->perm[q] = f->perm[q - 1];
-                        --q;
+                    uint32_t at_q = tail++;
+                    while (at_q > first && (degree[perm[at_q - 1]] > degree[y] ||
+                                            (degree[perm[at_q - 1]] == degree[y] && perm[at_q - 1] > y))) {
+                        perm[at_q] = perm[at_q - 1];
+                        --at_q;
                     }
-                    f->perm[q] = y;
-                    f->pos[y] = 0;  // visited (the final positions are set below)
+                    perm[at_q] = y;
+                    pos[y] = 0;  // visited (the final positions are set below)
                 }
         }
     }
     for (uint32_t i = 0, j = m - 1; i < j; ++i, --j) {  // reversed
-        const uint32_t t = f->perm[i];
-        f->perm[i] = f->perm[j];
-        f->perm[j] = t;
+        const uint32_t t = perm[i];
+        perm[i] = perm[j];
+        perm[j] = t;
     }
-    for (uint32_t I = 0; I < m; ++I) f->pos[f->perm[I]] = I;
+    for (uint32_t I = 0; I < m; ++I) pos[perm[I]] = I;
     // Envelope: the first coupled block of each block row, in the new order.
     for (uint32_t I = 0; I < m; ++I) {
         uint32_t first = I;
-        const uint64_t* row = adj + (size_t)f->perm[I] * W;
-        for (size_t w = 0; w < W; ++w)
-            for (uint64_t bits = row[w]; bits; bits &= bits - 1) {
-                const uint32_t J = f->pos[(uint32_t)(w * 64 + (size_t)__builtin_ctzll(bits))];
+        const uint64_t* row = adj + (size_t)perm[I] * W;
+        for (size_t q = 0; q < W; ++q)
+            for (uint64_t bits = row[q]; bits; bits &= bits - 1) {
+                const uint32_t J = pos[(uint32_t)(q * 64 + (size_t)__builtin_ctzll(bits))];
                 first = J < first ? J : first;
             }
-        for (int a = 0; a < 3; ++a) f->fenv[3 * I + a] = 3 * first;
+        w.first[I] = first;
     }
+}
+
+uint64_t envelope_blocks(const uint32_t* first, uint32_t m) {
+    uint64_t n = 0;
+    for (uint32_t I = 0; I < m; ++I) n += (uint64_t)(I - first[I]) + 1;
+    return n;
+}
+
+// The order and the storage of the normal matrices for this run (fit.h): perm, pos, bfirst, fenv,
+// block_off, row_off, cover_end. DFFD_ERR_CAPACITY when the envelope exceeds the limits' blocks.
+dffd_status order_controls(const Problem& pr, const uint32_t* control_triangles, uint32_t n_control_triangles) {
+    dffd_fit* f = pr.f;
+    const uint32_t m = pr.m;
+    const OrderArrays w{f->coupling, f->degree, f->perm, f->pos, f->bfirst, f->gidx, f->gmat};
+    envelope_order(pr.b, m, control_triangles, n_control_triangles, w);
+    if (envelope_blocks(f->bfirst, m) > f->cap_blocks) return DFFD_ERR_CAPACITY;
+    uint64_t bo = 0, ro = 0;
+    for (uint32_t I = 0; I < m; ++I) {
+        f->block_off[I] = bo;
+        bo += (uint64_t)(I - f->bfirst[I]) + 1;
+        for (uint32_t a = 0; a < 3; ++a) {
+            const uint32_t R = 3 * I + a;
+            f->fenv[R] = 3 * f->bfirst[I];
+            f->row_off[R] = ro;
+            ro += (uint64_t)(R - f->fenv[R]) + 1;
+            f->cover_end[R] = R;
+        }
+    }
+    f->block_off[m] = bo;
+    f->row_off[pr.n3] = ro;
+    // The last row whose envelope reaches each column: block row I reaches the block columns
+    // bfirst[I] .. I.
+    for (uint32_t I = 0; I < m; ++I)
+        for (uint32_t J = f->bfirst[I]; J <= I; ++J)
+            for (uint32_t a = 0; a < 3; ++a) {
+                uint32_t& e = f->cover_end[3 * J + a];
+                e = e > 3 * I + 2 ? e : 3 * I + 2;
+            }
+    return DFFD_OK;
 }
 
 // f->order: the attractors in Morton order (spatial_sort.h), so that consecutive queries are
@@ -1225,7 +1288,10 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
     }
     double* S = f->state;
     memset(S, 0, sizeof(double) * pr.n3);
-    order_controls(pr, control_triangles, n_control_triangles);
+    {
+        const dffd_status st = order_controls(pr, control_triangles, n_control_triangles);
+        if (st != DFFD_OK) return st;
+    }
     morton_order(f, points, n_points);
     for (uint32_t j = 0; j < n_points; ++j) f->hit_tri[j] = kNone;
     const uint32_t n3 = pr.n3;
@@ -1260,7 +1326,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
         rep.attach_seconds = t_attached - t_start;
         if (n_points) assemble(pr);
         else {
-            memset(f->H, 0, sizeof(double) * (size_t)n3 * n3);
+            memset(f->H, 0, sizeof(double) * (size_t)f->row_off[n3]);
             memset(f->b, 0, sizeof(double) * n3);
             pr.E0 = 0.0;
         }
@@ -1283,6 +1349,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
             double* g = f->step;  // gradient, then the step
             {
                 GradCtx gc{&pr, S0, S, g};
+                set_dperm(pr, S0, S);
                 for_rows(pr, n3, grad_rows, &gc);
             }
             // A = H + lambda K (+ the 2D term below), rows and columns in the factorisation's
@@ -1293,7 +1360,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                     const double kv = pr.lambda * f->K[(size_t)i * pr.m + k];
                     const uint32_t I = f->pos[i], J = f->pos[k];
                     if (kv == 0.0 || J > I) continue;
-                    for (int a = 0; a < 3; ++a) A[(size_t)(3 * I + a) * n3 + 3 * J + a] += kv;
+                    for (int a = 0; a < 3; ++a) A[at(f, 3 * I + a, 3 * J + a)] += kv;
                 }
             regulariser(pr, S, g);
             if (n_obs2d) obs2d_terms(pr, S, A, g);
@@ -1304,14 +1371,14 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                 break;
             }
             double dmax = 0.0;
-            for (uint32_t r = 0; r < n3; ++r) dmax = fmax(dmax, A[(size_t)r * n3 + r]);
+            for (uint32_t r = 0; r < n3; ++r) dmax = fmax(dmax, A[at(f, r, r)]);
             for (uint32_t r = 0; r < n3; ++r) {
-                const double d = fmax(A[(size_t)r * n3 + r], 1e-9 * dmax + 1e-300);
+                const double d = fmax(A[at(f, r, r)], 1e-9 * dmax + 1e-300);
                 f->diag[r] = d;
-                A[(size_t)r * n3 + r] += mu * d;
+                A[at(f, r, r)] += mu * d;
             }
             ++steps;
-            if (!cholesky_env(A, n3, f->fenv, pr.par, pr.workers)) {
+            if (!cholesky_env(A, n3, f->fenv, f->row_off, pr.par, pr.workers)) {
                 mu = mu == 0.0 ? 1e-6 : mu * 10.0;
                 if (mu > 1e16) {
                     why = DFFD_FIT_LM_NO_DECREASE;
@@ -1321,7 +1388,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
             }
             for (uint32_t I = 0; I < pr.m; ++I)
                 for (int a = 0; a < 3; ++a) f->ptmp[3 * I + a] = -g[3 * (size_t)f->perm[I] + a];
-            cholesky_env_solve(A, n3, f->fenv, f->ptmp);
+            cholesky_env_solve(A, n3, f->fenv, f->row_off, f->ptmp);
             for (uint32_t I = 0; I < pr.m; ++I)  // g is now the step
                 for (int a = 0; a < 3; ++a) g[3 * (size_t)f->perm[I] + a] = f->ptmp[3 * I + a];
             double* C = f->g;  // the candidate S + step
@@ -1380,6 +1447,50 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
     return DFFD_OK;
 }
 
+size_t dffd_fit_envelope_scratch(uint32_t n_controls) {
+    const size_t m = n_controls, W = (m + 63) / 64;
+    return sizeof(uint64_t) * m * W + sizeof(uint32_t) * 5 * m + 8 + sizeof(double) * 3 * m;
+}
+
+dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* control_triangles,
+                                     uint32_t n_control_triangles, void* scratch, size_t scratch_bytes,
+                                     uint64_t* blocks) {
+    if (!b || !blocks || (!control_triangles && n_control_triangles) || ((uintptr_t)scratch & 7)) return DFFD_ERR_INVALID_ARGUMENT;
+    const uint32_t m = b->n_mesh_controls;
+    for (size_t i = 0; i < 3 * (size_t)n_control_triangles; ++i)
+        if (control_triangles[i] >= m) return DFFD_ERR_INVALID_ARGUMENT;
+    if (m < kEnvelopeMin) {
+        *blocks = (uint64_t)m * (m + 1) / 2;
+        return DFFD_OK;
+    }
+    if (!scratch || scratch_bytes < dffd_fit_envelope_scratch(m)) return DFFD_ERR_CAPACITY;
+    const size_t W = ((size_t)m + 63) / 64;
+    OrderArrays w;
+    w.adj = (uint64_t*)scratch;
+    w.U = (double*)(w.adj + (size_t)m * W);
+    w.degree = (uint32_t*)(w.U + 3 * (size_t)m);
+    w.perm = w.degree + m;
+    w.pos = w.perm + m;
+    w.first = w.pos + m;
+    w.idx = w.first + m;
+    envelope_order(b, m, control_triangles, n_control_triangles, w);
+    *blocks = envelope_blocks(w.first, m);
+    return DFFD_OK;
+}
+
+dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out) {
+    if (!f || !out) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!f->H || f->m == 0) return DFFD_ERR_STATE;
+    const uint32_t n3 = 3 * f->m;
+    for (uint32_t r = 0; r < n3; ++r)
+        for (uint32_t c = 0; c < n3; ++c) {
+            const uint32_t R = spos(f, r), C = spos(f, c);
+            const uint32_t hi = R > C ? R : C, lo = R > C ? C : R;
+            out[(size_t)r * n3 + c] = lo >= f->fenv[hi] ? f->H[at(f, hi, lo)] : 0.0;
+        }
+    return DFFD_OK;
+}
+
 dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double* points, uint32_t n_points,
                                const double* state, const dffd_fit_options* options) {
     if (!f || !b) return DFFD_ERR_INVALID_ARGUMENT;
@@ -1394,6 +1505,8 @@ dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double*
     if (st != DFFD_OK) return st;
     if (state) memcpy(f->state, state, sizeof(double) * pr.n3);
     else memset(f->state, 0, sizeof(double) * pr.n3);
+    st = order_controls(pr, nullptr, 0);
+    if (st != DFFD_OK) return st;
     deform(pr, f->state, f->verts);
     morton_order(f, points, n_points);
     for (uint32_t j = 0; j < n_points; ++j) f->hit_tri[j] = kNone;

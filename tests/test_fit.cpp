@@ -142,7 +142,8 @@ void make_setup(Setup& S, uint32_t controls, uint32_t max_points, uint32_t max_o
     REQUIRE(dffd_sibson_init(&S.s, &a, &sl) == DFFD_OK);
     REQUIRE(dffd_freeze(&S.b, &S.s, S.head.xyz.data(), n, S.head.tri.data(), nt, S.ctrl.xyz.data(), m, nullptr, nullptr) ==
             DFFD_OK);
-    dffd_fit_limits fl{n, nt, m + 8, (uint32_t)(S.ctrl.tri.size() / 3), max_points, max_obs2d, max_cameras, max_workers};
+    dffd_fit_limits fl{n, nt, m + 8, (uint32_t)(S.ctrl.tri.size() / 3), max_points, max_obs2d, max_cameras, max_workers,
+                       0};
     S.fmem.assign(dffd_fit_size(&fl), 0);
     dffd_arena_init(&a, S.fmem.data(), S.fmem.size());
     REQUIRE(dffd_fit_init(&S.f, &a, &fl) == DFFD_OK);
@@ -252,7 +253,9 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
         }
         CHECK(faces > np / 2);       // both kinds of hits are exercised
         CHECK(faces < np);
-        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Hc(f.H, n3, n3);
+        std::vector<double> Hfull((size_t)n3 * n3);
+        REQUIRE(dffd_fit_normal_matrix(&f, Hfull.data()) == DFFD_OK);
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Hc(Hfull.data(), n3, n3);
         Eigen::Map<const Eigen::VectorXd> bc(f.b, n3);
         const double err = (Hc - H).cwiseAbs().maxCoeff() / H.cwiseAbs().maxCoeff();
         const double errb = (bc - bvec).cwiseAbs().maxCoeff() / bvec.cwiseAbs().maxCoeff();
@@ -606,6 +609,62 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
         same(threads == 2 ? "2 threads" : "3 threads");
         dffd_platform_pool_destroy(pool);
     }
+}
+
+TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one block less is the capacity status") {
+    uint32_t controls = 0;
+    SUBCASE("60 controls (the whole lower triangle)") { controls = 60; }
+    SUBCASE("200 controls (reverse Cuthill-McKee envelope)") { controls = 200; }
+    CAPTURE(controls);
+    Setup S;
+    make_setup(S, controls, 6000);
+    Rng r(61);
+    std::vector<double> pts = sample(S.head.xyz, S.head.tri, 4000, r);  // the vertices and 4000 more
+    for (double& v : pts) v += 0.005 * S.L * r.normal();
+    const uint32_t m = S.b.n_mesh_controls, nct = (uint32_t)(S.ctrl.tri.size() / 3);
+    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(m) / 8 + 1);
+    uint64_t blocks = 0;
+    REQUIRE(dffd_fit_envelope_blocks(&S.b, S.ctrl.tri.data(), nct, scratch.data(), scratch.size() * 8, &blocks) ==
+            DFFD_OK);
+    const uint64_t full = (uint64_t)m * (m + 1) / 2;
+    CHECK(blocks <= full);
+    if (m >= 128) CHECK(blocks < full * 3 / 4);  // the envelope of a surface's coupling is a fraction
+    else CHECK(blocks == full);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    std::vector<double> ref, got;
+    dffd_fit_report rref, rgot;
+    REQUIRE(run(S, pts, o, ref, rref) == DFFD_OK);  // limits: the whole triangle
+    CHECK(S.f.block_off[m] == blocks);
+    // The same fit in a fit sized for exactly the planner's blocks: the same bits, less memory;
+    // one block fewer does not fit.
+    dffd_fit_limits fl = S.f.limits;
+    const size_t whole = dffd_fit_size(&fl);
+    fl.max_envelope_blocks = blocks;
+    const size_t exact = dffd_fit_size(&fl);
+    CHECK(exact <= whole);
+    if (m >= 128) CHECK(exact < whole);
+    std::vector<unsigned char> mem(exact);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    REQUIRE(dffd_fit_init(&S.f, &a, &fl) == DFFD_OK);
+    REQUIRE(run(S, pts, o, got, rgot) == DFFD_OK);
+    CHECK(std::memcmp(ref.data(), got.data(), ref.size() * sizeof(double)) == 0);
+    CHECK(rgot.cost_final == rref.cost_final);
+    if (m >= 128) {
+        fl.max_envelope_blocks = blocks - 1;
+        dffd_arena_init(&a, mem.data(), mem.size());
+        REQUIRE(dffd_fit_init(&S.f, &a, &fl) == DFFD_OK);
+        CHECK(run(S, pts, o, got, rgot) == DFFD_ERR_CAPACITY);
+    }
+    // The planner's own errors.
+    CHECK(dffd_fit_envelope_blocks(nullptr, nullptr, 0, scratch.data(), scratch.size() * 8, &blocks) ==
+          DFFD_ERR_INVALID_ARGUMENT);
+    if (m >= 128) CHECK(dffd_fit_envelope_blocks(&S.b, S.ctrl.tri.data(), nct, scratch.data(), 64, &blocks) == DFFD_ERR_CAPACITY);
+    const uint32_t bad_tri[3] = {0, 1, m};
+    CHECK(dffd_fit_envelope_blocks(&S.b, bad_tri, 1, scratch.data(), scratch.size() * 8, &blocks) == DFFD_ERR_INVALID_ARGUMENT);
+    MESSAGE(controls << " controls: " << blocks << " blocks of " << full << ", arena " << exact << " bytes against "
+                     << whole << " for the whole triangle");
 }
 
 TEST_CASE("bad input and limits") {

@@ -200,7 +200,16 @@ int cmd_fit(int argc, char** argv) {
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
     }
 
-    dffd_fit_limits fl{n, nt, b.n_controls, nct, np, (uint32_t)obs.size(), (uint32_t)(cameras.size() / 12), threads};
+    // The normal matrices' envelope for this binding: the limits hold exactly that many blocks.
+    uint64_t blocks = 0;
+    {
+        Buffer scratch(dffd_fit_envelope_scratch(b.n_mesh_controls));
+        if (!scratch.data) return fail(cmd, kExitCapacity, "cannot allocate the envelope's scratch");
+        s = dffd_fit_envelope_blocks(&b, control.tri.data(), nct, scratch.data, scratch.size, &blocks);
+        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("envelope: ") + dffd_status_str(s));
+    }
+    dffd_fit_limits fl{n, nt, b.n_controls, nct, np, (uint32_t)obs.size(), (uint32_t)(cameras.size() / 12), threads,
+                       blocks};
     const size_t fbytes = dffd_fit_size(&fl);
     Buffer fmem(fbytes);
     if (!fmem.data) return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(fbytes) + " bytes");

@@ -28,9 +28,10 @@
  * the sparse Sibson rows (per facet: (U_f^T M_f U_f) kron (n n^T)), never as a dense Jacobian,
  * and factorised in place (Cholesky) in arena memory.
  *
- * Memory: fixed at init from the limits; run never allocates. The dense normal matrix costs
- * 2 (3 m)^2 doubles for m control-mesh vertices and its factorisation (3 m)^3 / 6 operations a
- * step: fine to a few hundred control points (see the README for beyond).
+ * Memory: fixed at init from the limits; run never allocates. The normal matrices are kept as
+ * their lower envelopes in a reverse Cuthill-McKee order of the controls (from 128 controls on;
+ * below, the whole lower triangle): 144 bytes per 3 x 3 block, and the factorisation costs the
+ * sum over rows of (row width)^2 / 2 operations a step (see the README).
  */
 #ifndef DFFD_FIT_H
 #define DFFD_FIT_H
@@ -59,6 +60,11 @@ typedef struct dffd_fit_limits {
     uint32_t max_observations2d;    /* 2D observations */
     uint32_t max_cameras;
     uint32_t max_workers;           /* parallel workers the fit may be given (0 or 1: one) */
+    /* 3 x 3 blocks of the normal matrix kept: its lower envelope in the factorisation's order,
+     * the diagonal included (dffd_fit_envelope_blocks gives a binding's exact count). 0: all of
+     * the lower triangle, m (m + 1) / 2 for m = max_controls, enough for any binding. The two
+     * matrices of the fit cost 144 bytes a block. */
+    uint64_t max_envelope_blocks;
 } dffd_fit_limits;
 
 typedef struct dffd_obs2d {
@@ -142,8 +148,18 @@ typedef struct dffd_fit {
     double* verts;        /* deformed model, input units, 3 per vertex */
     double* state;        /* S: 3 per control-mesh vertex, normalised */
     double* trial;        /* a trial S */
-    double* H;            /* (3m)^2: A^T W A of the current attachments */
-    double* A;            /* (3m)^2: the matrix factorised in a step (the assembly's scratch before) */
+    /* The normal matrices, symmetric, stored as their lower envelopes in the factorisation's
+     * order (rows and columns by pos), packed by rows: row R holds columns fenv[R] .. R, from
+     * row_off[R] (dffd_fit_normal_matrix expands H). */
+    double* H;            /* A^T W A of the current attachments */
+    double* A;            /* the matrix factorised in a step (the assembly's scratch before) */
+    uint64_t* row_off;    /* 3m + 1: where each row of H and A starts */
+    uint64_t* block_off;  /* m + 1: the assembly's 3 x 3 blocks, packed by block rows the same way */
+    uint32_t* bfirst;     /* m: first block column of each block row (fenv / 3) */
+    uint32_t* cover_end;  /* 3m: the last row whose envelope reaches each column */
+    uint32_t* gpos;       /* per worker scratch (1 per control): positions of a facet's controls */
+    double* dperm;        /* 3m: S - S0 in the factorisation's order */
+    uint64_t cap_blocks;  /* blocks the matrices can hold (the limits') */
     double* b;            /* 3m: A^T W r0 */
     double* g;            /* 3m: the gradient */
     double* step;         /* 3m */
@@ -161,7 +177,7 @@ typedef struct dffd_fit {
     uint32_t* batch_hint;
     dffd_closest_hit* batch_hit;
     dffd_status* worker_status; /* per worker */
-    double* bpart;        /* per assembly task (max(workers, 2)): its part of b (3m) */
+    double* bpart;        /* per assembly half (2): its part of b (3m) */
     uint8_t* hit_face;    /* per attractor: 1 for a face hit (normal = facet normal) */
     double* hit_bary;     /* 3 per attractor */
     double* hit_n;        /* 3 per attractor: residual direction (unit) */
@@ -208,7 +224,21 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
  * control-mesh vertex; NULL: the rest pose). Attaches the attractors (f->hit_*: triangle,
  * barycentric coordinates, residual direction, residual, weight; entry q is attractor
  * f->order[q]), and assembles the 3D normal
- * equations into f->H (3m x 3m, full, symmetric) and f->b, scaled as in the cost. */
+ * equations into f->H (see dffd_fit_normal_matrix) and f->b, scaled as in the cost. */
+/* Scratch bytes dffd_fit_envelope_blocks needs for n_controls control-mesh vertices. */
+size_t dffd_fit_envelope_scratch(uint32_t n_controls);
+
+/* The blocks of the normal matrix's lower envelope that fitting binding b with these control
+ * triangles needs: the value of dffd_fit_limits.max_envelope_blocks that fits it exactly.
+ * scratch: at least dffd_fit_envelope_scratch(b->n_mesh_controls) bytes, aligned to 8. */
+dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* control_triangles,
+                                     uint32_t n_control_triangles, void* scratch, size_t scratch_bytes,
+                                     uint64_t* blocks);
+
+/* The normal matrix H of the last run or linearisation, expanded: out is 3m x 3m, row-major, in
+ * the controls' order (m = b->n_mesh_controls of that run). */
+dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out);
+
 dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double* points, uint32_t n_points,
                                const double* state, const dffd_fit_options* options);
 
