@@ -61,6 +61,7 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(bfirst, uint32_t, l->max_controls);
     DFFD_CARVE(cover_end, uint32_t, n3);
     DFFD_CARVE(gpos, uint32_t, (size_t)l->max_controls * nw);
+    DFFD_CARVE(gbase, uint64_t, (size_t)l->max_controls * nw);
     DFFD_CARVE(dperm, double, n3);
     DFFD_CARVE(b, double, n3);
     DFFD_CARVE(g, double, n3);
@@ -408,26 +409,37 @@ inline void nn6(const double* n, double out[6]) {
 // Adds c * (g g^T) kron (n n^T) to H6 and c * r g kron n to b.
 // Block (i, k) of H (controls i <= k, at positions P_i, P_k of the factorisation's order) in the
 // packed blocks: the lower one of the pair, (max, min) (the blocks are symmetric).
-inline double* block_of(const dffd_fit* f, double* H6, uint32_t Pi, uint32_t Pk) {
-    const uint32_t I = Pi > Pk ? Pi : Pk, J = Pi > Pk ? Pk : Pi;
-    return H6 + 6 * ((size_t)f->block_off[I] + (J - f->bfirst[I]));
+// Rb[s] = block_off[P[s]] - bfirst[P[s]] (block row P[s] starts at Rb[s] + its first column).
+inline double* block_of(double* H6, const uint32_t* P, const uint64_t* Rb, uint32_t s, uint32_t u) {
+    return H6 + 6 * (size_t)(P[u] >= P[s] ? Rb[u] + P[s] : Rb[s] + P[u]);
 }
 
-// P: the controls' positions (P[s] = f->pos[idx[s]]).
-void add_rank1(const dffd_fit* f, double* H6, double* bvec, const uint32_t* idx, const uint32_t* P, const double* val,
+// P[s] = pos[idx[s]] and Rb (block_of) for a facet's merged rows.
+inline void positions(const dffd_fit* f, const uint32_t* idx, uint32_t n, uint32_t* P, uint64_t* Rb) {
+    for (uint32_t s = 0; s < n; ++s) {
+        const uint32_t I = f->pos[idx[s]];
+        P[s] = I;
+        Rb[s] = f->block_off[I] - f->bfirst[I];
+    }
+}
+
+// P, Rb: the controls' positions and block rows (positions()).
+void add_rank1(double* H6, double* bvec, const uint32_t* idx, const uint32_t* P, const uint64_t* Rb, const double* val,
                uint32_t n, const double* nrm, double c, double r) {
     double nn[6];
     nn6(nrm, nn);
     for (uint32_t s = 0; s < n; ++s) {
-        const uint32_t i = idx[s];
         const double gi = c * val[s];
-        for (int a = 0; a < 3; ++a) bvec[3 * i + a] += gi * r * nrm[a];
-        for (uint32_t t = s; t < n; ++t) {  // idx increasing: the blocks (i, k >= i)
-            const double gik = gi * val[t];
-            double* blk = block_of(f, H6, P[s], P[t]);
+        for (int a = 0; a < 3; ++a) bvec[3 * idx[s] + a] += gi * r * nrm[a];
+    }
+    // Blocks (idx[s], idx[t]), s <= t, each once: t outer, so that the writes run along a stored
+    // block row where the order is the controls' own.
+    for (uint32_t t = 0; t < n; ++t)
+        for (uint32_t s = 0; s <= t; ++s) {
+            const double gik = (c * val[s]) * val[t];
+            double* blk = block_of(H6, P, Rb, s, t);
             for (int q = 0; q < 6; ++q) blk[q] += gik * nn[q];
         }
-    }
 }
 
 struct AssembleCtx {
@@ -469,6 +481,7 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
     const uint32_t mc = f->limits.max_controls;
     uint32_t* idx = f->gidx + (size_t)mc * w;
     uint32_t* P = f->gpos + (size_t)mc * w;
+    uint64_t* Rb = f->gbase + (size_t)mc * w;
     double* val = f->gsum + 3 * (size_t)mc * w;
     double* Us = f->gmat + 3 * (size_t)mc * w;  // 3 per control
     const uint32_t E = pr.n_edge_hits;
@@ -480,9 +493,9 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
         for (uint32_t s = 0; s < fr.n; ++s) {
             const double* u = fr.U + 3 * (size_t)s;
             val[s] = (beta[0] * u[0] + beta[1] * u[1]) + beta[2] * u[2];
-            P[s] = f->pos[fr.idx[s]];
         }
-        add_rank1(f, H6, bp, fr.idx, P, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j]);
+        positions(f, fr.idx, fr.n, P, Rb);
+        add_rank1(H6, bp, fr.idx, P, Rb, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j]);
     }
     // Per facet: (U^T M U) kron (n n^T), U the facet vertices' Sibson rows.
     const uint32_t q0 = lo > E ? lo - E : 0, q1 = hi > E ? hi - E : 0;
@@ -518,15 +531,20 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
         for (int v = 0; v < 3; ++v)
             for (uint32_t s = 0; s < n; ++s)
                 MU[(size_t)v * n + s] = Ms[v][0] * U[3 * s] + Ms[v][1] * U[3 * s + 1] + Ms[v][2] * U[3 * s + 2];
-        for (uint32_t s = 0; s < n; ++s) P[s] = f->pos[ix[s]];
+        positions(f, ix, n, P, Rb);
+        double* cU = Us;  // the scratch copy of U, scaled in place below (fr.U is Us)
         for (uint32_t s = 0; s < n; ++s) {
-            const uint32_t i = ix[s];
             const double ub = (M[6] * U[3 * s] + M[7] * U[3 * s + 1]) + M[8] * U[3 * s + 2];
-            for (int a = 0; a < 3; ++a) bp[3 * i + a] += pr.c3 * ub * n_f[a];
-            const double U0 = pr.c3 * U[3 * s], U1 = pr.c3 * U[3 * s + 1], U2 = pr.c3 * U[3 * s + 2];
-            for (uint32_t u = s; u < n; ++u) {  // idx increasing: the blocks (i, k >= i)
-                const double G = (U0 * MU[u] + U1 * MU[n + u]) + U2 * MU[2 * (size_t)n + u];
-                double* blk = block_of(f, H6, P[s], P[u]);
+            for (int a = 0; a < 3; ++a) bp[3 * ix[s] + a] += pr.c3 * ub * n_f[a];
+            for (int a = 0; a < 3; ++a) cU[3 * s + a] = pr.c3 * U[3 * s + a];
+        }
+        // Blocks (ix[s], ix[u]), s <= u, each once: u outer, so that the writes run along a
+        // stored block row where the order is the controls' own.
+        for (uint32_t u = 0; u < n; ++u) {
+            const double mu0 = MU[u], mu1 = MU[n + u], mu2 = MU[2 * (size_t)n + u];
+            for (uint32_t s = 0; s <= u; ++s) {
+                const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
+                double* blk = block_of(H6, P, Rb, s, u);
                 for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
             }
         }
@@ -753,6 +771,22 @@ void set_dperm(const Problem& pr, const double* S0, const double* S) {
         for (int a = 0; a < 3; ++a) f->dperm[3 * f->pos[i] + a] = S[3 * i + a] - S0[3 * i + a];
 }
 
+// Below kEnvelopeMin controls (the controls' own order, every entry stored): out = init + H d
+// in one pass down the stored rows, each out[r] summed term by term in column order as over
+// a full row (row c adds its entries left of the diagonal to the rows they stand for), reading
+// the rows contiguously. init NULL: zeros.
+void hd_rows_small(const dffd_fit* f, uint32_t n3, const double* init, double* out) {
+    const double* dp = f->dperm;
+    for (uint32_t c = 0; c < n3; ++c) {
+        const double* row = f->H + f->row_off[c];
+        double s = init ? init[c] : 0.0;
+        for (uint32_t k = 0; k <= c; ++k) s += row[k] * dp[k];
+        out[c] = s;
+        const double dc = dp[c];
+        for (uint32_t k = 0; k < c; ++k) out[k] += row[k] * dc;
+    }
+}
+
 void h_rows(void* ctx, uint32_t t, uint32_t) {
     const RowCtx& rc = *(const RowCtx*)ctx;
     const uint32_t n3 = rc.pr->n3;
@@ -769,7 +803,10 @@ double cost_at(const Problem& pr, const double* S0, const double* S) {
     // 3D: 1/2 (E0 - 2 b.d + d^T H d)
     RowCtx rc{&pr, S0, S, f->rowdot};
     set_dperm(pr, S0, S);
-    for_rows(pr, n3, h_rows, &rc);
+    if (pr.m < kEnvelopeMin)
+        hd_rows_small(f, n3, nullptr, f->rowdot);
+    else
+        for_rows(pr, n3, h_rows, &rc);
     double bd = 0.0, dHd = 0.0;
     for (uint32_t r = 0; r < n3; ++r) {
         const double dr = S[r] - S0[r];
@@ -1350,7 +1387,12 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
             {
                 GradCtx gc{&pr, S0, S, g};
                 set_dperm(pr, S0, S);
-                for_rows(pr, n3, grad_rows, &gc);
+                if (pr.m < kEnvelopeMin) {
+                    for (uint32_t r = 0; r < n3; ++r) g[r] = -f->b[r];
+                    hd_rows_small(f, n3, g, g);
+                } else {
+                    for_rows(pr, n3, grad_rows, &gc);
+                }
             }
             // A = H + lambda K (+ the 2D term below), rows and columns in the factorisation's
             // order (f->perm), the lower envelope only.

@@ -158,6 +158,7 @@ typedef struct dffd_fit {
     uint32_t* bfirst;     /* m: first block column of each block row (fenv / 3) */
     uint32_t* cover_end;  /* 3m: the last row whose envelope reaches each column */
     uint32_t* gpos;       /* per worker scratch (1 per control): positions of a facet's controls */
+    uint64_t* gbase;      /* per worker scratch (1 per control): their block rows' offsets */
     double* dperm;        /* 3m: S - S0 in the factorisation's order */
     uint64_t cap_blocks;  /* blocks the matrices can hold (the limits') */
     double* b;            /* 3m: A^T W r0 */
