@@ -425,7 +425,7 @@ inline void positions(const dffd_fit* f, const uint32_t* idx, uint32_t n, uint32
 
 // P, Rb: the controls' positions and block rows (positions()).
 void add_rank1(double* H6, double* bvec, const uint32_t* idx, const uint32_t* P, const uint64_t* Rb, const double* val,
-               uint32_t n, const double* nrm, double c, double r) {
+               uint32_t n, const double* nrm, double c, double r, bool natural) {
     double nn[6];
     nn6(nrm, nn);
     for (uint32_t s = 0; s < n; ++s) {
@@ -437,7 +437,7 @@ void add_rank1(double* H6, double* bvec, const uint32_t* idx, const uint32_t* P,
     for (uint32_t t = 0; t < n; ++t)
         for (uint32_t s = 0; s <= t; ++s) {
             const double gik = (c * val[s]) * val[t];
-            double* blk = block_of(H6, P, Rb, s, t);
+            double* blk = natural ? H6 + 6 * ((size_t)Rb[t] + P[s]) : block_of(H6, P, Rb, s, t);
             for (int q = 0; q < 6; ++q) blk[q] += gik * nn[q];
         }
 }
@@ -482,6 +482,7 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
     uint32_t* idx = f->gidx + (size_t)mc * w;
     uint32_t* P = f->gpos + (size_t)mc * w;
     uint64_t* Rb = f->gbase + (size_t)mc * w;
+    const bool natural = pr.m < kEnvelopeMin;  // pos is the identity, bfirst zero
     double* val = f->gsum + 3 * (size_t)mc * w;
     double* Us = f->gmat + 3 * (size_t)mc * w;  // 3 per control
     const uint32_t E = pr.n_edge_hits;
@@ -495,7 +496,8 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
             val[s] = (beta[0] * u[0] + beta[1] * u[1]) + beta[2] * u[2];
         }
         positions(f, fr.idx, fr.n, P, Rb);
-        add_rank1(H6, bp, fr.idx, P, Rb, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j]);
+        add_rank1(H6, bp, fr.idx, P, Rb, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j],
+                  natural);
     }
     // Per facet: (U^T M U) kron (n n^T), U the facet vertices' Sibson rows.
     const uint32_t q0 = lo > E ? lo - E : 0, q1 = hi > E ? hi - E : 0;
@@ -542,10 +544,19 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
         // stored block row where the order is the controls' own.
         for (uint32_t u = 0; u < n; ++u) {
             const double mu0 = MU[u], mu1 = MU[n + u], mu2 = MU[2 * (size_t)n + u];
-            for (uint32_t s = 0; s <= u; ++s) {
-                const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
-                double* blk = block_of(H6, P, Rb, s, u);
-                for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
+            if (natural) {  // the controls' own order: block (s, u) is in row u
+                double* row = H6 + 6 * (size_t)Rb[u];
+                for (uint32_t s = 0; s <= u; ++s) {
+                    const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
+                    double* blk = row + 6 * (size_t)P[s];
+                    for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
+                }
+            } else {
+                for (uint32_t s = 0; s <= u; ++s) {
+                    const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
+                    double* blk = block_of(H6, P, Rb, s, u);
+                    for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
+                }
             }
         }
     }
