@@ -782,15 +782,15 @@ void set_dperm(const Problem& pr, const double* S0, const double* S) {
         for (int a = 0; a < 3; ++a) f->dperm[3 * f->pos[i] + a] = S[3 * i + a] - S0[3 * i + a];
 }
 
-// Below kEnvelopeMin controls (the controls' own order, every entry stored): out = init + H d
-// in one pass down the stored rows, each out[r] summed term by term in column order as over
-// a full row (row c adds its entries left of the diagonal to the rows they stand for), reading
-// the rows contiguously. init NULL: zeros.
-void hd_rows_small(const dffd_fit* f, uint32_t n3, const double* init, double* out) {
-    const double* dp = f->dperm;
+// Below kEnvelopeMin controls (the controls' own order, every entry stored): out += H d in one
+// pass down the stored rows, each out[r] summed term by term in column order as over a full
+// row (row c adds its entries left of the diagonal to the rows they stand for), reading the
+// rows contiguously.
+void hd_rows_small(const dffd_fit* f, uint32_t n3, double* __restrict out) {
+    const double* __restrict dp = f->dperm;
     for (uint32_t c = 0; c < n3; ++c) {
-        const double* row = f->H + f->row_off[c];
-        double s = init ? init[c] : 0.0;
+        const double* __restrict row = f->H + f->row_off[c];
+        double s = out[c];
         for (uint32_t k = 0; k <= c; ++k) s += row[k] * dp[k];
         out[c] = s;
         const double dc = dp[c];
@@ -814,9 +814,10 @@ double cost_at(const Problem& pr, const double* S0, const double* S) {
     // 3D: 1/2 (E0 - 2 b.d + d^T H d)
     RowCtx rc{&pr, S0, S, f->rowdot};
     set_dperm(pr, S0, S);
-    if (pr.m < kEnvelopeMin)
-        hd_rows_small(f, n3, nullptr, f->rowdot);
-    else
+    if (pr.m < kEnvelopeMin) {
+        memset(f->rowdot, 0, sizeof(double) * n3);
+        hd_rows_small(f, n3, f->rowdot);
+    } else
         for_rows(pr, n3, h_rows, &rc);
     double bd = 0.0, dHd = 0.0;
     for (uint32_t r = 0; r < n3; ++r) {
@@ -1400,7 +1401,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                 set_dperm(pr, S0, S);
                 if (pr.m < kEnvelopeMin) {
                     for (uint32_t r = 0; r < n3; ++r) g[r] = -f->b[r];
-                    hd_rows_small(f, n3, g, g);
+                    hd_rows_small(f, n3, g);
                 } else {
                     for_rows(pr, n3, grad_rows, &gc);
                 }
