@@ -578,7 +578,7 @@ void assemble_task(void* ctx, uint32_t part, uint32_t w) {
     accumulate(pr, ac.n_facets, H6, bp, part == 0 ? 0 : ac.mid, part == 0 ? ac.mid : items, w);
 }
 
-// The dense passes over the 3m x 3m matrices (the expansion of H6 into H, the cost's and the
+// The passes over the stored matrices (the expansion of H6 into H, the cost's and the
 // gradient's products with H, the copy of H into the factorisation's matrix) go to the workers
 // in runs of kRowRun rows from kEnvelopeMin controls on (below, they take microseconds); each
 // row is computed as alone.
