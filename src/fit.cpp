@@ -66,7 +66,9 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(b, double, n3);
     DFFD_CARVE(g, double, n3);
     DFFD_CARVE(step, double, n3);
-    DFFD_CARVE(K, double, (size_t)l->max_controls * l->max_controls);
+    DFFD_CARVE(k_start, uint32_t, (size_t)l->max_controls + 1);
+    DFFD_CARVE(k_col, uint32_t, (size_t)l->max_controls + 6 * (size_t)l->max_control_triangles);
+    DFFD_CARVE(k_val, double, (size_t)l->max_controls + 6 * (size_t)l->max_control_triangles);
     DFFD_CARVE(diag, double, n3);
     DFFD_CARVE(facet_m, double, 9 * (size_t)l->max_triangles);
     DFFD_CARVE(facet_list, uint32_t, l->max_triangles);
@@ -103,6 +105,109 @@ dffd_status layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
 
 // Entry (R, C), fenv[R] <= C <= R, of a matrix stored as H and A are (fit.h).
 inline size_t at(const dffd_fit* f, uint32_t R, uint32_t C) { return (size_t)f->row_off[R] + (C - f->fenv[R]); }
+
+// The stiffness matrix's terms (dffd_stiffness), handed to add(row, column, value) in a fixed
+// order: every entry is the same sum whichever storage adds them up.
+template <class Add>
+dffd_status stiffness_terms(const double* xyz, uint32_t m, const uint32_t* triangles, uint32_t nt,
+                            uint32_t* n_degenerate, uint32_t* first_degenerate, Add add) {
+    uint32_t bad = 0, first = kNone;
+    double mean_area = 0.0;
+    for (uint32_t t = 0; t < nt; ++t) {
+        const uint32_t* v = triangles + 3 * (size_t)t;
+        if (v[0] >= m || v[1] >= m || v[2] >= m) return DFFD_ERR_INVALID_ARGUMENT;
+        const double* a = xyz + 3 * (size_t)v[0];
+        const double* b = xyz + 3 * (size_t)v[1];
+        const double* c = xyz + 3 * (size_t)v[2];
+        const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+        const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        mean_area += 0.5 * sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+    }
+    if (nt) mean_area /= nt;
+    for (uint32_t t = 0; t < nt; ++t) {
+        const uint32_t* v = triangles + 3 * (size_t)t;
+        const double* p[3] = {xyz + 3 * (size_t)v[0], xyz + 3 * (size_t)v[1], xyz + 3 * (size_t)v[2]};
+        // Element matrix: K_e = 1/2 [cot at the opposite vertex] on each edge (cotangent form of
+        // the integral of |grad s|^2 over the triangle for s linear).
+        const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+        const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+        const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        const double twice_area = sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+        if (!(twice_area > 2e-12 * mean_area) || v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) {
+            if (first == kNone) first = t;
+            ++bad;
+            continue;
+        }
+        for (int i = 0; i < 3; ++i) {
+            const int j = (i + 1) % 3, k = (i + 2) % 3;
+            // cot of the angle at vertex i = (pj - pi).(pk - pi) / (2 area)
+            const double u[3] = {p[j][0] - p[i][0], p[j][1] - p[i][1], p[j][2] - p[i][2]};
+            const double w[3] = {p[k][0] - p[i][0], p[k][1] - p[i][1], p[k][2] - p[i][2]};
+            const double cot = ((u[0] * w[0] + u[1] * w[1]) + u[2] * w[2]) / twice_area;
+            // the edge (j, k) opposite vertex i
+            const double h = 0.5 * cot;
+            add(v[j], v[j], h);
+            add(v[k], v[k], h);
+            add(v[j], v[k], -h);
+            add(v[k], v[j], -h);
+        }
+    }
+    if (n_degenerate) *n_degenerate = bad;
+    if (first_degenerate) *first_degenerate = first == kNone ? 0 : first;
+    if (nt && bad == nt) return DFFD_ERR_DEGENERATE;
+    return DFFD_OK;
+}
+
+// f->k_start, k_col, k_val for the control triangles (none: K = 0, no entries). Uses f->degree
+// as scratch.
+dffd_status sparse_stiffness(dffd_fit* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
+                             uint32_t* n_degenerate, uint32_t* first_degenerate) {
+    *n_degenerate = 0;
+    *first_degenerate = 0;
+    if (nt == 0) {
+        memset(f->k_start, 0, sizeof(uint32_t) * ((size_t)m + 1));
+        return DFFD_OK;
+    }
+    for (size_t q = 0; q < 3 * (size_t)nt; ++q)
+        if (tri[q] >= m) return DFFD_ERR_INVALID_ARGUMENT;
+    // Row sizes with repeats (the diagonal, two neighbours per corner of each triangle), then
+    // each row's columns sorted, repeats dropped, the rows packed.
+    uint32_t* cur = f->degree;
+    for (uint32_t i = 0; i < m; ++i) cur[i] = 1;
+    for (size_t q = 0; q < 3 * (size_t)nt; ++q) cur[tri[q]] += 2;
+    uint32_t total = 0;
+    for (uint32_t i = 0; i < m; ++i) {
+        f->k_start[i] = total;
+        total += cur[i];
+        cur[i] = f->k_start[i];
+    }
+    f->k_start[m] = total;
+    for (uint32_t i = 0; i < m; ++i) f->k_col[cur[i]++] = i;
+    for (uint32_t t = 0; t < nt; ++t)
+        for (int c = 0; c < 3; ++c) {
+            const uint32_t v = tri[3 * (size_t)t + c];
+            f->k_col[cur[v]++] = tri[3 * (size_t)t + (c + 1) % 3];
+            f->k_col[cur[v]++] = tri[3 * (size_t)t + (c + 2) % 3];
+        }
+    uint32_t out = 0;
+    for (uint32_t i = 0; i < m; ++i) {
+        const uint32_t b0 = f->k_start[i], b1 = f->k_start[i + 1];
+        std::sort(f->k_col + b0, f->k_col + b1);
+        f->k_start[i] = out;
+        for (uint32_t e = b0; e < b1; ++e)
+            if (e == b0 || f->k_col[e] != f->k_col[e - 1]) f->k_col[out++] = f->k_col[e];
+    }
+    f->k_start[m] = out;
+    for (uint32_t e = 0; e < out; ++e) f->k_val[e] = 0.0;
+    const dffd_status st = stiffness_terms(xyz, m, tri, nt, n_degenerate, first_degenerate,
+                                           [&](uint32_t r, uint32_t c, double v) {
+                                               uint32_t e = f->k_start[r];
+                                               while (f->k_col[e] != c) ++e;  // in the pattern by construction
+                                               f->k_val[e] += v;
+                                           });
+    return st;
+}
 
 bool finite_all(const double* x, size_t n) {
     for (size_t i = 0; i < n; ++i)
@@ -729,9 +834,9 @@ double regulariser(const Problem& pr, const double* S, double* gout) {
     double e = 0.0;
     for (uint32_t i = 0; i < m; ++i) {
         double ks[3] = {0.0, 0.0, 0.0};
-        const double* Ki = f->K + (size_t)i * m;
-        for (uint32_t k = 0; k < m; ++k) {
-            const double kv = Ki[k];
+        for (uint32_t q = f->k_start[i]; q < f->k_start[i + 1]; ++q) {
+            const double kv = f->k_val[q];
+            const uint32_t k = f->k_col[q];
             if (kv == 0.0) continue;
             ks[0] += kv * S[3 * k];
             ks[1] += kv * S[3 * k + 1];
@@ -1190,13 +1295,13 @@ dffd_status setup(Problem& pr, dffd_fit* f, const dffd_binding* b, const uint32_
     for (int a = 0; a < 3; ++a) f->centre[a] = 0.5 * (lo[a] + hi[a]);
     report->scale = f->L;
 
-    // Stiffness of the control mesh at rest (cotangent weights do not depend on the scale).
-    if (n_control_triangles) {
-        const dffd_status st = dffd_stiffness(b->control_rest, pr.m, control_triangles, n_control_triangles, f->K,
-                                              &report->degenerate_control_facets, &report->first_degenerate_facet);
+    // Stiffness of the control mesh at rest (cotangent weights do not depend on the scale), by
+    // rows: its pattern (the diagonal and the control mesh's edges), then the same terms as
+    // dffd_stiffness adds into a dense matrix, in the same order.
+    {
+        const dffd_status st = sparse_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles,
+                                                &report->degenerate_control_facets, &report->first_degenerate_facet);
         if (st != DFFD_OK) return st;
-    } else {
-        memset(f->K, 0, sizeof(double) * (size_t)pr.m * pr.m);
     }
     // Cameras, acting on normalised coordinates: P [L x + c; 1]; their pixels per unit at the
     // model's centre (RMS singular value of the projection's Jacobian there).
@@ -1245,52 +1350,8 @@ dffd_status dffd_stiffness(const double* xyz, uint32_t m, const uint32_t* triang
                            double* K, uint32_t* n_degenerate, uint32_t* first_degenerate) {
     if (!xyz || !K || (!triangles && nt)) return DFFD_ERR_INVALID_ARGUMENT;
     memset(K, 0, sizeof(double) * (size_t)m * m);
-    uint32_t bad = 0, first = kNone;
-    double mean_area = 0.0;
-    for (uint32_t t = 0; t < nt; ++t) {
-        const uint32_t* v = triangles + 3 * (size_t)t;
-        if (v[0] >= m || v[1] >= m || v[2] >= m) return DFFD_ERR_INVALID_ARGUMENT;
-        const double* a = xyz + 3 * (size_t)v[0];
-        const double* b = xyz + 3 * (size_t)v[1];
-        const double* c = xyz + 3 * (size_t)v[2];
-        const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-        const double e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        mean_area += 0.5 * sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
-    }
-    if (nt) mean_area /= nt;
-    for (uint32_t t = 0; t < nt; ++t) {
-        const uint32_t* v = triangles + 3 * (size_t)t;
-        const double* p[3] = {xyz + 3 * (size_t)v[0], xyz + 3 * (size_t)v[1], xyz + 3 * (size_t)v[2]};
-        // Element matrix: K_e = 1/2 [cot at the opposite vertex] on each edge (cotangent form of
-        // the integral of |grad s|^2 over the triangle for s linear).
-        const double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-        const double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-        const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        const double twice_area = sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
-        if (!(twice_area > 2e-12 * mean_area) || v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) {
-            if (first == kNone) first = t;
-            ++bad;
-            continue;
-        }
-        for (int i = 0; i < 3; ++i) {
-            const int j = (i + 1) % 3, k = (i + 2) % 3;
-            // cot of the angle at vertex i = (pj - pi).(pk - pi) / (2 area)
-            const double u[3] = {p[j][0] - p[i][0], p[j][1] - p[i][1], p[j][2] - p[i][2]};
-            const double w[3] = {p[k][0] - p[i][0], p[k][1] - p[i][1], p[k][2] - p[i][2]};
-            const double cot = ((u[0] * w[0] + u[1] * w[1]) + u[2] * w[2]) / twice_area;
-            // the edge (j, k) opposite vertex i
-            const double h = 0.5 * cot;
-            K[(size_t)v[j] * m + v[j]] += h;
-            K[(size_t)v[k] * m + v[k]] += h;
-            K[(size_t)v[j] * m + v[k]] -= h;
-            K[(size_t)v[k] * m + v[j]] -= h;
-        }
-    }
-    if (n_degenerate) *n_degenerate = bad;
-    if (first_degenerate) *first_degenerate = first == kNone ? 0 : first;
-    if (nt && bad == nt) return DFFD_ERR_DEGENERATE;
-    return DFFD_OK;
+    return stiffness_terms(xyz, m, triangles, nt, n_degenerate, first_degenerate,
+                           [&](uint32_t r, uint32_t c, double v) { K[(size_t)r * m + c] += v; });
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) {
@@ -1410,8 +1471,9 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
             // order (f->perm), the lower envelope only.
             for_rows(pr, pr.m, copy_rows, &pr);
             for (uint32_t i = 0; i < pr.m; ++i)
-                for (uint32_t k = 0; k < pr.m; ++k) {
-                    const double kv = pr.lambda * f->K[(size_t)i * pr.m + k];
+                for (uint32_t e = f->k_start[i]; e < f->k_start[i + 1]; ++e) {
+                    const uint32_t k = f->k_col[e];
+                    const double kv = pr.lambda * f->k_val[e];
                     const uint32_t I = f->pos[i], J = f->pos[k];
                     if (kv == 0.0 || J > I) continue;
                     for (int a = 0; a < 3; ++a) A[at(f, 3 * I + a, 3 * J + a)] += kv;

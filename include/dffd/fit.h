@@ -31,7 +31,8 @@
  * Memory: fixed at init from the limits; run never allocates. The normal matrices are kept as
  * their lower envelopes in a reverse Cuthill-McKee order of the controls (from 128 controls on;
  * below, the whole lower triangle): 144 bytes per 3 x 3 block, and the factorisation costs the
- * sum over rows of (row width)^2 / 2 operations a step (see the README).
+ * sum over rows of (row width)^2 / 2 operations a step (see the README). The stiffness matrix is
+ * kept by rows (the control mesh's edges).
  */
 #ifndef DFFD_FIT_H
 #define DFFD_FIT_H
@@ -164,7 +165,9 @@ typedef struct dffd_fit {
     double* b;            /* 3m: A^T W r0 */
     double* g;            /* 3m: the gradient */
     double* step;         /* 3m */
-    double* K;            /* m^2: the stiffness matrix */
+    uint32_t* k_start;    /* m + 1: the stiffness matrix K by rows: row i is entries */
+    uint32_t* k_col;      /*   k_start[i] .. k_start[i + 1] - 1, columns increasing (the control */
+    double* k_val;        /*   mesh's edges and diagonal: m + 6 per control triangle at most) */
     double* diag;         /* 3m: the damping scale D */
     double* facet_m;      /* 6 per model triangle: sum w beta beta^T (face hits) */
     uint32_t* facet_list; /* model triangles with face hits */
