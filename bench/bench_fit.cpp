@@ -47,11 +47,13 @@ uint64_t envelope_of(const bench::FitScenario& s) {
     return blocks;
 }
 
-bool run_ours(const bench::FitScenario& s, const double* pts, uint32_t n, double lambda, uint32_t iterations,
-              const dffd_parallel* par, std::vector<unsigned char>& mem, size_t* arena_bytes, OurRun& out) {
+// blocks: the scenario's envelope (envelope_of).
+bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, uint32_t n, double lambda,
+              uint32_t iterations, const dffd_parallel* par, std::vector<unsigned char>& mem, size_t* arena_bytes,
+              OurRun& out) {
     const dffd_binding* b = &s.binding;
     dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                       par ? par->workers : 1, envelope_of(s)};
+                       par ? par->workers : 1, blocks};
     const size_t bytes = dffd_fit_size(&fl);
     if (mem.size() < bytes + DFFD_ARENA_ALIGN) mem.resize(bytes + DFFD_ARENA_ALIGN);
     std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
@@ -147,6 +149,7 @@ int main(int argc, char** argv) {
         return 1;
     }
     const dffd_binding* b = &s.binding;
+    const uint64_t blocks = envelope_of(s);
     std::printf("%s\n", bench::header_line().c_str());
     std::printf("# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
                 " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
@@ -187,7 +190,7 @@ int main(int argc, char** argv) {
         bench::CeresFitResult cr;
 #endif
         for (int r = 0; r < repeats; ++r) {
-            if (!run_ours(s, pts, n, lambda, iterations, pool ? &par : nullptr, mem, &arena, o)) return 1;
+            if (!run_ours(s, blocks, pts, n, lambda, iterations, pool ? &par : nullptr, mem, &arena, o)) return 1;
             ours.push_back(o.seconds);
             t_attach.push_back(o.attach);
             t_assemble.push_back(o.assemble);
@@ -204,7 +207,7 @@ int main(int argc, char** argv) {
         }
         dffd_platform_pool_destroy(pool);
         dffd_fit_limits l1{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                           threads, envelope_of(s)};
+                           threads, blocks};
         dffd_fit_limits l2 = l1;
         l2.max_observations += 1000;
         const double per_obs = (double)(dffd_fit_size(&l2) - dffd_fit_size(&l1)) / 1000.0;

@@ -573,7 +573,11 @@ uint32_t balanced_mid(const Problem& pr, uint32_t n_facets) {
     for (uint32_t q = 0; q < items; ++q) total += cost(q);
     double acc = 0.0;
     uint32_t mid = 0;
-    while (mid < items && acc + 0.5 * cost(mid) < 0.5 * total) acc += cost(mid++);
+    for (; mid < items; ++mid) {
+        const double c = cost(mid);
+        if (!(acc + 0.5 * c < 0.5 * total)) break;
+        acc += c;
+    }
     return mid;
 }
 
@@ -1565,7 +1569,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
 
 size_t dffd_fit_envelope_scratch(uint32_t n_controls) {
     const size_t m = n_controls, W = (m + 63) / 64;
-    return sizeof(uint64_t) * m * W + sizeof(uint32_t) * 5 * m + 8 + sizeof(double) * 3 * m;
+    return sizeof(uint64_t) * m * W + sizeof(double) * 3 * m + sizeof(uint32_t) * 5 * m;
 }
 
 dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* control_triangles,
@@ -1598,12 +1602,14 @@ dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out) {
     if (!f || !out) return DFFD_ERR_INVALID_ARGUMENT;
     if (!f->H || f->m == 0) return DFFD_ERR_STATE;
     const uint32_t n3 = 3 * f->m;
-    for (uint32_t r = 0; r < n3; ++r)
+    for (uint32_t r = 0; r < n3; ++r) {
+        const uint32_t R = spos(f, r);
         for (uint32_t c = 0; c < n3; ++c) {
-            const uint32_t R = spos(f, r), C = spos(f, c);
+            const uint32_t C = spos(f, c);
             const uint32_t hi = R > C ? R : C, lo = R > C ? C : R;
             out[(size_t)r * n3 + c] = lo >= f->fenv[hi] ? f->H[at(f, hi, lo)] : 0.0;
         }
+    }
     return DFFD_OK;
 }
 
