@@ -58,6 +58,17 @@ add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE dffd_bench_fit)
 target_compile_options(bench_fit PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(bench_fit PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The fit's convergence against the truth (Fig. 6(a), and against the number of control points).
+add_executable(bench_accuracy bench_accuracy.cpp)
+target_link_libraries(bench_accuracy PRIVATE dffd_bench_fit)
+target_compile_options(bench_accuracy PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+target_compile_definitions(bench_accuracy PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+# The report: SVG plots, memory.csv and summary.md from the CSVs (no plotting dependency).
+add_executable(bench_report bench_report.cpp svg_plot.cpp)
+target_link_libraries(bench_report PRIVATE dffd_bench_common)
+target_compile_options(bench_report PRIVATE ${DFFD_WARNINGS})
+
 find_package(Ceres QUIET)
 if(Ceres_FOUND)
   message(STATUS "dffd bench: Ceres ${Ceres_VERSION} found: building the Ceres comparison")

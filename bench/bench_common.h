@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "meshio.h"
+
 namespace bench {
 
 // Deterministic point sets (same numbers on every machine).
@@ -24,6 +26,27 @@ Stats summarize(std::vector<double> seconds);
 std::string header_line();
 
 double now();
+
+// "1,2,5" -> {1, 2, 5} (stops at the first item that is not a number).
+std::vector<uint32_t> parse_list(const char* s);
+std::vector<double> parse_doubles(const char* s);
+
+// How many timed repeats fit in `budget` seconds when one run took `first` seconds, within
+// [lo, hi]: small cases are repeated more, so that their medians mean something.
+int repeats_for(double first, double budget, int lo, int hi);
+
+// Midpoint subdivision: every triangle into four, the new vertices at the edges' midpoints
+// (the shape is unchanged; vertices, in order: the old ones, then one per edge in order of first
+// use). About four times the vertices and exactly four times the triangles.
+dffd_io::Mesh subdivide(const dffd_io::Mesh& m);
+
+// The automatic control mesh (dffd_simplify, default options) of about `target` vertices.
+bool control_mesh(const dffd_io::Mesh& model, uint32_t target, std::vector<double>& xyz,
+                  std::vector<uint32_t>& tri, std::string& err);
+
+// Least-squares slope of log(y) against log(x) over the points with x, y > 0 (NaN if fewer
+// than two): the growth exponent of a scaling curve.
+double loglog_slope(const std::vector<double>& x, const std::vector<double>& y);
 
 }  // namespace bench
 

@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
                 "orient_filter,orient_exact,insphere_filter,insphere_exact,insphere_perturbed,"
                 "walk_steps_per_point,cavity_mean,arena_bytes_per_point,throughput_ratio_vs_cgal\n");
     std::fflush(stdout);
-    const uint32_t sizes[] = {1000, 10000, 100000, 1000000};
+    const uint32_t sizes[] = {1000, 3000, 10000, 30000, 100000, 300000, 1000000};
     int failures = 0;
     for (const std::string& dist : split(dists)) {
         for (uint32_t n : sizes) {

@@ -110,7 +110,9 @@ std::vector<uint32_t> parse_sizes(const char* s) {
 
 int main(int argc, char** argv) {
     int repeats = 7;
-    uint32_t controls = 60, iterations = 3;
+    std::vector<uint32_t> control_counts = {60};
+    uint32_t iterations = 3;
+    bool use_peer = true;
     double lambda = 1.0;
     std::vector<uint32_t> sizes = {1000, 2000, 5000, 10000, 20000, 50000, 100000};
     std::vector<uint32_t> thread_counts = {1};
@@ -118,7 +120,8 @@ int main(int argc, char** argv) {
     int ceres_its = 20;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
-        else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) controls = (uint32_t)std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) control_counts = parse_sizes(argv[++i]);
+        else if (!std::strcmp(argv[i], "--no-peer")) use_peer = false;
         else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--lambda") && i + 1 < argc) lambda = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = parse_sizes(argv[++i]);
@@ -130,37 +133,48 @@ int main(int argc, char** argv) {
             sizes = {1000, 10000};
         } else {
             std::fprintf(stderr,
-                         "usage: %s [--quick] [--repeats R] [--controls N] [--lambda L] [--iterations I]"
-                         " [--sizes n1,n2,...] [--ceres-solver NAME] [--ceres-iterations N] [--threads t1,t2,...]\n",
+                         "usage: %s [--quick] [--repeats R] [--controls n1,n2,...] [--lambda L] [--iterations I]"
+                         " [--sizes n1,n2,...] [--ceres-solver NAME] [--ceres-iterations N] [--threads t1,t2,...]"
+                         " [--no-peer]\n",
                          argv[0]);
             return 2;
         }
     }
-    if (repeats < 1 || sizes.empty() || thread_counts.empty()) return 2;
+    if (repeats < 1 || sizes.empty() || thread_counts.empty() || control_counts.empty()) return 2;
     for (uint32_t t : thread_counts)
         if (t < 1 || t > 256) return 2;
     (void)ceres_its;  // only with Ceres
+    (void)use_peer;
     uint32_t max_n = 0;
     for (uint32_t n : sizes) max_n = n > max_n ? n : max_n;
-    bench::FitScenario s;
+    // One scenario per control count (the same scan: it depends on the model only).
+    std::vector<bench::FitScenario> scenarios(control_counts.size());
+    std::vector<uint64_t> envelopes(control_counts.size());
     std::string err;
-    if (!bench::make_fit_scenario(DFFD_BENCH_DATA_DIR "/head_cgal.obj", controls, max_n, s, err)) {
-        std::fprintf(stderr, "%s\n", err.c_str());
-        return 1;
+    for (size_t k = 0; k < control_counts.size(); ++k) {
+        if (!bench::make_fit_scenario(DFFD_BENCH_DATA_DIR "/head_cgal.obj", control_counts[k], max_n, scenarios[k],
+                                      err)) {
+            std::fprintf(stderr, "%s\n", err.c_str());
+            return 1;
+        }
+        envelopes[k] = envelope_of(scenarios[k]);
     }
-    const dffd_binding* b = &s.binding;
-    const uint64_t blocks = envelope_of(s);
     std::printf("%s\n", bench::header_line().c_str());
-    std::printf("# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
-                " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
-                " %u iterations, robust weights exp\n",
-                b->n_vertices, b->n_triangles, b->n_mesh_controls, s.control_tri.size() / 3, lambda, iterations);
+    for (const bench::FitScenario& s : scenarios)
+        std::printf("# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
+                    " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
+                    " %u iterations, robust weights exp\n",
+                    s.binding.n_vertices, s.binding.n_triangles, s.binding.n_mesh_controls, s.control_tri.size() / 3,
+                    lambda, iterations);
 #ifdef DFFD_WITH_CERES
-    std::printf("# peer: Ceres Solver %s, Levenberg-Marquardt, linear solver %s, as many threads as ours, tolerances 1e-12, at most"
-                " %d LM iterations per outer iteration;"
-                " same attachments (dffd_closest), one residual block per attractor, the stiffness as per-facet"
-                " residuals; time = attachments + problem construction + Solve (solve_ms: Solve alone)\n",
-                bench::ceres_version(), solver.c_str(), ceres_its);
+    if (use_peer)
+        std::printf("# peer: Ceres Solver %s, Levenberg-Marquardt, linear solver %s, as many threads as ours, tolerances"
+                    " 1e-12, at most %d LM iterations per outer iteration; same attachments (dffd_closest), one residual"
+                    " block per attractor, the stiffness as per-facet residuals; time = attachments + problem"
+                    " construction + Solve (solve_ms: Solve alone)\n",
+                    bench::ceres_version(), solver.c_str(), ceres_its);
+    else
+        std::printf("# peer: Ceres Solver not run here (--no-peer)\n");
 #else
     std::printf("# peer: Ceres Solver not built in (libceres-dev missing): its rows are skipped\n");
 #endif
@@ -173,8 +187,12 @@ int main(int argc, char** argv) {
                 "cost_final,median_final,arena_bytes,bytes_per_observation,speedup_vs_ceres,cost_rel_diff,attach_ms,assemble_ms,"
                 "lm_ms\n");
     std::vector<unsigned char> mem;
+    for (size_t k = 0; k < scenarios.size(); ++k)
     for (uint32_t n : sizes)
       for (uint32_t threads : thread_counts) {
+        const bench::FitScenario& s = scenarios[k];
+        const dffd_binding* b = &s.binding;
+        const uint64_t blocks = envelopes[k];
         dffd_platform_pool* pool = threads > 1 ? dffd_platform_pool_create(threads) : nullptr;
         if (threads > 1 && !pool) {
             std::fprintf(stderr, "cannot start %u threads\n", threads);
@@ -196,6 +214,7 @@ int main(int argc, char** argv) {
             t_assemble.push_back(o.assemble);
             t_lm.push_back(o.lm);
 #ifdef DFFD_WITH_CERES
+            if (!use_peer) continue;
             const double t0 = bench::now();
             if (!bench::ceres_fit(s, pts, n, lambda, iterations, true, solver.c_str(), ceres_its, (int)threads, cr, err)) {
                 std::fprintf(stderr, "%s\n", err.c_str());
@@ -214,15 +233,17 @@ int main(int argc, char** argv) {
         const bench::Stats so = bench::summarize(ours);
         std::string speed, rel;
 #ifdef DFFD_WITH_CERES
-        const bench::Stats sp = bench::summarize(peer), ss = bench::summarize(peer_solve);
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "%.2f", sp.median / so.median);
-        speed = buf;
-        std::snprintf(buf, sizeof buf, "%.2e", (o.cost - cr.cost_final) / cr.cost_final);
-        rel = buf;
-        std::printf("ceres,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,%.3f,%u,%.12g,%.6g,,,,,,,\n", threads, n, b->n_controls, iterations,
-                    lambda, peer.size(), 1e3 * sp.median, 1e3 * sp.min, 1e3 * sp.max, 1e3 * ss.median,
-                    cr.lm_iterations, cr.cost_final, cr.median_final);
+        if (use_peer) {
+            const bench::Stats sp = bench::summarize(peer), ss = bench::summarize(peer_solve);
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%.2f", sp.median / so.median);
+            speed = buf;
+            std::snprintf(buf, sizeof buf, "%.2e", (o.cost - cr.cost_final) / cr.cost_final);
+            rel = buf;
+            std::printf("ceres,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,%.3f,%u,%.12g,%.6g,,,,,,,\n", threads, n,
+                        b->n_controls, iterations, lambda, peer.size(), 1e3 * sp.median, 1e3 * sp.min, 1e3 * sp.max, 1e3 * ss.median,
+                        cr.lm_iterations, cr.cost_final, cr.median_final);
+        }
 #endif
         std::printf("dffd,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,,%u,%.12g,%.6g,%zu,%.1f,%s,%s,%.3f,%.3f,%.3f\n", threads, n,
                     b->n_controls, iterations, lambda, ours.size(), 1e3 * so.median, 1e3 * so.min, 1e3 * so.max,

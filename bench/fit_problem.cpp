@@ -85,20 +85,10 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
     return true;
 }
 
-bool Attacher::init(uint32_t n_vertices, uint32_t n_triangles) {
-    dffd_closest_limits cl{n_vertices, n_triangles};
-    mem.resize(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
-    dffd_arena a;
-    dffd_arena_init(&a, mem.data(), mem.size());
-    return dffd_closest_init(&closest, &a, &cl) == DFFD_OK;
-}
-
-bool Attacher::attach(const FitScenario& s, const double* S, const double* points, uint32_t n, bool exp_weights,
-                      Attachments& at) {
+void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts) {
     const dffd_binding* b = &s.binding;
     const uint32_t m = b->n_mesh_controls;
-    const double L = s.L;
-    at.verts.resize(3 * (size_t)b->n_vertices);
+    verts.resize(3 * (size_t)b->n_vertices);
     for (uint32_t k = 0; k < b->n_vertices; ++k) {  // as deform() in src/fit.cpp
         double d[3] = {0.0, 0.0, 0.0};
         for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e) {
@@ -111,9 +101,35 @@ bool Attacher::attach(const FitScenario& s, const double* S, const double* point
         }
         for (int a = 0; a < 3; ++a) {
             const double r = b->rest[3 * (size_t)k + a];
-            at.verts[3 * (size_t)k + a] = d[a] == 0.0 ? r : r + L * d[a];
+            verts[3 * (size_t)k + a] = d[a] == 0.0 ? r : r + s.L * d[a];
         }
     }
+}
+
+double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts) {
+    const size_t n = s.truth.xyz.size() / 3;
+    if (n == 0 || verts.size() != s.truth.xyz.size()) return std::nan("");
+    double ss = 0.0;
+    for (size_t i = 0; i < 3 * n; ++i) {
+        const double d = verts[i] - s.truth.xyz[i];
+        ss += d * d;
+    }
+    return std::sqrt(ss / (double)n);
+}
+
+bool Attacher::init(uint32_t n_vertices, uint32_t n_triangles) {
+    dffd_closest_limits cl{n_vertices, n_triangles};
+    mem.resize(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    return dffd_closest_init(&closest, &a, &cl) == DFFD_OK;
+}
+
+bool Attacher::attach(const FitScenario& s, const double* S, const double* points, uint32_t n, bool exp_weights,
+                      Attachments& at) {
+    const dffd_binding* b = &s.binding;
+    const double L = s.L;
+    deform_state(s, S, at.verts);
     if (dffd_closest_build(&closest, at.verts.data(), b->n_vertices, b->triangles, b->n_triangles) != DFFD_OK)
         return false;
     if (at.tri.size() != n) at.tri.assign(n, DFFD_CLOSEST_NONE);

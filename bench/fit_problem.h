@@ -34,6 +34,12 @@ struct FitScenario {
 bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_t max_points, FitScenario& s,
                        std::string& err);
 
+// The model deformed by S (normalised displacements of the m mesh controls), as src/fit.cpp's
+// deform: rest + L * sum_c u_c S_c; and the RMS over the vertices of its distance to the truth
+// (the scan's source: same vertices), input units.
+void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts);
+double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts);
+
 // Attachments of n points to the model deformed by S (normalised displacements of the m mesh
 // controls), exactly as src/fit.cpp makes them.
 struct Attachments {
