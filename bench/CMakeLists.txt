@@ -79,3 +79,10 @@ if(Ceres_FOUND)
 else()
   message(STATUS "dffd bench: Ceres not found: its comparison is skipped")
 endif()
+
+# The harness end to end (--quick, with and without the peers): every CSV, plot and summary.
+if(DFFD_BUILD_TESTS)
+  add_test(NAME bench_smoke COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bench_smoke.sh ${PROJECT_BINARY_DIR}
+    ${PROJECT_BINARY_DIR}/bench-smoke)
+  set_tests_properties(bench_smoke PROPERTIES LABELS no_sanitize TIMEOUT 900)
+endif()

@@ -155,6 +155,28 @@ dffd_io::Mesh subdivide(const dffd_io::Mesh& m) {
     return out;
 }
 
+dffd_io::Mesh smooth(const dffd_io::Mesh& m) {
+    const size_t n = m.vertex_count();
+    std::vector<double> sum(3 * n, 0.0);
+    std::vector<uint32_t> count(n, 0);
+    for (size_t t = 0; t < m.tri.size(); t += 3)
+        for (int e = 0; e < 3; ++e) {  // each directed edge of each triangle: interior edges count twice
+            const uint32_t a = m.tri[t + e], b = m.tri[t + (e + 1) % 3];
+            for (int k = 0; k < 3; ++k) {
+                sum[3 * (size_t)a + k] += m.xyz[3 * (size_t)b + k];
+                sum[3 * (size_t)b + k] += m.xyz[3 * (size_t)a + k];
+            }
+            ++count[a];
+            ++count[b];
+        }
+    dffd_io::Mesh out = m;
+    for (size_t v = 0; v < n; ++v)
+        if (count[v])
+            for (int k = 0; k < 3; ++k)
+                out.xyz[3 * v + k] = 0.5 * (m.xyz[3 * v + k] + sum[3 * v + k] / count[v]);
+    return out;
+}
+
 bool control_mesh(const dffd_io::Mesh& model, uint32_t target, std::vector<double>& xyz, std::vector<uint32_t>& tri,
                   std::string& err) {
     const uint32_t n = (uint32_t)model.vertex_count(), nt = (uint32_t)model.triangle_count();

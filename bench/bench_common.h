@@ -40,6 +40,12 @@ int repeats_for(double first, double budget, int lo, int hi);
 // use). About four times the vertices and exactly four times the triangles.
 dffd_io::Mesh subdivide(const dffd_io::Mesh& m);
 
+// One Laplacian smoothing step: every vertex moved halfway to the mean of its neighbours. Used
+// after subdivide() to leave the flat pieces' planes (a subdivided mesh has many coplanar
+// vertices, which a control mesh simplified from it inherits: degenerate for the Delaunay
+// predicates, and not what a smooth surface gives).
+dffd_io::Mesh smooth(const dffd_io::Mesh& m);
+
 // The automatic control mesh (dffd_simplify, default options) of about `target` vertices.
 bool control_mesh(const dffd_io::Mesh& model, uint32_t target, std::vector<double>& xyz,
                   std::vector<uint32_t>& tri, std::string& err);

@@ -13,8 +13,10 @@
 //   bench_freeze --experiment controls [--controls 8,30,100,...]
 //       Freeze time against the number of control points: the head (1487 vertices) frozen to
 //       control meshes of 0 to 10^4 vertices (+ 8 corners; "8" is the corners alone), made by
-//       simplifying the head (below 1000) or the head subdivided twice (23.7k vertices), so that
-//       there are more control points than model vertices at the top. CGAL beside ours.
+//       simplifying the head (below 300) or the head subdivided twice and smoothed (23.7k
+//       vertices), so that there are more control points than model vertices at the top. CGAL
+//       beside ours. --flat: the subdivided head not smoothed (control points in the planes of
+//       the head's facets, a degenerate stress case).
 //
 //   common: [--repeats R] (at most R timed runs per case, at least 3; fewer for slow cases)
 //           [--quick] (fewer cases and repeats)
@@ -177,16 +179,18 @@ int main(int argc, char** argv) {
     std::string experiment = "paper";
     std::vector<uint32_t> controls;
     uint32_t levels = 5;
+    bool flat = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) controls = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--experiment") && i + 1 < argc) experiment = argv[++i];
         else if (!std::strcmp(argv[i], "--levels") && i + 1 < argc) levels = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--quick")) quick = true;
+        else if (!std::strcmp(argv[i], "--flat")) flat = true;
         else {
             std::fprintf(stderr,
                          "usage: %s [--experiment paper|model|controls] [--controls n1,n2,...] [--levels L]"
-                         " [--repeats R] [--quick]\n",
+                         " [--repeats R] [--quick] [--flat]\n",
                          argv[0]);
             return 2;
         }
@@ -236,9 +240,10 @@ int main(int argc, char** argv) {
                     levels, controls[0]);
     else
         std::printf("# experiment controls: the head (%zu vertices) frozen to control meshes simplified from the head"
-                    " itself (below 1000 controls) or from the head subdivided twice (23.7k vertices); controls ="
+                    " itself (below 300 controls) or from the head subdivided twice (23.7k vertices)%s; controls ="
                     " mesh controls + the 8 corners\n",
-                    head.vertex_count());
+                    head.vertex_count(), flat ? ", not smoothed (--flat: control points in the head's facet planes)"
+                                              : " and smoothed once");
     std::printf("# arena_bytes: high-water mark of one arena holding the binding (sized exactly) and the Sibson"
                 " workspace; bytes_per_vertex = arena_bytes / vertices\n");
     std::printf("impl,experiment,vertices,controls,mesh_controls,repeats,median_ms,min_ms,max_ms,entries,arena_bytes,"
@@ -246,13 +251,20 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
 
     if (experiment == "paper" || experiment == "controls") {
-        // Up to 1000 control points they are simplified from the head itself, above from the head
-        // subdivided twice (simplifying a dense mesh to very few vertices gets stuck above its target).
-        const dffd_io::Mesh fine = experiment == "controls" ? bench::subdivide(bench::subdivide(head)) : head;
+        // Below 300 control points they are simplified from the head itself (simplifying a dense
+        // mesh to very few vertices gets stuck above its target), from 300 on from the head
+        // subdivided twice and smoothed (--flat: not smoothed, so that the control points lie in
+        // the planes of the head's facets, the model's vertices among them: a degenerate stress
+        // case for the predicates).
+        dffd_io::Mesh fine = head;
+        if (experiment == "controls") {
+            fine = bench::subdivide(bench::subdivide(head));
+            if (!flat) fine = bench::smooth(fine);
+        }
         for (uint32_t k : controls) {
             Case c{&head, {}};
             std::vector<uint32_t> tri;
-            if (k > 0 && !bench::control_mesh(k < 1000 ? head : fine, k, c.control, tri, err)) {
+            if (k > 0 && !bench::control_mesh(k + 8 >= 300 ? fine : head, k, c.control, tri, err)) {
                 std::fprintf(stderr, "%s\n", err.c_str());
                 return 1;
             }

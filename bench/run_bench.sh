@@ -2,99 +2,118 @@
 # Runs the benchmarks built in $1 (tools/run.sh bench calls it), one CSV per experiment, then
 # bench_report draws the plots and writes memory.csv and summary.md beside them.
 #
-#   run_bench.sh BUILD_DIR [--quick] [--out DIR]
+#   run_bench.sh BUILD_DIR [--quick] [--out DIR] [--no-peers] [--only NAME,NAME...]
 #
+# --only: run just these experiments (the CSVs' names: freeze, fig6a, fig6b, ...), keeping the
+# other CSVs already in the directory; the report is redrawn from all of them.
 # Full run: bench/results/ (what the README quotes). --quick: a subset in bench/results/quick/,
 # well under a minute: a smoke test that the harness works (it asserts nothing about speed).
-# The peers (CGAL, Ceres) are used when their benchmark binaries were built; without them our
-# rows are still written and the skipped peers are named at the end.
+# The peers (CGAL, Ceres) are used when their benchmark binaries were built (and not
+# --no-peers); without them our rows are still written and the skipped peers are named at the end.
 set -euo pipefail
-build=$1
-shift
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-quick=()
-out=""
-while [ $# -gt 0 ]; do
-    case $1 in
-        --quick) quick=(--quick) ;;
-        --out) out=${2:?--out needs a directory}; shift ;;
-        *) echo "usage: run_bench.sh BUILD_DIR [--quick] [--out DIR]" >&2; exit 2 ;;
-    esac
-    shift
-done
-if [ -z "$out" ]; then
-    out="$root/bench/results"
-    [ ${#quick[@]} -gt 0 ] && out="$root/bench/results/quick"
-fi
-mkdir -p "$out"
-DFFD_COMMIT=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
-if [ -n "$(git -C "$root" status --porcelain --untracked-files=no 2>/dev/null)" ]; then
-    DFFD_COMMIT="$DFFD_COMMIT+changes"
-fi
-export DFFD_COMMIT
-bin="$build/bench"
-skipped=()
 
-pick() {  # binary with the peer, binary without: the first if it was built
-    if [ -x "$bin/$1" ]; then
-        echo "$bin/$1"
+# The whole script is one function, read before it runs: editing this file during a run (it
+# takes minutes) cannot change what the run executes.
+main() {
+    build=$1
+    shift
+    root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+    quick=()
+    out=""
+    peers=1
+    only=""
+    while [ $# -gt 0 ]; do
+        case $1 in
+            --quick) quick=(--quick) ;;
+            --out) out=${2:?--out needs a directory}; shift ;;
+            --no-peers) peers=0 ;;
+            --only) only=",${2:?--only needs names},"; shift ;;
+            *) echo "usage: run_bench.sh BUILD_DIR [--quick] [--out DIR] [--no-peers] [--only NAMES]" >&2; exit 2 ;;
+        esac
+        shift
+    done
+    if [ -z "$out" ]; then
+        out="$root/bench/results"
+        [ ${#quick[@]} -gt 0 ] && out="$root/bench/results/quick"
+    fi
+    mkdir -p "$out"
+    DFFD_COMMIT=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
+    if [ -n "$(git -C "$root" status --porcelain --untracked-files=no 2>/dev/null)" ]; then
+        DFFD_COMMIT="$DFFD_COMMIT+changes"
+    fi
+    export DFFD_COMMIT
+    bin="$build/bench"
+    skipped=()
+
+    pick() {  # binary with the peer, binary without: the first if it was built (and wanted)
+        if [ "$peers" = 1 ] && [ -x "$bin/$1" ]; then
+            echo "$bin/$1"
+        else
+            echo "$bin/$2"
+        fi
+    }
+    peer_missing() {  # binary, peer description
+        [ "$peers" = 1 ] && [ -x "$bin/$1" ] && return 0
+        case " ${skipped[*]:-} " in *" $2 "*) ;; *) skipped+=("$2") ;; esac
+    }
+
+    run() {  # name binary args...: writes NAME.csv atomically, timing the step
+        local name=$1 exe=$2 t0
+        shift 2
+        case "$only" in "" | *",$name,"*) ;; *) return 0 ;; esac
+        echo "== $name: $(basename "$exe") $*" >&2
+        t0=$(date +%s.%N)
+        "$exe" "$@" >"$out/$name.csv.tmp"
+        mv "$out/$name.csv.tmp" "$out/$name.csv"
+        echo "   $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s" >&2
+    }
+
+    cpus=$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 1)
+    threads=1
+    [ "$cpus" -gt 1 ] && threads="1,$cpus"
+
+    freeze=$(pick bench_freeze_cgal bench_freeze)
+    peer_missing bench_freeze_cgal "CGAL (libcgal-dev)"
+    fit=$(pick bench_fit_ceres bench_fit)
+    peer_missing bench_fit_ceres "Ceres (libceres-dev)"
+    delaunay=$(pick bench_delaunay_cgal bench_delaunay)
+    sibson=$(pick bench_sibson_cgal bench_sibson)
+    t_start=$(date +%s)
+
+    # 1. The paper's freeze: the head with 30, 60 and 120 control points, against CGAL and 65 s.
+    run freeze "$freeze" --experiment paper "${quick[@]}"
+    # 2. Fig. 6(a): convergence for lambda 1, 2, 5, 10, with the vertex error to the truth.
+    run fig6a "$bin/bench_accuracy" --experiment lambda "${quick[@]}"
+    # 3. Fig. 6(b): fit time against the observations, on one thread and on every CPU, beside Ceres.
+    run fig6b "$fit" "${quick[@]}" --threads "$threads"
+    # 4. Scaling: freeze against model size and control points, fit against control points,
+    #    Delaunay against n.
+    run scaling_freeze_model "$freeze" --experiment model "${quick[@]}"
+    run scaling_freeze_controls "$freeze" --experiment controls "${quick[@]}"
+    if [ ${#quick[@]} -gt 0 ]; then
+        run scaling_fit_controls "$bin/bench_fit" --quick --no-peer --controls 30,120 --sizes 10000 --threads "$threads"
     else
-        echo "$bin/$2"
+        run scaling_fit_controls "$bin/bench_fit" --no-peer --controls 30,60,120,240,480,960 --sizes 10000 \
+            --repeats 5 --threads "$threads"
+    fi
+    run delaunay "$delaunay" "${quick[@]}"
+    # 6. Accuracy against the number of control points.
+    run accuracy_controls "$bin/bench_accuracy" --experiment controls "${quick[@]}"
+    # Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
+    run sibson "$sibson" "${quick[@]}"
+    run closest "$bin/bench_closest" "${quick[@]}"
+
+    # 5. Memory, the plots and the summary.
+    "$bin/bench_report" "$out"
+    echo "bench: $(($(date +%s) - t_start)) s; results in $out" >&2
+    if [ ${#skipped[@]} -gt 0 ]; then
+        if [ "$peers" = 1 ]; then
+            echo "bench: peers skipped (not installed): ${skipped[*]}" >&2
+        else
+            echo "bench: peers skipped (--no-peers): ${skipped[*]}" >&2
+        fi
     fi
 }
-peer_missing() {  # binary, peer description
-    [ -x "$bin/$1" ] && return 0
-    case " ${skipped[*]:-} " in *" $2 "*) ;; *) skipped+=("$2") ;; esac
-}
 
-run() {  # name binary args...: writes NAME.csv atomically, timing the step
-    local name=$1 exe=$2 t0
-    shift 2
-    echo "== $name: $(basename "$exe") $*" >&2
-    t0=$(date +%s.%N)
-    "$exe" "$@" >"$out/$name.csv.tmp"
-    mv "$out/$name.csv.tmp" "$out/$name.csv"
-    echo "   $(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s" >&2
-}
-
-cpus=$(getconf _NPROCESSORS_ONLN 2>/dev/null || echo 1)
-threads=1
-[ "$cpus" -gt 1 ] && threads="1,$cpus"
-
-freeze=$(pick bench_freeze_cgal bench_freeze)
-peer_missing bench_freeze_cgal "CGAL (libcgal-dev)"
-fit=$(pick bench_fit_ceres bench_fit)
-peer_missing bench_fit_ceres "Ceres (libceres-dev)"
-delaunay=$(pick bench_delaunay_cgal bench_delaunay)
-sibson=$(pick bench_sibson_cgal bench_sibson)
-t_start=$(date +%s)
-
-# 1. The paper's freeze: the head with 30, 60 and 120 control points, against CGAL and 65 s.
-run freeze "$freeze" --experiment paper "${quick[@]}"
-# 2. Fig. 6(a): convergence for lambda 1, 2, 5, 10, with the vertex error to the truth.
-run fig6a "$bin/bench_accuracy" --experiment lambda "${quick[@]}"
-# 3. Fig. 6(b): fit time against the observations, on one thread and on every CPU, beside Ceres.
-run fig6b "$fit" "${quick[@]}" --threads "$threads"
-# 4. Scaling: freeze against model size and control points, fit against control points,
-#    Delaunay against n.
-run scaling_freeze_model "$freeze" --experiment model "${quick[@]}"
-run scaling_freeze_controls "$freeze" --experiment controls "${quick[@]}"
-if [ ${#quick[@]} -gt 0 ]; then
-    run scaling_fit_controls "$bin/bench_fit" --quick --no-peer --controls 30,120 --sizes 10000 --threads "$threads"
-else
-    run scaling_fit_controls "$bin/bench_fit" --no-peer --controls 30,60,120,240,480,960 --sizes 10000 \
-        --repeats 5 --threads "$threads"
-fi
-run delaunay "$delaunay" "${quick[@]}"
-# 6. Accuracy against the number of control points.
-run accuracy_controls "$bin/bench_accuracy" --experiment controls "${quick[@]}"
-# Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
-run sibson "$sibson" "${quick[@]}"
-run closest "$bin/bench_closest" "${quick[@]}"
-
-# 5. Memory, the plots and the summary.
-"$bin/bench_report" "$out"
-echo "bench: $(($(date +%s) - t_start)) s; results in $out" >&2
-if [ ${#skipped[@]} -gt 0 ]; then
-    echo "bench: peers skipped (not installed): ${skipped[*]}" >&2
-fi
+main "$@"
+exit
