@@ -4,7 +4,9 @@
 #   tools/run.sh demo           build, then run the main job on the bundled data
 #   tools/run.sh test           build (warnings as errors), run the whole suite, then the suite
 #                               again under AddressSanitizer + UndefinedBehaviorSanitizer
-#   tools/run.sh bench [--quick] build, run the benchmarks (CSV on stdout, files in bench/results)
+#   tools/run.sh bench [--quick] [--only NAMES] [--no-peers] [--out DIR]
+#                               build, run the benchmarks: one CSV per experiment, SVG plots and
+#                               summary.md in bench/results/ (--quick: a subset in bench/results/quick/)
 #
 # On a fresh Debian 12 machine, as root, it installs what is missing first (apt-get update once,
 # then the packages). Without root it names the packages to install and stops.
@@ -18,7 +20,7 @@ shift || true
 jobs=$(nproc 2>/dev/null || echo 2)
 
 usage() {
-    echo "usage: tools/run.sh demo | test | bench [--quick]" >&2
+    echo "usage: tools/run.sh demo | test | bench [--quick] [--only NAMES] [--no-peers] [--out DIR]" >&2
     exit 2
 }
 
