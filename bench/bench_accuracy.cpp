@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "bench_accuracy: unknown experiment '%s'\n", experiment.c_str());
         return 2;
     }
-    if (controls.empty()) controls = experiment == "lambda" ? std::vector<uint32_t>{60} : std::vector<uint32_t>{30, 60, 120, 240};
+    if (controls.empty())
+        controls = experiment == "lambda" ? std::vector<uint32_t>{60} : std::vector<uint32_t>{30, 60, 120, 240};
     if (lambdas.empty()) lambdas = experiment == "lambda" ? std::vector<double>{1, 2, 5, 10} : std::vector<double>{1};
     if (quick) {
         if (iterations > 4) iterations = 4;
@@ -93,9 +94,10 @@ int main(int argc, char** argv) {
                 " 0.005 L, 20%% outliers, back missing, no misalignment; %u observations, %u outer iterations, robust"
                 " weights exp; L = the model's bounding-box diagonal\n",
                 experiment.c_str(), n, iterations);
-    std::printf("# iteration 0: the start; row k: after k outer iterations. median_distance, rms_distance: data-to-model"
-                " distances at the attachment (input units); vertex_rms: RMS distance of the model's vertices to the"
-                " truth's; *_over_L: divided by L; seconds_total: the whole fit of `iterations` iterations\n");
+    std::printf(
+        "# iteration 0: the start; row k: after k outer iterations. median_distance, rms_distance: data-to-model"
+        " distances at the attachment (input units); vertex_rms: RMS distance of the model's vertices to the"
+        " truth's; *_over_L: divided by L; seconds_total: the whole fit of `iterations` iterations\n");
     std::printf("experiment,controls,mesh_controls,lambda,observations,iteration,median_distance,rms_distance,"
                 "vertex_rms,median_over_L,vertex_rms_over_L,cost_after,arena_bytes,seconds_total\n");
     std::fflush(stdout);

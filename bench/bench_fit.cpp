@@ -161,18 +161,20 @@ int main(int argc, char** argv) {
     }
     std::printf("%s\n", bench::header_line().c_str());
     for (const bench::FitScenario& s : scenarios)
-        std::printf("# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
-                    " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
-                    " %u iterations, robust weights exp\n",
-                    s.binding.n_vertices, s.binding.n_triangles, s.binding.n_mesh_controls, s.control_tri.size() / 3,
-                    lambda, iterations);
+        std::printf(
+            "# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
+            " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
+            " %u iterations, robust weights exp\n",
+            s.binding.n_vertices, s.binding.n_triangles, s.binding.n_mesh_controls, s.control_tri.size() / 3, lambda,
+            iterations);
 #ifdef DFFD_WITH_CERES
     if (use_peer)
-        std::printf("# peer: Ceres Solver %s, Levenberg-Marquardt, linear solver %s, as many threads as ours, tolerances"
-                    " 1e-12, at most %d LM iterations per outer iteration; same attachments (dffd_closest), one residual"
-                    " block per attractor, the stiffness as per-facet residuals; time = attachments + problem"
-                    " construction + Solve (solve_ms: Solve alone)\n",
-                    bench::ceres_version(), solver.c_str(), ceres_its);
+        std::printf(
+            "# peer: Ceres Solver %s, Levenberg-Marquardt, linear solver %s, as many threads as ours, tolerances"
+            " 1e-12, at most %d LM iterations per outer iteration; same attachments (dffd_closest), one residual"
+            " block per attractor, the stiffness as per-facet residuals; time = attachments + problem"
+            " construction + Solve (solve_ms: Solve alone)\n",
+            bench::ceres_version(), solver.c_str(), ceres_its);
     else
         std::printf("# peer: Ceres Solver not run here (--no-peer)\n");
 #else
@@ -183,9 +185,11 @@ int main(int argc, char** argv) {
                 " included), the assemblies of the normal equations, the Levenberg-Marquardt steps\n");
     std::printf("# threads: workers of the host thread pool (platform/), the caller's thread included; the machine has"
                 " %u CPUs\n", dffd_platform_cpus());
-    std::printf("impl,threads,observations,controls,iterations,lambda,repeats,median_ms,min_ms,max_ms,solve_ms,lm_steps,"
-                "cost_final,median_final,arena_bytes,bytes_per_observation,speedup_vs_ceres,cost_rel_diff,attach_ms,assemble_ms,"
-                "lm_ms\n");
+    std::printf(
+        "impl,threads,observations,controls,iterations,lambda,repeats,median_ms,min_ms,max_ms,solve_ms,lm_steps,"
+        "cost_final,median_final,arena_bytes,bytes_per_observation,speedup_vs_ceres,cost_rel_diff,attach_ms,assemble_"
+        "ms,"
+        "lm_ms\n");
     std::vector<unsigned char> mem;
     for (size_t k = 0; k < scenarios.size(); ++k)
     for (uint32_t n : sizes)
@@ -216,7 +220,8 @@ int main(int argc, char** argv) {
 #ifdef DFFD_WITH_CERES
             if (!use_peer) continue;
             const double t0 = bench::now();
-            if (!bench::ceres_fit(s, pts, n, lambda, iterations, true, solver.c_str(), ceres_its, (int)threads, cr, err)) {
+            if (!bench::ceres_fit(s, pts, n, lambda, iterations, true, solver.c_str(), ceres_its, (int)threads, cr,
+                                  err)) {
                 std::fprintf(stderr, "%s\n", err.c_str());
                 return 1;
             }
@@ -241,8 +246,8 @@ int main(int argc, char** argv) {
             std::snprintf(buf, sizeof buf, "%.2e", (o.cost - cr.cost_final) / cr.cost_final);
             rel = buf;
             std::printf("ceres,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,%.3f,%u,%.12g,%.6g,,,,,,,\n", threads, n,
-                        b->n_controls, iterations, lambda, peer.size(), 1e3 * sp.median, 1e3 * sp.min, 1e3 * sp.max, 1e3 * ss.median,
-                        cr.lm_iterations, cr.cost_final, cr.median_final);
+                        b->n_controls, iterations, lambda, peer.size(), 1e3 * sp.median, 1e3 * sp.min, 1e3 * sp.max,
+                        1e3 * ss.median, cr.lm_iterations, cr.cost_final, cr.median_final);
         }
 #endif
         std::printf("dffd,%u,%u,%u,%u,%g,%zu,%.3f,%.3f,%.3f,,%u,%.12g,%.6g,%zu,%.1f,%s,%s,%.3f,%.3f,%.3f\n", threads, n,

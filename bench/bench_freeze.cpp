@@ -230,7 +230,8 @@ int main(int argc, char** argv) {
 #else
     std::printf("# peer: CGAL not built in (libcgal-dev missing): its rows are skipped\n");
 #endif
-    std::printf("# paper: Ilic & Fua ECCV 2002: 65 s for their head's freeze (1396 vertices) on a 300 MHz SGI R12000\n");
+    std::printf(
+        "# paper: Ilic & Fua ECCV 2002: 65 s for their head's freeze (1396 vertices) on a 300 MHz SGI R12000\n");
     if (experiment == "paper")
         std::printf("# experiment paper: the generic head (%zu vertices) frozen to automatic control meshes\n",
                     head.vertex_count());

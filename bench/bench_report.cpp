@@ -323,8 +323,10 @@ int main(int argc, char** argv) {
     }
 
     // ---- scaling ----------------------------------------------------------------------------
-    md += "## Scaling\n\nGrowth exponents: the least-squares slope of log(time) against log(size) over the range shown.\n\n"
-          "| curve | dffd | peer |\n|---|---|---|\n";
+    md +=
+        "## Scaling\n\nGrowth exponents: the least-squares slope of log(time) against log(size) over the range "
+        "shown.\n\n"
+        "| curve | dffd | peer |\n|---|---|---|\n";
     std::string plots_md;
     std::swap(plots_md, md);  // the plots go after the table
     auto scaling = [&](const Table& t, const char* x, const char* xlabel, const char* title, const char* file,
@@ -432,15 +434,16 @@ int main(int argc, char** argv) {
     // ---- memory -----------------------------------------------------------------------------
     // memory.csv: every case's arena high-water mark; the bytes per unit are the increments between
     // consecutive cases of one experiment (what one more vertex, observation or control point costs).
-    std::string mem = "# " + rep.machine + "\n# arena_bytes: the arena's high-water mark of each case (see the source CSV);"
+    std::string mem = "# " + rep.machine +
+                      "\n# arena_bytes: the arena's high-water mark of each case (see the source CSV);"
                       " per_*: the increment over the previous case of the same experiment divided by the increment in"
                       " vertices, observations or control points (empty for the first case)\n"
                       "experiment,source,vertices,controls,observations,arena_bytes,bytes_per_vertex,"
                       "bytes_per_observation,bytes_per_control\n";
     md += "## Memory\n\nThe arena's high-water mark (the one caller-provided buffer, sized from the limits):\n\n"
           "| case | arena | per unit |\n|---|---|---|\n";
-    auto memory = [&](const char* key, const char* experiment, const Table& t, const std::vector<size_t>& rows, const char* vcol,
-                      const char* ccol, const char* ocol, const char* acol, int unit) {
+    auto memory = [&](const char* key, const char* experiment, const Table& t, const std::vector<size_t>& rows,
+                      const char* vcol, const char* ccol, const char* ocol, const char* acol, int unit) {
         double pv = 0, pc = 0, po = 0, pa = 0;
         bool first = true;
         for (size_t r : rows) {
@@ -468,17 +471,23 @@ int main(int argc, char** argv) {
             first = false;
         }
     };
-    memory("freeze_head", "freeze, head", freeze, select(freeze, {{"impl", "dffd"}}), "vertices", "controls", nullptr, "arena_bytes", 2);
-    memory("freeze_model_size", "freeze against model size", fmodel, select(fmodel, {{"impl", "dffd"}}), "vertices", "controls", nullptr,
-           "arena_bytes", 0);
-    memory("freeze_controls", "freeze against control points", fctrl, select(fctrl, {{"impl", "dffd"}}), "vertices", "controls", nullptr,
+    memory("freeze_head", "freeze, head", freeze, select(freeze, {{"impl", "dffd"}}), "vertices", "controls", nullptr,
            "arena_bytes", 2);
-    memory("fit_observations", "fit against observations", fig6b, select(fig6b, {{"impl", "dffd"}, {"threads", "1"}}), nullptr, "controls",
-           "observations", "arena_bytes", 1);
-    memory("fit_controls", "fit against control points", fitctrl, select(fitctrl, {{"impl", "dffd"}, {"threads", "1"}}), nullptr,
-           "controls", "observations", "arena_bytes", 2);
-    memory("delaunay_uniform", "Delaunay, uniform", delaunay, select(delaunay, {{"impl", "dffd"}, {"distribution", "uniform"}}), "n",
-           nullptr, nullptr, "arena_bytes_per_point", 0);
+    memory("freeze_model_size", "freeze against model size", fmodel, select(fmodel, {{"impl", "dffd"}}), "vertices",
+           "controls", nullptr, "arena_bytes", 0);
+    memory("freeze_controls", "freeze against control points", fctrl, select(fctrl, {{"impl", "dffd"}}), "vertices",
+           "controls", nullptr, "arena_bytes", 2);
+    memory("fit_observations", "fit against observations", fig6b, select(fig6b, {{"impl", "dffd"}, {"threads", "1"}}),
+           nullptr, "controls", "observations", "arena_bytes", 1);
+    memory("fit_observations_2_threads", "fit against observations, 2 threads", fig6b,
+           select(fig6b, {{"impl", "dffd"}, {"threads", "2"}}), nullptr, "controls", "observations", "arena_bytes", 1);
+    memory("fit_controls", "fit against control points", fitctrl, select(fitctrl, {{"impl", "dffd"}, {"threads", "1"}}),
+           nullptr, "controls", "observations", "arena_bytes", 2);
+    memory("accuracy_controls", "fit, accuracy run", acc, select(acc, {{"iteration", "0"}}), nullptr, "controls",
+           "observations", "arena_bytes", 2);
+    memory("delaunay_uniform", "Delaunay, uniform", delaunay,
+           select(delaunay, {{"impl", "dffd"}, {"distribution", "uniform"}}), "n", nullptr, nullptr,
+           "arena_bytes_per_point", 0);
     md += "\nIn the Delaunay rows \"vertices\" are the points triangulated. Every figure: `memory.csv`.\n\n";
     {
         const std::string path = rep.dir + "/memory.csv", tmp = path + ".tmp";
@@ -508,6 +517,7 @@ int main(int argc, char** argv) {
     }
     std::fprintf(stderr, "bench_report: wrote summary.md, memory.csv and %zu plots in %s\n", rep.written.size(),
                  rep.dir.c_str());
-    for (const std::string& m : missing) std::fprintf(stderr, "bench_report: %s missing: its rows are left out\n", m.c_str());
+    for (const std::string& m : missing)
+        std::fprintf(stderr, "bench_report: %s missing: its rows are left out\n", m.c_str());
     return rep.failures ? 1 : 0;
 }
