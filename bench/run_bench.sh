@@ -38,7 +38,7 @@ main() {
     fi
     mkdir -p "$out"
     DFFD_COMMIT=$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)
-    if [ -n "$(git -C "$root" status --porcelain --untracked-files=no 2>/dev/null)" ]; then
+    if [ -n "$(git -C "$root" status --porcelain --untracked-files=no -- . ':!bench/results' 2>/dev/null)" ]; then
         DFFD_COMMIT="$DFFD_COMMIT+changes"
     fi
     export DFFD_COMMIT
