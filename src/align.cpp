@@ -14,11 +14,7 @@
 // s as s exp(sigma). Starts are refined by the object-space iteration of Lu, Hager &
 // Mjolsness (PAMI 2000): project every transformed point onto its line of sight, re-solve the
 // absolute orientation (here with the scale held).
-#include "align_internal.h"
-
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
-#include <Eigen/SVD>
+#include "align_internal.h"  // first: it configures Eigen
 
 namespace {
 
@@ -351,9 +347,9 @@ double scaled_condition(const Mat7& H, int np) {
         d(k) = 1.0 / sqrt(A(k, k));
     }
     const Mat7 B = d.asDiagonal() * A * d.asDiagonal();
-    Eigen::SelfAdjointEigenSolver<Mat7> es(B, Eigen::EigenvaluesOnly);
-    if (es.info() != Eigen::Success) return INFINITY;
-    const double lo = es.eigenvalues()(0), hi = es.eigenvalues()(6);
+    Vec7 ev;
+    if (!sym_eigen<7>(B, ev, nullptr)) return INFINITY;
+    const double lo = ev(0), hi = ev(6);
     if (!(lo > 0)) return INFINITY;
     return hi / lo;
 }
@@ -581,10 +577,11 @@ dffd_status dffd_align_picks(const double* model, const double* pixels, const ui
     if (have) {
         const Camera cam = camera_of(pb, 0);
         Vec3 v = best.pose.T - cam.C;
-        Eigen::SelfAdjointEigenSolver<Mat3> es(model_scatter);
-        if (v.norm() > 0 && es.info() == Eigen::Success) {
+        Vec3 ev;
+        Mat3 vectors;
+        if (v.norm() > 0 && sym_eigen<3>(model_scatter, ev, &vectors)) {
             v /= v.norm();
-            const Vec3 m = es.eigenvectors().col(0);
+            const Vec3 m = vectors.col(0);
             const Mat3 D = Mat3::Identity() - 2 * v * v.transpose();
             const Mat3 Hm = Mat3::Identity() - 2 * m * m.transpose();
             const Mat3 R = D * quaternion_rotation(best.pose.q) * Hm;

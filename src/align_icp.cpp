@@ -6,7 +6,7 @@
 // starts and the first iterations use the weighted closed form of align_internal.h
 // (point-to-point) with Besl & McKay's acceleration (section IV.C); near the answer the
 // iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
-#include "align_internal.h"
+#include "align_internal.h"  // first: it configures Eigen
 #include "spatial_sort.h"
 
 namespace {
@@ -594,10 +594,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     }
     bool axes = moments_ok && options->axis_starts > 0 && !collinear(cm) && !collinear(cd);
     if (axes) {
-        Eigen::SelfAdjointEigenSolver<Mat3> em(cm), ed(cd);
-        axes = em.info() == Eigen::Success && ed.info() == Eigen::Success;
-        Em = em.eigenvectors();
-        Ed = ed.eigenvectors();
+        Vec3 wm, wd;
+        axes = sym_eigen<3>(cm, wm, &Em) && sym_eigen<3>(cd, wd, &Ed);
     }
     const bool centroid = moments_ok && options->centroid_start;
     const uint32_t n_starts = 1 + (centroid ? 1 : 0) + (axes ? options->axis_starts : 0);

@@ -1,6 +1,7 @@
 // dffd: the least-squares DFFD fit (see include/dffd/fit.h for the cost and the method).
 #include "dffd/fit.h"
 
+#include "sort_internal.h"
 #include "spatial_sort.h"
 
 #include <math.h>
@@ -193,7 +194,7 @@ dffd_status sparse_stiffness(dffd_fit* f, const double* xyz, uint32_t m, const u
     uint32_t out = 0;
     for (uint32_t i = 0; i < m; ++i) {
         const uint32_t b0 = f->k_start[i], b1 = f->k_start[i + 1];
-        std::sort(f->k_col + b0, f->k_col + b1);
+        dffd::heap_sort_u32(f->k_col + b0, b1 - b0);
         f->k_start[i] = out;
         for (uint32_t e = b0; e < b1; ++e)
             if (e == b0 || f->k_col[e] != f->k_col[e - 1]) f->k_col[out++] = f->k_col[e];
@@ -1491,7 +1492,13 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                 break;
             }
             double dmax = 0.0;
-            for (uint32_t r = 0; r < n3; ++r) dmax = fmax(dmax, A[at(f, r, r)]);
+            // Not fmax(dmax, A[..]): GCC 12.2 for AArch64 (Debian 12's g++, native or cross) dies
+            // vectorising that reduction over the envelope's scattered diagonal (internal compiler
+            // error in vect_transform_reduction at -O3). The same value: a NaN is skipped, as by fmax.
+            for (uint32_t r = 0; r < n3; ++r) {
+                const double a = A[at(f, r, r)];
+                if (a > dmax) dmax = a;
+            }
             for (uint32_t r = 0; r < n3; ++r) {
                 const double d = fmax(A[at(f, r, r)], 1e-9 * dmax + 1e-300);
                 f->diag[r] = d;

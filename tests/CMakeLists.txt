@@ -38,10 +38,42 @@ if(DFFD_NANOFLANN_DIR)
   target_compile_definitions(test_closest PRIVATE DFFD_WITH_NANOFLANN=1)
 endif()
 
-# The command-line tool, end to end.
+# The command-line tool, end to end. In a cross build (cmake/toolchain-*.cmake) ctest puts the
+# emulator before the suites' binaries but not inside a shell script: the script gets a wrapper
+# that runs build/dffd through the emulator, and the consumer is cross-built and emulated too.
+set(DFFD_CLI_UNDER_TEST $<TARGET_FILE:dffd>)
+set(DFFD_CONSUMER_CROSS)
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  if(DFFD_BUILD_CLI)
+    string(REPLACE ";" "\" \"" dffd_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/wrap/dffd
+      "#!/bin/sh\nexec \"${dffd_emulator}\" \"${CMAKE_BINARY_DIR}/dffd\" \"$@\"\n")
+    file(COPY ${CMAKE_CURRENT_BINARY_DIR}/wrap/dffd DESTINATION ${CMAKE_BINARY_DIR}/emulated
+      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+    set(DFFD_CLI_UNDER_TEST ${CMAKE_BINARY_DIR}/emulated/dffd)
+  endif()
+  set(dffd_toolchain ${CMAKE_TOOLCHAIN_FILE})
+  if(NOT IS_ABSOLUTE "${dffd_toolchain}")  # as CMake reads it: the build tree first
+    if(EXISTS "${CMAKE_BINARY_DIR}/${dffd_toolchain}")
+      set(dffd_toolchain "${CMAKE_BINARY_DIR}/${dffd_toolchain}")
+    else()
+      set(dffd_toolchain "${PROJECT_SOURCE_DIR}/${dffd_toolchain}")
+    endif()
+  endif()
+  string(REPLACE ";" " " dffd_emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+  set(DFFD_CONSUMER_CROSS ${dffd_toolchain} "${dffd_emulator}")
+endif()
 if(DFFD_BUILD_CLI)
-  add_test(NAME cli COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli_test.sh $<TARGET_FILE:dffd>)
+  add_test(NAME cli COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
-add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+  ${DFFD_CONSUMER_CROSS})
 set_tests_properties(consumer PROPERTIES LABELS no_sanitize)
+
+# The core's worst-case stack (at most 64 KiB) and no recursion, from GCC's call graph with stack
+# usage: tools/stack_report.sh rebuilds the core with -fcallgraph-info=su in its own directory.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 10 AND NOT DFFD_SANITIZE)
+  add_test(NAME stack_report COMMAND bash ${PROJECT_SOURCE_DIR}/tools/stack_report.sh ${PROJECT_BINARY_DIR}/stack 65536)
+  set_tests_properties(stack_report PROPERTIES LABELS no_sanitize TIMEOUT 900)
+endif()
