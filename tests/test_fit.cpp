@@ -11,40 +11,12 @@
 #include "dffd/fit.h"
 #include "dffd/platform.h"
 #include "dffd/simplify.h"
+#include "heap_count.h"
 #include "test_util.h"
 
-// Heap accounting for the "no allocation after init" test: every operator new in this
-// program, and (through the linker's --wrap, see tests/CMakeLists.txt) every malloc, calloc and
-// realloc the core makes.
-static long g_allocations = 0;
-extern "C" {
-void* __real_malloc(size_t);
-void* __real_calloc(size_t, size_t);
-void* __real_realloc(void*, size_t);
-void* __wrap_malloc(size_t n) {
-    ++g_allocations;
-    return __real_malloc(n);
-}
-void* __wrap_calloc(size_t a, size_t n) {
-    ++g_allocations;
-    return __real_calloc(a, n);
-}
-void* __wrap_realloc(void* p, size_t n) {
-    ++g_allocations;
-    return __real_realloc(p, n);
-}
-}
-void* operator new(size_t n) {
-    ++g_allocations;
-    void* p = __real_malloc(n ? n : 1);
-    if (!p) std::abort();
-    return p;
-}
-void* operator new[](size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
-void operator delete[](void* p, size_t) noexcept { std::free(p); }
+// Heap accounting for the "no allocation after init" tests: every allocation of this program
+// (tools/heap_count.cpp, linked in with the linker's --wrap; see tests/CMakeLists.txt).
+static long allocations() { return (long)dffd_io::heap_allocations(); }
 
 namespace {
 
@@ -498,12 +470,12 @@ TEST_CASE("no heap allocation inside freeze and fit; the same bits twice") {
     dffd_fit_options_default(&o);
     std::vector<double> fitted(3 * 1487), fitted2(3 * 1487), dP(3 * (size_t)S.b.n_controls);
     dffd_fit_report rep;
-    const long before = g_allocations;
+    const long before = allocations();
     REQUIRE(dffd_freeze(&S.b, &S.s, S.head.xyz.data(), 1487, S.head.tri.data(), (uint32_t)(S.head.tri.size() / 3),
                         S.ctrl.xyz.data(), (uint32_t)(S.ctrl.xyz.size() / 3), nullptr, nullptr) == DFFD_OK);
     REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
                          (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted.data(), &rep) == DFFD_OK);
-    const long during = g_allocations - before;
+    const long during = allocations() - before;
     CHECK(during == 0);
     REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
                          (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted2.data(), &rep) == DFFD_OK);
@@ -530,7 +502,7 @@ TEST_CASE("no heap allocation inside freeze and fit; the same bits twice") {
     CHECK(ticks == 4.0 * 3 + 2.0);  // start, attached, assembled, solved per iteration; start, attached at the end
     // The allocation counter works (so the check above can fail).
     std::vector<int>* probe = new std::vector<int>(3);
-    CHECK(g_allocations > before);
+    CHECK(allocations() > before);
     delete probe;
 }
 
@@ -602,10 +574,10 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
         o.parallel = &par;
         std::vector<double> dP(3 * (size_t)S.b.n_controls);
         got.assign(ref.size(), 0.0);
-        const long before = g_allocations;
+        const long before = allocations();
         REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
                              (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), got.data(), &rgot) == DFFD_OK);
-        CHECK(g_allocations == before);
+        CHECK(allocations() == before);
         same(threads == 2 ? "2 threads" : "3 threads");
         dffd_platform_pool_destroy(pool);
     }
