@@ -695,3 +695,94 @@ TEST_CASE("bad input and limits") {
     dffd_fit f;
     CHECK(dffd_fit_init(&f, &a, &fl) == DFFD_OK);
 }
+
+TEST_CASE("problem: one buffer of dffd_problem_size holds the freeze and the fit; the same answer as separate arenas") {
+    Setup S;
+    make_setup(S, 60, 5000);
+    Rng r(43);
+    std::vector<double> pts = sample(S.head.xyz, S.head.tri, 3000, r);
+    for (double& v : pts) v += 0.01 * S.L * r.normal();
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    std::vector<double> ref;
+    dffd_fit_report rep;
+    REQUIRE(run(S, pts, o, ref, rep) == DFFD_OK);
+
+    const uint32_t n = 1487, nt = (uint32_t)(S.head.tri.size() / 3), m = (uint32_t)(S.ctrl.xyz.size() / 3);
+    const uint32_t nct = (uint32_t)(S.ctrl.tri.size() / 3), np = (uint32_t)(pts.size() / 3);
+    const dffd_problem_limits pl{n, nt, m, nct, 5000, 0, 0, 1, 0, 0};
+    const size_t bytes = dffd_problem_size(&pl);
+    REQUIRE(bytes > 0);
+    MESSAGE("head, " << m << " controls, 5000 observations: " << bytes << " arena bytes");
+    std::vector<unsigned char> buf(bytes + DFFD_ARENA_ALIGN);
+    std::vector<double> dP(3 * (size_t)(m + 8)), fitted(3 * (size_t)n);
+    auto freeze_and_fit = [&](dffd_problem& p) {
+        dffd_status st = dffd_freeze(&p.binding, &p.sibson, S.head.xyz.data(), n, S.head.tri.data(), nt,
+                                     S.ctrl.xyz.data(), m, nullptr, nullptr);
+        if (st == DFFD_OK)
+            st = dffd_fit_run(&p.fit, &p.binding, S.ctrl.tri.data(), nct, pts.data(), np, nullptr, 0, nullptr, 0, &o,
+                              dP.data(), fitted.data(), &rep);
+        return st;
+    };
+    {  // exactly the size: it fits, carves all of it, and gives the same bits
+        dffd_arena a;
+        dffd_arena_init(&a, buf.data(), buf.size());
+        dffd_problem p;
+        REQUIRE(dffd_problem_init(&p, &a, &pl) == DFFD_OK);
+        CHECK(a.high_water == bytes);
+        REQUIRE(freeze_and_fit(p) == DFFD_OK);
+        CHECK(std::memcmp(fitted.data(), ref.data(), ref.size() * sizeof(double)) == 0);
+    }
+    {  // one byte less (from an aligned start): the capacity status
+        dffd_arena a;
+        unsigned char* base = buf.data() + ((DFFD_ARENA_ALIGN - (uintptr_t)buf.data() % DFFD_ARENA_ALIGN) % DFFD_ARENA_ALIGN);
+        dffd_arena_init(&a, base, bytes - 1);
+        dffd_problem p;
+        CHECK(dffd_problem_init(&p, &a, &pl) == DFFD_ERR_CAPACITY);
+    }
+    // Fault injection: the k-th carve fails, for every k. Each failure is the capacity status,
+    // and the same objects, initialised again in a fresh arena, give the same answer.
+    uint32_t carves = 0;
+    {
+        dffd_arena a;
+        dffd_arena_init(&a, buf.data(), buf.size());
+        dffd_problem p;
+        REQUIRE(dffd_problem_init(&p, &a, &pl) == DFFD_OK);
+        carves = a.carves;
+    }
+    REQUIRE(carves > 10);
+    dffd_problem p;
+    for (uint32_t k = 1; k <= carves; ++k) {
+        CAPTURE(k);
+        dffd_arena a;
+        dffd_arena_init(&a, buf.data(), buf.size());
+        a.fail_at_carve = k;
+        REQUIRE(dffd_problem_init(&p, &a, &pl) == DFFD_ERR_CAPACITY);
+        // A run on what failed to initialise is refused, not undefined.
+        if (k <= 2) CHECK(dffd_freeze(&p.binding, &p.sibson, S.head.xyz.data(), n, S.head.tri.data(), nt,
+                                      S.ctrl.xyz.data(), m, nullptr, nullptr) != DFFD_OK);
+    }
+    dffd_arena a;
+    dffd_arena_init(&a, buf.data(), buf.size());
+    REQUIRE(dffd_problem_init(&p, &a, &pl) == DFFD_OK);
+    REQUIRE(freeze_and_fit(p) == DFFD_OK);
+    CHECK(std::memcmp(fitted.data(), ref.data(), ref.size() * sizeof(double)) == 0);
+    // Invalid limits.
+    dffd_problem_limits bad = pl;
+    bad.max_vertices = 0;
+    CHECK(dffd_problem_size(&bad) == 0);
+    CHECK(dffd_problem_init(&p, &a, &bad) == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(dffd_problem_size(nullptr) == 0);
+}
+
+TEST_CASE("problem: the head's arena at 10^3, 10^4 and 10^5 observations (the limits alone)") {
+    // The paper's head problem: 1487 vertices, 2918 triangles, a 60-vertex control mesh (107
+    // triangles), one worker, the default entries bound and the whole envelope.
+    for (uint32_t obs : {1000u, 10000u, 100000u}) {
+        const dffd_problem_limits pl{1487, 2918, 60, 107, obs, 0, 0, 1, 0, 0};
+        const size_t bytes = dffd_problem_size(&pl);
+        MESSAGE(obs << " observations: " << bytes << " bytes");
+        CHECK(bytes > 0);
+        if (obs == 10000) CHECK(bytes <= 4u * 1024 * 1024);  // the memory target: 4 MiB
+    }
+}
