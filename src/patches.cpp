@@ -131,8 +131,8 @@ void dffd_patches_options_default(dffd_patches_options* o) {
     o->min_points = 16;
     o->min_inlier_fraction = 0.5;
     o->inlier_sigmas = 3.0;
-    o->max_rms = 0.1;
-    o->max_flatness = 0.3;
+    o->max_rms = 0.2;
+    o->max_flatness = 0.5;
     o->start_planes = 32;
     o->iterations = 10;
 }

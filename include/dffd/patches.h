@@ -41,9 +41,9 @@ typedef struct dffd_patches_options {
                                    choose the cell so that the surface's hold twice as many */
     double min_inlier_fraction; /* of the cell's points; default 0.5, in (0, 1] */
     double inlier_sigmas;       /* inlier cut, robust standard deviations; default 3 */
-    double max_rms;             /* inliers' RMS distance to the plane / cell; default 0.1 */
+    double max_rms;             /* inliers' RMS distance to the plane / cell; default 0.2 */
     double max_flatness;        /* inliers' RMS across the plane / their RMS spread along its
-                                   narrower direction; default 0.3 */
+                                   narrower direction; default 0.5 */
     uint32_t start_planes;      /* LMedS candidates per cell; default 32 */
     uint32_t iterations;        /* reweighting rounds; default 10 */
 } dffd_patches_options;
