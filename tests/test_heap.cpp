@@ -12,6 +12,7 @@
 #include "dffd/closest.h"
 #include "dffd/delaunay.h"
 #include "dffd/dffd.h"
+#include "dffd/patches.h"
 #include "dffd/platform.h"
 #include "dffd/sibson.h"
 #include "dffd/simplify.h"
@@ -159,4 +160,21 @@ TEST_CASE("no heap allocation: the automatic control mesh") {
     REQUIRE(dffd_simplify_run(&s, h.xyz.data(), h.n(), h.tri.data(), h.nt(), &so) == DFFD_OK);
     CHECK(count() - before == 0);
     CHECK(s.n_out_vertices == 60);
+}
+
+TEST_CASE("no heap allocation: the patches of a raw cloud") {
+    test_util::Rng r(3);
+    std::vector<double> xyz;
+    for (int i = 0; i < 20000; ++i) xyz.insert(xyz.end(), {r.uniform(), r.uniform(), 0.1 * r.uniform() * r.uniform()});
+    const dffd_patches_limits pl{20000, 20000};
+    Buffer mem(dffd_patches_size(&pl));
+    dffd_patches_options o;
+    dffd_patches_options_default(&o);
+    o.cell = 0.1;
+    const uint64_t before = count();
+    dffd_patches p;
+    REQUIRE(dffd_patches_init(&p, &mem.a, &pl) == DFFD_OK);
+    REQUIRE(dffd_patches_run(&p, xyz.data(), 20000, &o) == DFFD_OK);
+    CHECK(count() - before == 0);
+    CHECK(p.n_out > 0);
 }
