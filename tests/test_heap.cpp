@@ -165,7 +165,7 @@ TEST_CASE("no heap allocation: the automatic control mesh") {
 TEST_CASE("no heap allocation: the patches of a raw cloud") {
     test_util::Rng r(3);
     std::vector<double> xyz;
-    for (int i = 0; i < 20000; ++i) xyz.insert(xyz.end(), {r.uniform(), r.uniform(), 0.1 * r.uniform() * r.uniform()});
+    for (int i = 0; i < 20000; ++i) xyz.insert(xyz.end(), {r.uniform(), r.uniform(), 0.05 + 0.002 * r.normal()});
     const dffd_patches_limits pl{20000, 20000};
     Buffer mem(dffd_patches_size(&pl));
     dffd_patches_options o;
