@@ -16,6 +16,7 @@ option(DFFD_BUILD_TESTS "Build the doctest suites" ON)
 option(DFFD_BUILD_BENCH "Build the benchmarks" ON)
 option(DFFD_BUILD_CLI "Build the dffd command-line tool" ON)
 option(DFFD_STATIC_CLI "Link the dffd command-line tool statically" ON)
+option(DFFD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything under ASan + UBSan)" OFF)
 
 include(GNUInstallDirs)
 
@@ -30,6 +31,20 @@ if(DFFD_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(DFFD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DFFD_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with CC=clang CXX=clang++")
+  endif()
+  # The fuzz targets get libFuzzer's main and the sanitizers; everything else is compiled with
+  # the same sanitizers and libFuzzer's coverage instrumentation (fuzzer-no-link), so that the
+  # fuzzer sees the branches of the library and the readers, not only those of its target.
+  set(DFFD_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer
+                      -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/coverage_ignore.txt)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
@@ -38,6 +53,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(dffd_core STATIC
   src/status.cpp
   src/arena.cpp
+  src/detmath.cpp
   src/predicates.cpp
   src/spatial_sort.cpp
   src/delaunay.cpp
@@ -47,6 +63,8 @@ add_library(dffd_core STATIC
   src/simplify.cpp
   src/closest.cpp
   src/fit.cpp
+  src/problem.cpp
+  src/patches.cpp
   src/align.cpp
   src/align_icp.cpp
 )
@@ -59,6 +77,14 @@ target_include_directories(dffd_core PUBLIC
 target_compile_options(dffd_core PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
 # Eigen is header-only and used only inside the core: consumers of the installed package need not have it.
 target_link_libraries(dffd_core PRIVATE $<BUILD_INTERFACE:Eigen3::Eigen>)
+
+# A bare-metal build (cmake/toolchain-arm-none-eabi.cmake sets DFFD_PLATFORM to baremetal): the
+# core, the bare-metal platform layer and its example, nothing else (cmake/baremetal.cmake).
+set(DFFD_PLATFORM host CACHE STRING "Platform layer: host (POSIX) or baremetal (no files, heap or threads)")
+if(DFFD_PLATFORM STREQUAL "baremetal")
+  include(cmake/baremetal.cmake)
+  return()
+endif()
 
 # ---------------------------------------------------------------------------------------------
 # Platform layer: the only code that knows about the OS. Host variant.
@@ -73,19 +99,29 @@ target_include_directories(dffd_platform PUBLIC
 target_link_libraries(dffd_platform PUBLIC Threads::Threads)
 target_compile_options(dffd_platform PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
 
+# Heap accounting (tools/heap_count.h) for the CLI's --stats and the tests: linked into a program,
+# it counts every allocation, the C ones through the linker's --wrap.
+add_library(dffd_heap_count OBJECT tools/heap_count.cpp)
+target_compile_options(dffd_heap_count PRIVATE ${DFFD_WARNINGS})
+target_link_options(dffd_heap_count INTERFACE
+  -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=memalign)
+
 # ---------------------------------------------------------------------------------------------
 # File formats (OBJ, OFF, PLY, xyz): outside the core, used by the CLI, tests and benchmarks.
-add_library(dffd_io STATIC tools/meshio.cpp tools/landmarks.cpp tools/synth.cpp)
+add_library(dffd_io STATIC tools/meshio.cpp tools/landmarks.cpp tools/synth.cpp
+  tools/png.cpp tools/pnm.cpp tools/render.cpp tools/ply_color.cpp tools/texture.cpp)
 target_include_directories(dffd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(dffd_io PUBLIC dffd_platform)
+# dffd_core for its deterministic elementary functions (synth.cpp and rng.h: the same data everywhere).
+target_link_libraries(dffd_io PUBLIC dffd_platform dffd_core)
 target_compile_options(dffd_io PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
-  add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp)
+  add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp
+    tools/cmd_patches.cpp tools/cmd_render.cpp tools/cmd_texture.cpp)
   target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_platform)
+  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
-  if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE)
+  if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
     target_link_options(dffd PRIVATE -static)
   endif()
   # The binary lands at build/dffd.
@@ -96,6 +132,10 @@ endif()
 if(DFFD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# The corpus replays (with the tests) and the libFuzzer targets (DFFD_FUZZ).
+if(DFFD_BUILD_TESTS OR DFFD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(DFFD_BUILD_BENCH)
   add_subdirectory(bench)

@@ -139,7 +139,7 @@ Pose step_pose(const Pose& p, const Vec7& d) {
     n.q = quaternion_product(quaternion_exp(d.head<3>()), p.q);
     n.q /= n.q.norm();
     n.T = p.T + d.segment<3>(3);
-    n.s = p.s * exp(d(6));
+    n.s = p.s * dffd_exp(d(6));
     return n;
 }
 
@@ -399,7 +399,7 @@ dffd_status dffd_similarity_from_matrix(const double m[16], dffd_similarity* T) 
         for (int j = 0; j < 3; ++j) A(i, j) = m[4 * i + j];
     const double det = A.determinant();
     if (!(det > 0)) return DFFD_ERR_INVALID_ARGUMENT;
-    const double s = cbrt(det);
+    const double s = dffd_cbrt(det);
     const Mat3 R0 = A / s;
     if ((R0.transpose() * R0 - Mat3::Identity()).cwiseAbs().maxCoeff() > kRotationTolerance)
         return DFFD_ERR_INVALID_ARGUMENT;

@@ -101,7 +101,7 @@ struct Matched {
 
 inline double icp_weight(const IcpProblem& pr, double d, double median) {
     if (pr.trim > 0 && d > pr.trim * median) return 0.0;
-    return exp(-d / median);
+    return dffd_exp(-d / median);
 }
 
 struct MatchCtx {
@@ -288,7 +288,7 @@ dffd_status update_plane(const IcpProblem& pr, const dffd_similarity& T, const M
     tau *= cap;
     sigma *= cap;
     const Mat3 R = quaternion_rotation(quaternion_exp(omega));
-    const double s = exp(sigma);
+    const double s = dffd_exp(sigma);
     dffd_similarity step, step_inv;
     set_similarity(R, s, Vec3(c + tau - s * (R * c)), &step);
     dffd_similarity_inverse(&step, &step_inv);
@@ -316,14 +316,14 @@ Vec8 registration_vector(const IcpProblem& pr, const dffd_similarity& T, const V
     if (previous && q.dot(previous->head<4>()) < 0) q = -q;  // the same rotation, continuous path
     x.head<4>() = q;
     x.segment<3>(4) = apply(T, 0.5 * (pr.lo + pr.hi)) / pr.diagonal;
-    x(7) = log(T.scale);
+    x(7) = dffd_log(T.scale);
     return x;
 }
 
 void similarity_of(const IcpProblem& pr, const Vec8& x, dffd_similarity* T) {
     const Vec4 q = x.head<4>() / x.head<4>().norm();
     const Mat3 R = quaternion_rotation(q);
-    const double s = exp(x(7));
+    const double s = dffd_exp(x(7));
     set_similarity(R, s, Vec3(x.segment<3>(4) * pr.diagonal) - s * (R * (0.5 * (pr.lo + pr.hi))), T);
 }
 

@@ -25,6 +25,7 @@
 #include <Eigen/SVD>
 
 #include "dffd/align.h"
+#include "dffd/detmath.h"
 #include "jacobi.h"
 
 namespace dffd_align_internal {
@@ -99,8 +100,8 @@ inline Vec4 quaternion_exp(const Vec3& w) {
         const double k = 0.5 - theta * theta / 48.0;
         q.tail<3>() = k * w;
     } else {
-        q(0) = cos(0.5 * theta);
-        q.tail<3>() = (sin(0.5 * theta) / theta) * w;
+        q(0) = dffd_cos(0.5 * theta);
+        q.tail<3>() = (dffd_sin(0.5 * theta) / theta) * w;
     }
     return q / q.norm();
 }

@@ -111,8 +111,13 @@ struct Reader {
         memcpy(&d, &v, 8);
         return d;
     }
-    void pad(const unsigned char* base) {
-        while ((size_t)(p - base) % 8) ++p;
+    // Skips to the next multiple of 8. The writer pads with zeros and the checksum covers the
+    // padding, so any other byte there is a corrupt stream (a load must reproduce on save the
+    // very bytes it read). Returns false on a nonzero byte.
+    bool pad(const unsigned char* base) {
+        bool zero = true;
+        while ((size_t)(p - base) % 8) zero &= *p++ == 0;
+        return zero;
     }
 };
 
@@ -248,13 +253,18 @@ dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t
         for (uint32_t k = 0; k <= c.n; ++k) b->row_start[k] = r.u32();
         const bool shorts = (c.flags & kFlagShort) != 0;
         for (uint32_t e = 0; e < c.e; ++e) b->col[e] = shorts ? r.u16() : r.u32();
-        r.pad(data);
+        bool zero_padding = r.pad(data);
         for (uint32_t e = 0; e < c.e; ++e) b->weight[e] = r.f64();
         for (size_t i = 0; i < 3 * (size_t)c.n; ++i) b->rest[i] = r.f64();
         for (size_t i = 0; i < 3 * (size_t)c.m; ++i) b->control_rest[i] = r.f64();
         for (size_t i = 0; i < 3 * (size_t)c.t; ++i) b->triangles[i] = shorts ? r.u16() : r.u32();
+        zero_padding &= r.pad(data);
+        if (!zero_padding) {
+            why = "nonzero padding bytes";
+            st = DFFD_ERR_CORRUPT;
+        }
         // Content checks: a stream with a valid checksum may still come from a buggy writer.
-        if (b->row_start[0] != 0 || b->row_start[c.n] != c.e) {
+        if (st == DFFD_OK && (b->row_start[0] != 0 || b->row_start[c.n] != c.e)) {
             why = "row starts do not span the entries";
             st = DFFD_ERR_CORRUPT;
         }

@@ -1,5 +1,6 @@
 // dffd: the least-squares DFFD fit (see include/dffd/fit.h for the cost and the method).
 #include "dffd/fit.h"
+#include "dffd/detmath.h"
 
 #include "sort_internal.h"
 #include "spatial_sort.h"
@@ -1233,7 +1234,7 @@ void weight_range(void* ctx, uint32_t t, uint32_t) {
     dffd_fit* f = wc.pr->f;
     const uint32_t end = (t + 1) * 1024 < wc.pr->n_points ? (t + 1) * 1024 : wc.pr->n_points;
     for (uint32_t j = t * 1024; j < end; ++j)
-        f->hit_w[j] = wc.exp_kernel ? exp(-fabs(f->hit_r[j]) / wc.scale) : 1.0;
+        f->hit_w[j] = wc.exp_kernel ? dffd_exp(-fabs(f->hit_r[j]) / wc.scale) : 1.0;
 }
 
 void set_weights(const Problem& pr, const dffd_fit_options* o, double median) {

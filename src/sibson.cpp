@@ -49,6 +49,9 @@ constexpr uint32_t INF = DFFD_INFINITE_VERTEX;
 constexpr uint32_t kQueryVertex = 0xfffffffdu;  // stands for q in boundary-face records
 constexpr uint32_t kFaceWords = 6;              // as in delaunay.cpp
 constexpr uint32_t kMaxNeighbors = 1024;
+// Largest linear-precision residual |sum_i u_i (P_i - q)| accepted, relative to the farthest
+// natural neighbour's distance (see dffd_sibson_query).
+constexpr double kLinearPrecisionTol = 1e-6;
 
 // kFaceOriented[j]: slots of the face opposite slot j, ordered so that (a, b, c, j) is an even
 // permutation (orient3d(v[a], v[b], v[c], v[j]) > 0).
@@ -579,10 +582,23 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
         total += s->stolen[i];
     }
     if (!(total > 0.0) || !isfinite(total)) return DFFD_ERR_NUMERIC;
+    // Exact Sibson coordinates reproduce q: sum_i u_i (P_i - q) = 0 (linear precision). Rounding
+    // breaks that only where the volumes cancel catastrophically: q within rounding distance of
+    // the hull's boundary (V+(q) then reaches about L^2 / dist away), or sites whose spread is
+    // near the rounding of their coordinates. Found by fuzz_geometry: weights off by whole
+    // percents behind DFFD_OK. Such a result is refused rather than returned.
+    double residual[3] = {0.0, 0.0, 0.0}, reach = 0.0;
     for (uint32_t i = 0; i < nv; ++i) {
         index[i] = dffd_delaunay_input_index(dt, s->neighbor[i]);
         weight[i] = s->stolen[i] / total;
+        const double* r = s->rel + 3 * (size_t)i;
+        for (int k = 0; k < 3; ++k) {
+            residual[k] += weight[i] * r[k];
+            if (fabs(r[k]) > reach) reach = fabs(r[k]);
+        }
     }
+    for (int k = 0; k < 3; ++k)
+        if (!(fabs(residual[k]) <= kLinearPrecisionTol * reach)) return DFFD_ERR_NUMERIC;
     sort_by_index(index, weight, nv);
     *count = nv;
     *volume = total / 12.0;  // stolen_volumes sums 12 x the volumes

@@ -19,6 +19,7 @@
 // has at most one valid candidate, and a full heap is compacted (stale entries dropped,
 // re-heapified) into at most (live edges) entries.
 #include "dffd/simplify.h"
+#include "dffd/detmath.h"
 
 #include <math.h>
 #include <string.h>
@@ -768,7 +769,7 @@ void write_output(dffd_simplify* s, const double* xyz) {
     rep.boundary_vertices_out = boundary;
     rep.max_error = err_max;
     rep.mean_error = nv ? err_sum / nv : 0.0;
-    rep.min_angle_out_deg = asin(sin_min) * (180.0 / kPi);
+    rep.min_angle_out_deg = dffd_asin(sin_min) * (180.0 / kPi);
 }
 
 }  // namespace
@@ -938,7 +939,7 @@ dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_ve
         const double sn = sin_min_angle(P(s, v[0]), P(s, v[1]), P(s, v[2]));
         if (sn < sin_in) sin_in = sn;
     }
-    rep.min_angle_in_deg = asin(sin_in) * (180.0 / kPi);
+    rep.min_angle_in_deg = dffd_asin(sin_in) * (180.0 / kPi);
     init_quadrics(s, options->boundary_weight);
 
     // Every edge once, from its lower vertex.
@@ -956,8 +957,8 @@ dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_ve
         }
     }
 
-    const double cos_turn = cos(options->max_normal_turn_deg * (kPi / 180.0));
-    const double sin_bound = sin(options->min_angle_deg * (kPi / 180.0));
+    const double cos_turn = dffd_cos(options->max_normal_turn_deg * (kPi / 180.0));
+    const double sin_bound = dffd_sin(options->min_angle_deg * (kPi / 180.0));
     uint32_t alive = n_used;
     rep.outcome = DFFD_SIMPLIFY_REACHED_TARGET;
     while (alive > options->target_vertices) {

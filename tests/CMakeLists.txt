@@ -17,19 +17,32 @@ function(dffd_add_suite name)
 endfunction()
 
 dffd_add_suite(core test_core.cpp)
+dffd_add_suite(detmath test_detmath.cpp)
 dffd_add_suite(predicates test_predicates.cpp)
 dffd_add_suite(io test_io.cpp)
 dffd_add_suite(delaunay test_delaunay.cpp ref_delaunay.cpp)
 dffd_add_suite(dffd test_dffd.cpp)
 dffd_add_suite(fit test_fit.cpp)
-# The heap accounting of test_fit: every malloc, calloc and realloc of the linked code.
-target_link_options(test_fit PRIVATE -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc)
+# The heap accounting of test_fit (tools/heap_count.h): every allocation of the program.
+target_link_libraries(test_fit PRIVATE dffd_heap_count)
+# Every module's init and run without a heap allocation (the same accounting).
+dffd_add_suite(heap test_heap.cpp)
+target_link_libraries(test_heap PRIVATE dffd_heap_count)
 target_link_libraries(test_fit PRIVATE Eigen3::Eigen)
 dffd_add_suite(simplify test_simplify.cpp)
 dffd_add_suite(ref_voronoi test_ref_voronoi.cpp ref_voronoi.cpp)
+# Its subject is a reference computed in long double with a significand of 64 bits or more: where
+# long double is double (32-bit ARM), tools/run.sh cross armhf leaves it out by this label.
+set_tests_properties(ref_voronoi PROPERTIES LABELS long_double_reference)
 dffd_add_suite(sibson test_sibson.cpp ref_voronoi.cpp)
 dffd_add_suite(closest test_closest.cpp)
 dffd_add_suite(align test_align.cpp)
+dffd_add_suite(patches test_patches.cpp)
+# Rendering, PNG, PGM/PPM, PLY colours and texturing (tools/render.h and its neighbours).
+dffd_add_suite(render test_render.cpp)
+# Degenerate geometry: the documented statuses, or finite fallbacks (tests/bad_input_test.sh has
+# the same cases through the command-line tool).
+dffd_add_suite(degenerate test_degenerate.cpp)
 # The closest-point suite's second reference: a nanoflann kd-tree (header-only, Debian's
 # libnanoflann-dev); without it that reference is skipped.
 find_path(DFFD_NANOFLANN_DIR nanoflann.hpp)
@@ -65,6 +78,11 @@ if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
 endif()
 if(DFFD_BUILD_CLI)
   add_test(NAME cli COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli_test.sh ${DFFD_CLI_UNDER_TEST})
+  # Every subcommand against the bad-input corpus (tests/bad_input/), bad output paths, write
+  # failures and degenerate geometry.
+  add_test(NAME bad_input COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bad_input_test.sh ${DFFD_CLI_UNDER_TEST})
+  # render, texture, animate and the editing of a fitted model (fit --save-binding, deform + edit).
+  add_test(NAME pipeline COMMAND bash ${PROJECT_SOURCE_DIR}/tests/pipeline_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
@@ -75,5 +93,18 @@ set_tests_properties(consumer PROPERTIES LABELS no_sanitize)
 # usage: tools/stack_report.sh rebuilds the core with -fcallgraph-info=su in its own directory.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 10 AND NOT DFFD_SANITIZE)
   add_test(NAME stack_report COMMAND bash ${PROJECT_SOURCE_DIR}/tools/stack_report.sh ${PROJECT_BINARY_DIR}/stack 65536)
-  set_tests_properties(stack_report PROPERTIES LABELS no_sanitize TIMEOUT 900)
+  # host_only: it builds and analyses the core with the build machine's own compiler, so a cross
+  # build (tools/run.sh cross) leaves it out: it is no test of the target's binaries.
+  set_tests_properties(stack_report PROPERTIES LABELS "no_sanitize;host_only" TIMEOUT 900)
 endif()
+
+# The bare-metal example (platform/baremetal) built for this machine: it must fit its tiny
+# problem; tools/baremetal.sh compares its output with the Cortex-M7 build's under QEMU.
+add_executable(test_baremetal_example ${PROJECT_SOURCE_DIR}/platform/baremetal/example.cpp
+  ${PROJECT_SOURCE_DIR}/platform/baremetal/platform_baremetal.cpp)
+target_include_directories(test_baremetal_example PRIVATE ${PROJECT_SOURCE_DIR}/platform/include
+  ${PROJECT_SOURCE_DIR}/platform/baremetal)
+target_link_libraries(test_baremetal_example PRIVATE dffd_core)
+target_compile_options(test_baremetal_example PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+add_test(NAME baremetal_example COMMAND test_baremetal_example)
+set_tests_properties(baremetal_example PROPERTIES PASS_REGULAR_EXPRESSION "fitted vertices fnv1a [0-9a-f]+")

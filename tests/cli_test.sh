@@ -276,6 +276,8 @@ for t in 1 3; do
     "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitt.obj" --threads $t --stats 2>"$tmp/err" ||
         fail "fit --threads $t: $(cat "$tmp/err")"
     grep -q " threads=$t" "$tmp/err" || fail "fit --threads $t stats: $(cat "$tmp/err")"
+    # No heap allocation inside the freeze and the fit (tools/heap_count.h counts them all).
+    grep -q " heap_allocs_after_init=0" "$tmp/err" || fail "fit --threads $t allocated after init: $(cat "$tmp/err")"
     cmp -s "$tmp/fit.obj" "$tmp/fitt.obj" || fail "fit --threads $t differs from the default"
 done
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitt.obj" --threads 0 2>"$tmp/err" && fail "fit --threads 0 accepted"
@@ -314,6 +316,27 @@ expect 3 'vertices' -- "$dffd" compare "$head" "$tmp/fc.obj"
 "$dffd" compare "$tmp/fit.obj" "$tmp/ft.obj" | grep -qE '^compare: vertices=1487 rms=[0-9.e+-]+ max=[0-9.e+-]+ rms_relative=[0-9.e+-]+ surface_rms=[0-9.e+-]+ surface_max=' ||
     fail "compare output"
 "$dffd" fit --help | grep -q 'usage: dffd fit' || fail "fit --help"
+
+# patches: a dense raw cloud (a synthetic scan with 30% outliers) to attractors, and the fit to
+# them about as good as the fit to the raw cloud.
+"$dffd" synth "$head" -o "$tmp/raw.xyz" --truth "$tmp/rawtruth.obj" --points 100000 --noise 0.002 --outliers 0.3 \
+    --no-misalign 2>/dev/null || fail "synth for patches"
+"$dffd" patches "$tmp/raw.xyz" -o "$tmp/att.xyz" --normals 2>"$tmp/err" || fail "patches: $(cat "$tmp/err")"
+grep -qE '^patches: points=[0-9]+ cells=[0-9]+ kept=[1-9][0-9]* rejected_few=[0-9]+ rejected_plane=[0-9]+ rejected_rms=[0-9]+ inliers=[0-9]+ cell=' \
+    "$tmp/err" || fail "patches stats line: $(cat "$tmp/err")"
+kept=$(sed -nE 's/.* kept=([0-9]+) .*/\1/p' "$tmp/err")
+[ "$(grep -vc '^#' "$tmp/att.xyz")" = "$kept" ] || fail "patches wrote a line count other than kept=$kept"
+awk '!/^#/ && NF != 6 { bad = 1 } END { exit bad }' "$tmp/att.xyz" || fail "patches --normals: not 6 columns"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/att.xyz" -o "$tmp/fitatt.obj" --truth "$tmp/rawtruth.obj" --stats 2>"$tmp/err" ||
+    fail "fit to the patches: $(cat "$tmp/err")"
+after=$(sed -nE 's/.* truth_rms_after=([0-9.e+-]+).*/\1/p' "$tmp/err")
+before=$(sed -nE 's/.* truth_rms_before=([0-9.e+-]+) .*/\1/p' "$tmp/err")
+awk -v a="$after" -v b="$before" 'BEGIN { exit !(a < 0.6 * b) }' || fail "fit to the patches: truth rms $before -> $after"
+expect 5 'no cell holds a flat piece' -- "$dffd" patches "$tmp/raw.xyz" -o "$tmp/bad.xyz" --cell 0.01
+expect 2 'cell must be' -- "$dffd" patches "$tmp/raw.xyz" -o "$tmp/bad.xyz" --cell -1
+expect 3 'nonexistent.xyz' -- "$dffd" patches "$tmp/nonexistent.xyz" -o "$tmp/bad.xyz"
+[ ! -e "$tmp/bad.xyz" ] || fail "patches wrote output for bad input"
+"$dffd" patches --help | grep -q 'usage: dffd patches' || fail "patches --help"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 if [ "$fails" = 0 ]; then echo "cli: all checks passed"; else echo "cli: $fails checks failed"; exit 1; fi

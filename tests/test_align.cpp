@@ -140,8 +140,12 @@ TEST_CASE("similarity helpers: inverse, compose, matrix round trip, check") {
     Rng rng(11);
     for (int trial = 0; trial < 20; ++trial) {
         CAPTURE(trial);
-        const dffd_similarity T =
-            make_similarity(random_rotation(rng, 3.14159), 0.5 + 1.5 * rng.uniform(), rng.normal(), rng.normal(), rng.normal());
+        // One draw per statement or initialiser: the order of a call's arguments is unspecified
+        // (GCC for x86-64 and for AArch64 differ), and the data must be the same everywhere.
+        const M3 R = random_rotation(rng, 3.14159);
+        const double s = 0.5 + 1.5 * rng.uniform();
+        const double t[3] = {rng.normal(), rng.normal(), rng.normal()};
+        const dffd_similarity T = make_similarity(R, s, t[0], t[1], t[2]);
         REQUIRE(dffd_similarity_check(&T) == DFFD_OK);
         dffd_similarity inv, id;
         dffd_similarity_inverse(&T, &inv);
@@ -205,8 +209,9 @@ TEST_CASE("landmarks: a known similarity from exact pairs to 1e-9, with and with
         std::vector<double> x(3 * n), y(3 * n);
         for (double& v : x) v = offset + unit * rng.normal();
         const double s = with_scale ? 0.5 + 1.5 * rng.uniform() : 1.0;
-        const dffd_similarity truth = make_similarity(random_rotation(rng, 3.14159), s, unit * 10 * rng.normal(),
-                                                      unit * 10 * rng.normal(), unit * 10 * rng.normal());
+        const M3 R = random_rotation(rng, 3.14159);
+        const double t[3] = {unit * 10 * rng.normal(), unit * 10 * rng.normal(), unit * 10 * rng.normal()};
+        const dffd_similarity truth = make_similarity(R, s, t[0], t[1], t[2]);
         for (uint32_t i = 0; i < n; ++i) apply(truth, &x[3 * i], &y[3 * i]);
         dffd_similarity T;
         dffd_align_report rep;
@@ -236,8 +241,9 @@ TEST_CASE("landmarks: with noise the error is bounded in proportion to the noise
             std::vector<double> x(3 * n), y(3 * n);
             for (double& v : x) v = rng.normal();
             const double s = 0.5 + 1.5 * rng.uniform();
-            const dffd_similarity truth =
-                make_similarity(random_rotation(rng, 3.14159), s, rng.normal(), rng.normal(), rng.normal());
+            const M3 R = random_rotation(rng, 3.14159);
+            const double t[3] = {rng.normal(), rng.normal(), rng.normal()};
+            const dffd_similarity truth = make_similarity(R, s, t[0], t[1], t[2]);
             for (uint32_t i = 0; i < n; ++i) {
                 apply(truth, &x[3 * i], &y[3 * i]);
                 for (int k = 0; k < 3; ++k) y[3 * i + k] += sigma * rng.normal();
@@ -402,7 +408,9 @@ PickCase make_picks(uint64_t seed, uint32_t k, uint32_t n_cameras, bool with_sca
     Rng rng(seed);
     PickCase pc;
     const double s = with_scale ? 0.8 + 0.45 * rng.uniform() : 1.0;
-    pc.truth = make_similarity(random_rotation(rng, max_angle), s, 20 * rng.normal(), 20 * rng.normal(), 20 * rng.normal());
+    const M3 R = random_rotation(rng, max_angle);
+    const double t[3] = {20 * rng.normal(), 20 * rng.normal(), 20 * rng.normal()};
+    pc.truth = make_similarity(R, s, t[0], t[1], t[2]);
     // Front vertices: x below the first quarter of the box.
     std::vector<uint32_t> front;
     for (uint32_t v = 0; v < h.xyz.size() / 3; ++v)
@@ -650,8 +658,9 @@ IcpCase make_cloud(uint64_t seed, uint32_t inliers, double noise, double outlier
     IcpCase c;
     const double s = 0.8 + 0.45 * rng.uniform();
     // A rotation by between half of max_angle and max_angle.
-    c.truth = make_similarity(rotation_by(rng, max_angle * (0.5 + 0.5 * rng.uniform())), s, shift * rng.normal(),
-                              shift * rng.normal(), shift * rng.normal());
+    const M3 R = rotation_by(rng, max_angle * (0.5 + 0.5 * rng.uniform()));
+    const double t[3] = {shift * rng.normal(), shift * rng.normal(), shift * rng.normal()};
+    c.truth = make_similarity(R, s, t[0], t[1], t[2]);
     const double cut = missing_back ? h.lo[0] + 0.6 * (h.hi[0] - h.lo[0]) : 1e300;
     std::vector<double> p = sample_surface(rng, inliers, cut);
     const double sigma = noise * h.diagonal();
@@ -998,6 +1007,18 @@ TEST_CASE("readers: landmarks, observations, cameras") {
     const std::string tiny = "2 0 1e-400 0\n";
     REQUIRE(dffd_io::parse_landmarks3d(tiny.data(), tiny.size(), "f.txt", l, err));
     CHECK(l[0].xyz[1] == 0);
+    // Out of range is an underflow or an overflow by the magnitude, not by the exponent's sign
+    // (the sign alone read 1e390 as 0 and refused 1e-391); "+-" is no sign.
+    const std::string huge = "2 1" + std::string(400, '0') + "e-10 0 0\n";
+    CHECK_FALSE(dffd_io::parse_landmarks3d(huge.data(), huge.size(), "f.txt", l, err));
+    CHECK(err.find("f.txt:1: '1000") == 0);
+    const std::string small = "2 -0." + std::string(400, '0') + "1e10 0 0\n";
+    REQUIRE(dffd_io::parse_landmarks3d(small.data(), small.size(), "f.txt", l, err));
+    CHECK(l[0].xyz[0] == 0);
+    CHECK(std::signbit(l[0].xyz[0]));
+    const std::string plus_minus = "2 +-5 0 0\n";
+    CHECK_FALSE(dffd_io::parse_landmarks3d(plus_minus.data(), plus_minus.size(), "f.txt", l, err));
+    CHECK(err == "f.txt:1: '+-5' is not a finite number");
 
     std::vector<dffd_io::Observation2d> o;
     const std::string obs = "# k c u v\n5 0 100.5 200\n5 1 10 20\n9 1 0 0\n";
@@ -1102,9 +1123,16 @@ TEST_CASE("readers: MeshLab picked points") {
           Bad{"1 2 3\n", "a.pp:1: text outside the root element (not an XML picked-points file)"},
           Bad{"", "a.pp: no <PickedPoints> element (not a MeshLab picked-points file)"}}) {
         CAPTURE(b.text);
+        pts.assign(1, dffd_io::PickedPoint{});  // a failed parse leaves nothing, not even old points
         CHECK_FALSE(dffd_io::parse_pp(b.text, std::strlen(b.text), "a.pp", pts, err));
         CHECK(err == b.message);
+        CHECK(pts.empty());
     }
+    // Points read before the error are dropped too.
+    const std::string late = "<PickedPoints><point x=\"1\" y=\"2\" z=\"3\" name=\"a\"/><point x=\"1\"/></PickedPoints>";
+    CHECK_FALSE(dffd_io::parse_pp(late.data(), late.size(), "a.pp", pts, err));
+    CHECK(err == "a.pp:1: point without a 'y' attribute");
+    CHECK(pts.empty());
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <iomanip>
 #include <cmath>
 #include <cstdio>
@@ -45,7 +46,7 @@ const Mesh& head() {
 }
 
 struct Built {
-    std::vector<unsigned char> mem;
+    test_util::ArenaBuffer mem;
     dffd_closest c;
 };
 
@@ -481,7 +482,9 @@ TEST_CASE("point-triangle routine: exact vertex, edge and face regions") {
     }
 }
 
-TEST_CASE("point-triangle routine: degenerate and flat triangles") {
+// The closed-form reference of flat triangles needs long double wider than double (x86-64:
+// 64 bits, AArch64: 113); where it is double (32-bit ARM) the case is skipped, and says so.
+TEST_CASE("point-triangle routine: degenerate and flat triangles" * doctest::skip(LDBL_MANT_DIG < 64)) {
     const uint64_t seed = 12;
     Rng r(seed);
     RoutineCheck exact, flat;
@@ -960,7 +963,7 @@ TEST_CASE("size query equals the carved bytes; every smaller arena and every fai
         CAPTURE(l.max_triangles);
         const size_t need = dffd_closest_size(&l);
         REQUIRE(need > 0);
-        std::vector<unsigned char> mem(need + 64);
+        test_util::ArenaBuffer mem(need + 64);
         unsigned char* base = mem.data() + ((16 - ((uintptr_t)mem.data() & 15)) & 15);
         dffd_closest c;
         dffd_arena a;
@@ -1372,7 +1375,7 @@ TEST_CASE("refit after deformation equals brute force on the moved mesh, and a f
     bad.xyz[5] = std::nan("");
     CHECK(dffd_closest_refit(&b.c, bad.xyz.data(), bad.nv(), bad.tri.data(), bad.nt()) == DFFD_ERR_INVALID_ARGUMENT);
     dffd_closest_limits l{m.nv(), m.nt()};
-    std::vector<unsigned char> mem(dffd_closest_size(&l));
+    test_util::ArenaBuffer mem(dffd_closest_size(&l));
     dffd_arena arena;
     dffd_arena_init(&arena, mem.data(), mem.size());
     dffd_closest c2;

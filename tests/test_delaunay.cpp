@@ -14,7 +14,7 @@
 namespace {
 
 struct Built {
-    std::vector<unsigned char> mem;
+    test_util::ArenaBuffer mem;
     dffd_delaunay dt;
     dffd_status status = DFFD_ERR_STATE;
 };
@@ -317,7 +317,7 @@ TEST_CASE("tet capacity sweep: every capacity below the need fails cleanly, the 
 TEST_CASE("arena sweep: every buffer smaller than the size query fails at init") {
     const dffd_delaunay_limits l = dffd_delaunay_default_limits(20);
     const size_t need = dffd_delaunay_size(&l);
-    std::vector<unsigned char> mem(need);
+    test_util::ArenaBuffer mem(need);
     for (size_t bytes = 0; bytes <= need; bytes += (bytes < need - 64 ? 97 : 1)) {
         dffd_arena a;
         dffd_arena_init(&a, mem.data(), bytes);

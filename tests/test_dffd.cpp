@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "dffd/dffd.h"
@@ -32,7 +33,7 @@ std::vector<double> some_controls(const Model& m) {
 }
 
 struct Frozen {
-    std::vector<unsigned char> mem;
+    test_util::ArenaBuffer mem;
     dffd_binding b;
     dffd_sibson s;
     dffd_status status = DFFD_ERR_STATE;
@@ -196,7 +197,7 @@ TEST_CASE("binding: save, load, identical rows; the same freeze gives the same b
     REQUIRE(dffd_binding_peek(bytes.data(), bytes.size(), &need, nullptr) == DFFD_OK);
     CHECK(need.max_vertices == f.b.n_vertices);
     CHECK(need.max_entries == f.b.n_entries);
-    std::vector<unsigned char> mem(dffd_binding_size(&need));
+    test_util::ArenaBuffer mem(dffd_binding_size(&need));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_binding h;
@@ -219,7 +220,7 @@ TEST_CASE("binding: save, load, identical rows; the same freeze gives the same b
     // Too small a binding: capacity, and the binding is left empty.
     dffd_binding_limits small = need;
     small.max_entries = need.max_entries - 1;
-    std::vector<unsigned char> mem2(dffd_binding_size(&small));
+    test_util::ArenaBuffer mem2(dffd_binding_size(&small));
     dffd_arena_init(&a, mem2.data(), mem2.size());
     dffd_binding s2;
     REQUIRE(dffd_binding_init(&s2, &a, &small) == DFFD_OK);
@@ -235,7 +236,7 @@ TEST_CASE("binding: truncated, extended, bit-flipped or foreign streams are reje
     const std::vector<unsigned char> bytes = save(f.b);
     dffd_binding_limits need;
     REQUIRE(dffd_binding_peek(bytes.data(), bytes.size(), &need, nullptr) == DFFD_OK);
-    std::vector<unsigned char> mem(dffd_binding_size(&need));
+    test_util::ArenaBuffer mem(dffd_binding_size(&need));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_binding h;
@@ -275,6 +276,45 @@ TEST_CASE("binding: truncated, extended, bit-flipped or foreign streams are reje
     future[8] = 2;
     CHECK(load(future) == DFFD_ERR_CORRUPT);
     CHECK(load(bytes) == DFFD_OK);  // and the object is usable again
+}
+
+// Found by fuzz_binding: a stream whose padding bytes were not zero loaded, with its checksum
+// fixed up, and then saved to different bytes.
+TEST_CASE("binding: nonzero padding is corrupt even under a valid checksum") {
+    const Model m = load_head();
+    Frozen f;
+    freeze(f, m, some_controls(m), nullptr);
+    REQUIRE(f.status == DFFD_OK);
+    const std::vector<unsigned char> bytes = save(f.b);
+    dffd_binding_limits need;
+    REQUIRE(dffd_binding_peek(bytes.data(), bytes.size(), &need, nullptr) == DFFD_OK);
+    test_util::ArenaBuffer mem(dffd_binding_size(&need));
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    dffd_binding h;
+    REQUIRE(dffd_binding_init(&h, &a, &need) == DFFD_OK);
+    // The head has fewer than 65536 vertices and controls: 16-bit columns and triangles.
+    const size_t n = f.b.n_vertices, mc = f.b.n_controls, e = f.b.n_entries, t = f.b.n_triangles;
+    const size_t cols_end = 48 + 4 * (n + 1) + 2 * e;
+    const size_t weights_at = (cols_end + 7) / 8 * 8;
+    const size_t tris_end = weights_at + 8 * e + 24 * n + 24 * mc + 6 * t;
+    REQUIRE(bytes.size() == (tris_end + 7) / 8 * 8 + 8);
+    int padded = 0;
+    for (size_t at : {cols_end, tris_end}) {
+        if (at % 8 == 0) continue;  // no padding there
+        ++padded;
+        CAPTURE(at);
+        std::vector<unsigned char> v = bytes;
+        v[at] = 1;
+        const uint64_t sum = test_util::fnv1a(v.data(), v.size() - 8);
+        for (int i = 0; i < 8; ++i) v[v.size() - 8 + (size_t)i] = (unsigned char)(sum >> (8 * i));
+        const char* why = nullptr;
+        CHECK(dffd_binding_load(&h, v.data(), v.size(), &why) == DFFD_ERR_CORRUPT);
+        CHECK(std::string(why) == "nonzero padding bytes");
+        CHECK(h.n_vertices == 0);
+    }
+    CHECK(padded > 0);
+    CHECK(dffd_binding_load(&h, bytes.data(), bytes.size(), nullptr) == DFFD_OK);
 }
 
 TEST_CASE("freeze: bad input and limits") {

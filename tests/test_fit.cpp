@@ -37,7 +37,7 @@ Model load_head() {
 // An automatic control mesh of the head (the same module the CLI uses).
 Model control_mesh(const Model& head, uint32_t n) {
     dffd_simplify_limits sl{(uint32_t)(head.xyz.size() / 3), (uint32_t)(head.tri.size() / 3)};
-    std::vector<unsigned char> mem(dffd_simplify_size(&sl));
+    test_util::ArenaBuffer mem(dffd_simplify_size(&sl));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_simplify s;
@@ -92,7 +92,7 @@ std::vector<double> sample(const std::vector<double>& xyz, const std::vector<uin
 
 struct Setup {
     Model head, ctrl;
-    std::vector<unsigned char> bmem, fmem;
+    test_util::ArenaBuffer bmem, fmem;
     dffd_binding b;
     dffd_sibson s;
     dffd_fit f;
@@ -616,7 +616,7 @@ TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one
     const size_t exact = dffd_fit_size(&fl);
     CHECK(exact <= whole);
     if (m >= 128) CHECK(exact < whole);
-    std::vector<unsigned char> mem(exact);
+    test_util::ArenaBuffer mem(exact);
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     REQUIRE(dffd_fit_init(&S.f, &a, &fl) == DFFD_OK);
@@ -683,7 +683,7 @@ TEST_CASE("bad input and limits") {
     // Arena: the size query is exact, smaller buffers fail at init.
     dffd_fit_limits fl = S.f.limits;
     const size_t need = dffd_fit_size(&fl);
-    std::vector<unsigned char> mem(need);
+    test_util::ArenaBuffer mem(need);
     for (size_t bytes : {need - 1, need / 2, (size_t)100, (size_t)0}) {
         dffd_arena a;
         dffd_arena_init(&a, mem.data(), bytes);
@@ -714,7 +714,7 @@ TEST_CASE("problem: one buffer of dffd_problem_size holds the freeze and the fit
     const size_t bytes = dffd_problem_size(&pl);
     REQUIRE(bytes > 0);
     MESSAGE("head, " << m << " controls, 5000 observations: " << bytes << " arena bytes");
-    std::vector<unsigned char> buf(bytes + DFFD_ARENA_ALIGN);
+    test_util::ArenaBuffer buf(bytes + DFFD_ARENA_ALIGN);
     std::vector<double> dP(3 * (size_t)(m + 8)), fitted(3 * (size_t)n);
     auto freeze_and_fit = [&](dffd_problem& p) {
         dffd_status st = dffd_freeze(&p.binding, &p.sibson, S.head.xyz.data(), n, S.head.tri.data(), nt,

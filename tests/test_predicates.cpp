@@ -270,8 +270,12 @@ TEST_CASE("integer lattices and big integers: every exact path agrees with the r
         const bool extremal = (i / nm) % 2 == 1;  // coordinates near +-m: maximal products
         for (auto& q : p)
             for (int k = 0; k < 3; ++k)
-                q[k] = extremal ? (double)((m - rng.irange(0, 2)) * (rng.irange(0, 1) ? 1 : -1))
-                                : (double)rng.irange(-m, m);
+                if (extremal) {  // two draws, in this order (the operands of * are unsequenced)
+                    const int64_t below_m = m - rng.irange(0, 2);
+                    q[k] = (double)(below_m * (rng.irange(0, 1) ? 1 : -1));
+                } else {
+                    q[k] = (double)rng.irange(-m, m);
+                }
         check_orient2d(p[0].data(), p[1].data(), p[2].data(), tag);
         check_orient3d(p[0].data(), p[1].data(), p[2].data(), p[3].data(), tag);
         check_insphere(p[0].data(), p[1].data(), p[2].data(), p[3].data(), p[4].data(), tag);
@@ -394,9 +398,10 @@ TEST_CASE("cospherical configurations: integer spheres and boxes") {
         if (i % 3 == 2) {
             double x0 = (double)rng.irange(-100, 100), y0 = (double)rng.irange(-100, 100),
                    z0 = (double)rng.irange(-100, 100);
-            p = pick(rng, box(x0, x0 + (double)rng.irange(1, 50), y0,
-                              y0 + (double)rng.irange(1, 50), z0, z0 + (double)rng.irange(1, 50)),
-                     5);
+            // One draw per initialiser: the order of a call's arguments is unspecified.
+            const double dx = (double)rng.irange(1, 50), dy = (double)rng.irange(1, 50),
+                         dz = (double)rng.irange(1, 50);
+            p = pick(rng, box(x0, x0 + dx, y0, y0 + dy, z0, z0 + dz), 5);
         } else {
             p = pick(rng, spheres[(size_t)i % spheres.size()], 5);
             const double cx = (double)rng.irange(-1000, 1000), cy = (double)rng.irange(-1000, 1000),
@@ -480,7 +485,10 @@ TEST_CASE("extreme exponents: 1e-300 with 1e300, subnormals, near DBL_MAX") {
     for (int i = 0; i < 150; ++i) {
         const std::string tag = "box " + std::to_string(i);
         double v[6];
-        for (double& w : v) w = xs[rng.irange(0, 7)] * (rng.irange(0, 1) ? 1 : -1);
+        for (double& w : v) {
+            const double x = xs[rng.irange(0, 7)];
+            w = rng.irange(0, 1) ? x : -x;
+        }
         if (v[0] == v[1] || v[2] == v[3] || v[4] == v[5]) continue;
         std::vector<P3> c = box(v[0], v[1], v[2], v[3], v[4], v[5]);
         std::vector<P3> p = pick(rng, c, 5);

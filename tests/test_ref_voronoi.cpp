@@ -40,6 +40,19 @@ void push(std::vector<double>& xyz, double x, double y, double z) {
     xyz.push_back(z);
 }
 
+// A random point, drawn x, then y, then z: as the arguments of push(xyz, rng.uniform(), ...)
+// the draws would come in an unspecified order (GCC for x86-64 and for AArch64 differ), and the
+// test data would not be the same on every machine.
+void push_uniform(std::vector<double>& xyz, test_util::Rng& rng) {
+    const double x = rng.uniform(), y = rng.uniform(), z = rng.uniform();
+    push(xyz, x, y, z);
+}
+void push_normal(std::vector<double>& xyz, test_util::Rng& rng, double centre, double sigma) {
+    const double x = centre + sigma * rng.normal(), y = centre + sigma * rng.normal(),
+                 z = centre + sigma * rng.normal();
+    push(xyz, x, y, z);
+}
+
 // The 8 corners of [lo, hi]^3, corner k = (bit0 ? hi : lo, bit1 ..., bit2 ...).
 void push_corners(std::vector<double>& xyz, double lo, double hi) {
     for (int k = 0; k < 8; ++k) push(xyz, (k & 1) ? hi : lo, (k & 2) ? hi : lo, (k & 4) ? hi : lo);
@@ -223,9 +236,8 @@ TEST_CASE("voronoi cells: random sites' cells tile the box") {
         std::vector<double> sites;
         const bool clustered = seed == 13;
         for (int k = 0; k < 200; ++k) {
-            if (clustered) push(sites, 0.5 + 0.05 * rng.normal(), 0.5 + 0.05 * rng.normal(),
-                                0.5 + 0.05 * rng.normal());
-            else push(sites, rng.uniform(), rng.uniform(), rng.uniform());
+            if (clustered) push_normal(sites, rng, 0.5, 0.05);
+            else push_uniform(sites, rng);
         }
         const double lo[3] = {-0.25, -0.125, -0.5}, hi[3] = {1.25, 1.125, 1.5};
         const long double box = 1.5L * 1.25L * 2.0L;
@@ -306,10 +318,8 @@ TEST_CASE("sibson: invariants on random sites") {
                     for (int z = 0; z < 4; ++z) push(sites, x / 3.0, y / 3.0, z / 3.0);
         } else {
             for (int k = 0; k < 60; ++k) {
-                if (seed == 22)
-                    push(sites, 0.5 + 0.1 * rng.normal(), 0.5 + 0.1 * rng.normal(),
-                         0.5 + 0.1 * rng.normal());
-                else push(sites, rng.uniform(), rng.uniform(), rng.uniform());
+                if (seed == 22) push_normal(sites, rng, 0.5, 0.1);
+                else push_uniform(sites, rng);
             }
         }
         push_corners(sites, -0.05, 1.05);
@@ -402,10 +412,9 @@ TEST_CASE("sibson: stolen volumes agree with cell volumes before and after inser
     // with V' the cells among the sites and q: a second computation through a different path.
     test_util::Rng rng(41);
     std::vector<double> sites;
-    for (int k = 0; k < 40; ++k) push(sites, rng.uniform(), rng.uniform(), rng.uniform());
+    for (int k = 0; k < 40; ++k) push_uniform(sites, rng);
     push_corners(sites, -0.05, 1.05);
     const size_t n = sites.size() / 3;
-    const double lo[3] = {-3, -3, -3}, hi[3] = {4, 4, 4};
     for (int k = 0; k < 6; ++k) {
         CAPTURE(k);
         const double q[3] = {rng.uniform(), rng.uniform(), rng.uniform()};
@@ -414,6 +423,19 @@ TEST_CASE("sibson: stolen volumes agree with cell volumes before and after inser
         REQUIRE(refvor::sibson_reference(sites, q, w, &vol));
         std::vector<double> with_q = sites;
         push(with_q, q[0], q[1], q[2]);
+        // B: [-3, 4]^3, grown where V+(q) (built in a far larger box, in q's frame) reaches
+        // within 1 of it. A query near the hull has a long cell: here up to x = -3.05.
+        double lo[3] = {-3, -3, -3}, hi[3] = {4, 4, 4};
+        const double far_lo[3] = {-1e3, -1e3, -1e3}, far_hi[3] = {1e3, 1e3, 1e3};
+        for (const auto& face : refvor::voronoi_cell(with_q, n, far_lo, far_hi).faces)
+            for (const refvor::Vec3& v : face) {
+                const double x[3] = {(double)v.x + q[0], (double)v.y + q[1], (double)v.z + q[2]};
+                for (int a = 0; a < 3; ++a) {
+                    REQUIRE(std::fabs(x[a]) < 900);  // bounded: q is inside the hull
+                    lo[a] = std::min(lo[a], std::floor(x[a] - 1));
+                    hi[a] = std::max(hi[a], std::ceil(x[a] + 1));
+                }
+            }
         CHECK(std::fabs(refvor::voronoi_cell_volume(with_q, n, lo, hi) - vol) < 1e-14L);
         for (size_t i = 0; i < n; ++i) {
             CAPTURE(i);
@@ -427,7 +449,7 @@ TEST_CASE("sibson: stolen volumes agree with cell volumes before and after inser
 TEST_CASE("sibson: scaling by powers of two changes nothing") {
     test_util::Rng rng(51);
     std::vector<double> sites;
-    for (int k = 0; k < 30; ++k) push(sites, rng.uniform(), rng.uniform(), rng.uniform());
+    for (int k = 0; k < 30; ++k) push_uniform(sites, rng);
     push_corners(sites, -0.05, 1.05);
     for (double s : {0x1p-30, 0x1p30}) {
         CAPTURE(s);

@@ -37,7 +37,7 @@ constexpr uint32_t kCap = 1024;  // query capacity: the largest max_neighbors th
 // An initialised, built object in an arena of exactly dffd_sibson_size bytes.
 
 struct Sib {
-    std::vector<unsigned char> mem;
+    test_util::ArenaBuffer mem;
     dffd_sibson s{};
     dffd_status status = DFFD_ERR_STATE;
     uint32_t n = 0;
@@ -179,8 +179,10 @@ std::vector<double> clustered_sites(uint64_t seed) {
     std::vector<double> v;
     for (int c = 0; c < 4; ++c) {
         const double cx = 0.2 + 0.6 * r.uniform(), cy = 0.2 + 0.6 * r.uniform(), cz = 0.2 + 0.6 * r.uniform();
-        for (int i = 0; i < 15; ++i)
-            add(v, cx + 0.03 * r.normal(), cy + 0.03 * r.normal(), cz + 0.03 * r.normal());
+        for (int i = 0; i < 15; ++i) {  // x, y, z in this order (not as unsequenced arguments)
+            const double x = cx + 0.03 * r.normal(), y = cy + 0.03 * r.normal(), z = cz + 0.03 * r.normal();
+            add(v, x, y, z);
+        }
     }
     add_cube_corners(v, -0.1, 1.1);
     return v;
@@ -943,7 +945,7 @@ TEST_CASE("invalid queries and state: NaN / Inf, NULL pointers, before build") {
     CHECK(dffd_sibson_size(&bad_l) == 0);
     bad_l.max_neighbors = 1025;
     CHECK(dffd_sibson_size(&bad_l) == 0);
-    std::vector<unsigned char> mem(dffd_sibson_size(&l));
+    test_util::ArenaBuffer mem(dffd_sibson_size(&l));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_sibson s2;
@@ -1030,7 +1032,7 @@ TEST_CASE("arena: the size query is exact, smaller buffers and failed carves fai
     const size_t need = dffd_sibson_size(&l);
     REQUIRE(need > 0);
     // Buffers one byte larger than needed so that a misaligned start can be tried too.
-    std::vector<unsigned char> mem(need + DFFD_ARENA_ALIGN);
+    test_util::ArenaBuffer mem(need + DFFD_ARENA_ALIGN);
     REQUIRE(((uintptr_t)mem.data() & (DFFD_ARENA_ALIGN - 1)) == 0);
     std::vector<size_t> sizes;
     for (size_t bytes = 0; bytes < 256; ++bytes) sizes.push_back(bytes);
@@ -1207,4 +1209,39 @@ TEST_CASE("regression: result bits depend on the walk's start for a query on a D
     CAPTURE(after.volume);
     CHECK(max_weight_diff(pairs_of(alone), pairs_of(after)) <= 1e-14L);
     CHECK(same_bits(alone, after));
+}
+
+TEST_CASE("regression: weights that break linear precision are refused, not returned (fuzz_geometry)") {
+    // fuzz_geometry: q, the rounded midpoint of two sites whose segment is a hull edge, lies
+    // strictly inside the hull by a rounding error. V+(q) then reaches some 1e24 x the sites'
+    // extent, its volumes cancel, and the weights came back with DFFD_OK but off by whole
+    // percents: sum_i u_i (P_i - q) was 11.7 for neighbours up to 128 away.
+    const double c = 0.05514705882352941, e = 0.00390625;
+    const std::vector<double> sites = {c, c, c,
+                                       c, c, c,
+                                       c, c, c,
+                                       25.598575367647058, 0.00390625016298145, 0.003906261187876287,
+                                       e, e, e,
+                                       0.00390625093041308, e, e,
+                                       e, e, 0.00610351655541308,
+                                       e, e, e,
+                                       128, 128, 128};
+    Sib b;
+    build(b, sites);
+    REQUIRE(b.status == DFFD_OK);
+    double q[3];
+    for (int k = 0; k < 3; ++k) q[k] = 0.5 * sites[6 + k] + 0.5 * sites[9 + k];
+    const Result r = run_query(b, q);
+    CAPTURE(r.status);
+    CHECK((r.status == DFFD_ERR_NUMERIC || r.status == DFFD_ERR_OUTSIDE || r.status == DFFD_OK));
+    if (r.status == DFFD_OK) {
+        // Only if accurate: linear precision to 1e-6 of the farthest neighbour.
+        double d[3] = {0, 0, 0}, reach = 0;
+        for (size_t i = 0; i < r.index.size(); ++i)
+            for (int k = 0; k < 3; ++k) {
+                d[k] += r.weight[i] * (sites[3 * r.index[i] + k] - q[k]);
+                reach = std::max(reach, std::fabs(sites[3 * r.index[i] + k] - q[k]));
+            }
+        for (int k = 0; k < 3; ++k) CHECK(std::fabs(d[k]) <= 1e-6 * reach);
+    }
 }

@@ -44,6 +44,33 @@ inline bool read_obj(const char* path, std::vector<double>& xyz, std::vector<uin
     return !tri.empty();
 }
 
+// Arena memory for the suites: bytes whose first one is DFFD_ARENA_ALIGN-aligned, so that a size
+// query's figure is exactly what an init carves. A std::vector<unsigned char> is only as aligned
+// as malloc: 16 bytes on 64-bit glibc, 8 on 32-bit ARM (tools/run.sh cross armhf).
+class ArenaBuffer {
+  public:
+    ArenaBuffer() = default;
+    explicit ArenaBuffer(size_t n) { assign(n, 0); }
+    void assign(size_t n, unsigned char value) {
+        Chunk c;
+        for (unsigned char& x : c.b) x = value;
+        chunks_.assign((n + sizeof(Chunk) - 1) / sizeof(Chunk), c);
+        n_ = n;
+    }
+    unsigned char* data() { return chunks_.empty() ? nullptr : chunks_[0].b; }
+    const unsigned char* data() const { return chunks_.empty() ? nullptr : chunks_[0].b; }
+    size_t size() const { return n_; }
+    bool empty() const { return n_ == 0; }
+    unsigned char& operator[](size_t i) { return data()[i]; }
+
+  private:
+    struct alignas(16) Chunk {
+        unsigned char b[16];
+    };
+    std::vector<Chunk> chunks_;
+    size_t n_ = 0;
+};
+
 inline uint64_t fnv1a(const void* data, size_t n) {
     const unsigned char* p = (const unsigned char*)data;
     uint64_t h = 1469598103934665603ull;

@@ -82,6 +82,49 @@ bool parse_threads(const Args& args, uint32_t& threads, std::string& err);
 // Appends the decimal form of v to s (fast, locale-independent).
 void append_u32(std::string& s, uint32_t v);
 
+// Checks an output path before any work is done, so that a long run does not end in a write that
+// was bound to fail: the path must not be empty (kExitUsage) nor an existing directory, and its
+// directory must exist and take a new file (kExitOutput; a temporary is created and removed).
+// Prints the problem and returns its exit code, or returns kExitOk.
+int check_output(const char* cmd, const std::string& option, const std::string& path);
+
+// Refuses two outputs of one run that name the same file (kExitUsage), else kExitOk.
+int check_distinct(const char* cmd, const std::string& option_a, const std::string& a,
+                   const std::string& option_b, const std::string& b);
+
+// The output files of a run that writes more than one, committed together. Each is written to a
+// staging name beside its destination (stage() returns it; it keeps the extension, so the
+// writers pick the same format), and commit() renames them over their destinations only once
+// every one was written: a run that fails on its second output leaves the first destination as
+// it was. Whatever was staged and not committed is removed by the destructor. (The renames
+// themselves can still fail one after another; check_output beforehand makes that unlikely.)
+class Outputs {
+public:
+    explicit Outputs(const char* cmd) : cmd_(cmd) {}
+    ~Outputs();
+    Outputs(const Outputs&) = delete;
+    Outputs& operator=(const Outputs&) = delete;
+    std::string stage(const std::string& path);
+    // Prints a writer's message with the staging names replaced by the destinations, and
+    // returns kExitOutput.
+    int fail(const std::string& message) const;
+    // Renames every staged file over its destination: kExitOk, or the failure printed and
+    // kExitOutput.
+    int commit();
+
+private:
+    struct File {
+        std::string dest, staged;
+        bool done = false;
+    };
+    const char* cmd_;
+    std::vector<File> files_;
+};
+
+// Coordinates beyond DFFD_CLOSEST_MAX_COORD in magnitude, which the closest-facet queries of
+// fit, align --points and compare refuse: false with a message naming the file and the vertex.
+bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err);
+
 int cmd_delaunay(int argc, char** argv);
 int cmd_controls(int argc, char** argv);
 int cmd_sibson(int argc, char** argv);
@@ -91,6 +134,10 @@ int cmd_synth(int argc, char** argv);
 int cmd_fit(int argc, char** argv);
 int cmd_compare(int argc, char** argv);
 int cmd_align(int argc, char** argv);
+int cmd_patches(int argc, char** argv);
+int cmd_render(int argc, char** argv);
+int cmd_texture(int argc, char** argv);
+int cmd_animate(int argc, char** argv);
 
 }  // namespace dffd_cli
 

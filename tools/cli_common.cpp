@@ -2,11 +2,15 @@
 #include "cli.h"
 
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <system_error>
 
+#include "dffd/closest.h"
 #include "dffd/platform.h"
 
 namespace dffd_cli {
@@ -53,6 +57,11 @@ bool parse_args(int argc, char** argv, int first, const std::vector<std::string>
                 const std::vector<std::string>& flags, Args& out, std::string& err) {
     for (int i = first; i < argc; ++i) {
         std::string a = argv[i];
+        // An empty file name would only surface later as a message naming nothing.
+        if (a.empty()) {
+            err = "empty argument";
+            return false;
+        }
         if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit((unsigned char)a[1]) || a[1] == '.'))) {
             std::string value;
             const size_t eq = a.find('=');
@@ -75,6 +84,10 @@ bool parse_args(int argc, char** argv, int first, const std::vector<std::string>
                         return false;
                     }
                     value = argv[++i];
+                }
+                if (value.empty()) {
+                    err = "option " + a + " has an empty value";
+                    return false;
                 }
                 out.options.emplace_back(a, value);
             } else {
@@ -124,6 +137,97 @@ void append_u32(std::string& s, uint32_t v) {
     char buf[16];
     auto r = std::to_chars(buf, buf + sizeof buf, v);
     s.append(buf, (size_t)(r.ptr - buf));
+}
+
+int check_output(const char* cmd, const std::string& option, const std::string& path) {
+    if (path.empty()) return fail(cmd, kExitUsage, option + ": empty output path");
+    // std::filesystem only answers what kind of file a path is; the writing itself goes through
+    // the platform layer.
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path p(path);
+    if (fs::is_directory(p, ec))
+        return fail(cmd, kExitOutput,
+                    path + ": cannot write output: is a directory (" + option + " needs a file name)");
+    // The output is written to a temporary and renamed over the path: that would replace a
+    // device, a pipe or a socket (-o /dev/null) instead of writing to it.
+    const fs::file_status st = fs::status(p, ec);
+    if (!ec && fs::exists(st) && !fs::is_regular_file(st))
+        return fail(cmd, kExitOutput,
+                    path + ": cannot write output: not a regular file (a device, pipe or socket, which the "
+                           "atomic write, a rename over the path, would replace)");
+    const fs::path dir = p.parent_path();
+    if (!dir.empty() && !fs::is_directory(dir, ec)) {
+        const bool exists = fs::exists(dir, ec);
+        return fail(cmd, kExitOutput,
+                    path + ": cannot create output: " +
+                        (exists ? "'" + dir.string() + "' is not a directory"
+                                : "directory '" + dir.string() + "' does not exist"));
+    }
+    char e[256];
+    e[0] = 0;
+    dffd_platform_out* probe = dffd_platform_out_open(path.c_str(), e, sizeof e);
+    if (!probe) return fail(cmd, kExitOutput, path + ": " + (e[0] ? e : "cannot create output"));
+    dffd_platform_out_abort(probe);
+    return kExitOk;
+}
+
+int check_distinct(const char* cmd, const std::string& option_a, const std::string& a, const std::string& option_b,
+                   const std::string& b) {
+    std::error_code ec;
+    if (a == b || std::filesystem::equivalent(a, b, ec))
+        return fail(cmd, kExitUsage, option_a + " and " + option_b + " name the same file, " + a);
+    return kExitOk;
+}
+
+Outputs::~Outputs() {
+    for (const File& f : files_)
+        if (!f.done) std::remove(f.staged.c_str());
+}
+
+std::string Outputs::stage(const std::string& path) {
+    // "out.obj" -> "out.obj.partial.obj": beside the destination (so the rename stays on one file
+    // system) and with its extension.
+    std::string staged = path + ".partial";
+    const size_t slash = path.find_last_of('/'), dot = path.find_last_of('.');
+    if (dot != std::string::npos && (slash == std::string::npos || dot > slash + 1)) staged += path.substr(dot);
+    files_.push_back({path, staged, false});
+    return staged;
+}
+
+int Outputs::fail(const std::string& message) const {
+    std::string m = message;
+    for (const File& f : files_)
+        for (size_t at = m.find(f.staged); at != std::string::npos; at = m.find(f.staged, at + f.dest.size()))
+            m.replace(at, f.staged.size(), f.dest);
+    return dffd_cli::fail(cmd_, kExitOutput, m);
+}
+
+int Outputs::commit() {
+    std::string written;
+    for (File& f : files_) {
+        if (std::rename(f.staged.c_str(), f.dest.c_str()) != 0) {
+            const int e = errno;
+            std::string m = f.dest + ": cannot write output: " + std::strerror(e);
+            if (!written.empty()) m += " (" + written + " was written)";
+            return dffd_cli::fail(cmd_, kExitOutput, m);
+        }
+        f.done = true;
+        written += (written.empty() ? "" : ", ") + f.dest;
+    }
+    return kExitOk;
+}
+
+bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err) {
+    for (size_t i = 0; i < xyz.size(); ++i)
+        if (!(std::fabs(xyz[i]) <= DFFD_CLOSEST_MAX_COORD)) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%.17g", xyz[i]);
+            err = path + ": vertex " + std::to_string(i / 3) + " has the coordinate " + buf +
+                  ", beyond the supported range (magnitude at most 1e64)";
+            return false;
+        }
+    return true;
 }
 
 }  // namespace dffd_cli

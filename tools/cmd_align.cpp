@@ -156,7 +156,15 @@ int cmd_align(int argc, char** argv) {
     if (args.has("--pp-model") != args.has("--pp-target"))
         return fail(cmd, kExitUsage, "--pp-model and --pp-target go together");
     const bool with_scale = !args.has("--no-scale");
+    uint32_t threads = 1;
+    if (!parse_threads(args, threads, err)) return fail(cmd, kExitUsage, err);
     const std::string model_path = args.positional[0];
+    if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
+    if (args.has("--matrix")) {
+        if (const int rc = check_output(cmd, "--matrix", args.get("--matrix")); rc != kExitOk) return rc;
+        if (const int rc = check_distinct(cmd, "-o", out_path, "--matrix", args.get("--matrix")); rc != kExitOk)
+            return rc;
+    }
 
     dffd_io::Mesh model;
     if (!dffd_io::read_mesh(model_path, model, err)) return fail(cmd, kExitInput, err);
@@ -174,9 +182,9 @@ int cmd_align(int argc, char** argv) {
         where = args.get("--points");
         dffd_io::Mesh cloud;
         if (!dffd_io::read_points(where, cloud, err)) return fail(cmd, kExitInput, err);
+        if (!check_coordinate_range(model_path, model.xyz, err) || !check_coordinate_range(where, cloud.xyz, err))
+            return fail(cmd, kExitInput, err);
         if (cloud.vertex_count() > (1u << 28)) return fail(cmd, kExitCapacity, where + ": too many points");
-        uint32_t threads = 1;
-        if (!parse_threads(args, threads, err)) return fail(cmd, kExitUsage, err);
         Pool pool(threads);
         dffd_icp_limits l{(uint32_t)cloud.vertex_count(), nv, (uint32_t)model.triangle_count(), pool.workers()};
         const size_t bytes = dffd_icp_size(&l);
@@ -273,13 +281,15 @@ int cmd_align(int argc, char** argv) {
     for (double v : moved.xyz)
         if (!std::isfinite(v)) return fail(cmd, kExitNumeric, "a moved vertex is not finite");
 
-    // The matrix goes to a temporary first, committed only once the mesh is written: a failure
-    // leaves neither file.
-    dffd_platform_out* mat = nullptr;
-    char e[256];
+    // Both outputs are staged and committed together: a failure leaves neither file new or changed.
+    Outputs outs(cmd);
+    const std::string moved_tmp = outs.stage(out_path);
+    if (!dffd_io::write_mesh(moved_tmp, moved, err)) return outs.fail(err);
     if (args.has("--matrix")) {
         double m[16];
         dffd_similarity_to_matrix(&T, m);
+        for (double v : m)
+            if (!std::isfinite(v)) return fail(cmd, kExitNumeric, "the transform is not finite");
         std::string text;
         for (int i = 0; i < 4; ++i) {
             for (int j = 0; j < 4; ++j) {
@@ -288,21 +298,9 @@ int cmd_align(int argc, char** argv) {
             }
             text += '\n';
         }
-        mat = dffd_platform_out_open(args.get("--matrix").c_str(), e, sizeof e);
-        if (!mat) return fail(cmd, kExitOutput, args.get("--matrix") + ": " + e);
-        if (dffd_platform_out_write(mat, text.data(), text.size()) != 0) {
-            dffd_platform_out_abort(mat);
-            return fail(cmd, kExitOutput, args.get("--matrix") + ": write failed");
-        }
+        if (!dffd_io::write_text(outs.stage(args.get("--matrix")), text, err)) return outs.fail(err);
     }
-    if (!dffd_io::write_mesh(out_path, moved, err)) {
-        if (mat) dffd_platform_out_abort(mat);
-        return fail(cmd, kExitOutput, err);
-    }
-    if (mat && dffd_platform_out_commit(mat, e, sizeof e) != 0) {
-        std::remove(out_path.c_str());
-        return fail(cmd, kExitOutput, args.get("--matrix") + ": " + e);
-    }
+    if (const int rc = outs.commit(); rc != kExitOk) return rc;
     if (args.has("--stats")) {
         std::fprintf(stderr,
                      "align: mode=%s pairs=%u scale=%.9g rms_before=%.6g rms_after=%.6g iterations=%u time_s=%.6f "

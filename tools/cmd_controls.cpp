@@ -76,6 +76,7 @@ int cmd_controls(int argc, char** argv) {
     if (dffd_io::format_from_name(out_path) != dffd_io::Format::Obj &&
         dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
         return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
+    if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
 
     dffd_io::Mesh model;
     if (!dffd_io::read_mesh(in_path, model, err)) return fail(cmd, kExitInput, err);
@@ -95,6 +96,12 @@ int cmd_controls(int argc, char** argv) {
     if (st == DFFD_OK) st = dffd_simplify_run(&s, model.xyz.data(), nv, model.tri.data(), nt, &opt);
     const double elapsed = now_seconds() - t0;
     if (st != DFFD_OK) {
+        // With fewer than 5 vertices no N is in range: the model, not the option, is the problem.
+        if (s.issue == DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE && s.issue_item2 < 5)
+            return fail(cmd, kExitInput,
+                        in_path + ": only " + std::to_string(s.issue_item2) +
+                            " vertices in its triangles, too few to simplify (a control mesh needs at least 4, and "
+                            "fewer than the model)");
         if (s.issue == DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE)
             return fail(cmd, kExitUsage,
                         "-n " + std::to_string(target) + ": " + in_path + " has " +

@@ -51,6 +51,10 @@ int cmd_delaunay(int argc, char** argv) {
     if (args.positional.size() != 1)
         return fail(cmd, kExitUsage, std::string("expected one POINTS file\n") + kHelp);
     const std::string in_path = args.positional[0];
+    if (args.has("-o")) {
+        const int rc = check_output(cmd, "-o", args.get("-o"));
+        if (rc != kExitOk) return rc;
+    }
 
     dffd_io::Mesh pts;
     if (!dffd_io::read_points(in_path, pts, err)) return fail(cmd, kExitInput, err);
@@ -125,7 +129,7 @@ int cmd_delaunay(int argc, char** argv) {
         }
     } else {
         std::fwrite(text.data(), 1, text.size(), stdout);
-        if (std::fflush(stdout) != 0) {
+        if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
             delete buf;
             return fail(cmd, kExitOutput, "cannot write to standard output");
         }

@@ -1,11 +1,15 @@
-// dffd freeze MODEL CONTROL -o BINDING and dffd deform BINDING --displacements FILE -o OUT.
+// dffd freeze MODEL CONTROL -o BINDING, dffd deform BINDING --displacements FILE -o OUT and dffd
+// animate BINDING --displacements-dir DIR -o OUTDIR.
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "cli.h"
@@ -32,12 +36,14 @@ const char* kFreezeHelp =
     "  --stats         print 'freeze: vertices=N controls=M entries=E freeze_s=S ...' on stderr\n";
 
 const char* kDeformHelp =
-    "usage: dffd deform BINDING --displacements FILE -o OUT\n"
+    "usage: dffd deform BINDING --displacements FILE [--displacements FILE2 ...] -o OUT\n"
     "\n"
     "Moves the control points of BINDING by the displacements in FILE and writes the deformed\n"
     "model (OBJ or PLY by the extension of OUT). FILE has one line 'i dx dy dz' per moved control\n"
     "point (i: 0-based control index; the corners, when present, follow the control mesh's\n"
-    "vertices); '#' starts a comment; control points not listed stay in place.\n";
+    "vertices); '#' starts a comment; control points not listed stay in place. Several\n"
+    "--displacements add up: e.g. a fit's ('dffd fit --displacements') and an edit of a few\n"
+    "control points, on the binding the fit saved ('dffd fit --save-binding').\n";
 
 struct Loaded {
     Buffer* mem = nullptr;
@@ -60,15 +66,99 @@ int load_binding(const char* cmd, const std::string& path, Loaded& out) {
         return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
     }
     if (need.max_entries == 0) need.max_entries = 1;
-    out.mem = new Buffer(dffd_binding_size(&need));
+    // The header's counts agree with the file's size; they may still be ones no binding has
+    // (fewer than 4 control points, ...): no size for them.
+    const size_t bytes = dffd_binding_size(&need);
+    if (bytes == 0) {
+        dffd_platform_free(data);
+        return fail(cmd, kExitInput, path + ": corrupt binding: inconsistent counts in the header");
+    }
+    out.mem = new Buffer(bytes);
+    if (!out.mem->data) {
+        dffd_platform_free(data);
+        return fail(cmd, kExitCapacity, path + ": cannot allocate " + std::to_string(bytes) + " bytes for the binding");
+    }
     dffd_arena a;
     dffd_arena_init(&a, out.mem->data, out.mem->size);
+    why = nullptr;
     s = dffd_binding_init(&out.b, &a, &need);
     if (s == DFFD_OK) s = dffd_binding_load(&out.b, data, size, &why);
     dffd_platform_free(data);
     if (s != DFFD_OK)
         return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + (why ? why : dffd_status_str(s)));
     return kExitOk;
+}
+
+// The displacements file: lines "i dx dy dz" ('#' comments, blank lines, a UTF-8 BOM and CRLF
+// line ends accepted, as in the other text formats). dP gets 3 per control point, 0 where none
+// is given. false with a message naming the file, the line and the token.
+bool read_displacements(const std::string& path, uint32_t n_controls, std::vector<double>& dP, std::string& err) {
+    unsigned char* data = nullptr;
+    size_t size = 0;
+    char e[256];
+    if (dffd_platform_read_file(path.c_str(), &data, &size, e, sizeof e) != 0) {
+        err = path + ": " + e;
+        return false;
+    }
+    std::string text((const char*)data, size);
+    dffd_platform_free(data);
+    dP.assign(3 * (size_t)n_controls, 0.0);
+    std::vector<size_t> first_line(n_controls, 0);
+    size_t p = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+    for (size_t line = 1; p < text.size(); ++line) {
+        size_t eol = text.find('\n', p);
+        if (eol == std::string::npos) eol = text.size();
+        const std::string where = path + ":" + std::to_string(line) + ": ";
+        std::vector<std::string> tok;
+        for (size_t i = p; i < eol && text[i] != '#';) {
+            const unsigned char c = (unsigned char)text[i];
+            if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') {
+                ++i;
+                continue;
+            }
+            if (c < 0x20 || c == 0x7f) {
+                char hex[8];
+                std::snprintf(hex, sizeof hex, "0x%02x", c);
+                err = where + "control byte " + hex + " (not a text file?)";
+                return false;
+            }
+            size_t j = i;
+            while (j < eol && text[j] != '#' && (unsigned char)text[j] > 0x20 && text[j] != 0x7f) ++j;
+            tok.push_back(text.substr(i, j - i));
+            i = j;
+        }
+        p = eol + 1;
+        if (tok.empty()) continue;
+        auto shown = [](const std::string& t) { return "'" + (t.size() > 40 ? t.substr(0, 40) + "..." : t) + "'"; };
+        if (tok.size() != 4) {
+            err = where + "expected 'i dx dy dz' (4 values), got " + std::to_string(tok.size()) + " values";
+            return false;
+        }
+        uint32_t idx = 0;
+        if (!parse_u32(tok[0], idx)) {
+            err = where + "expected 'i dx dy dz': " + shown(tok[0]) + " is not a control index";
+            return false;
+        }
+        double d[3];
+        for (int k = 0; k < 3; ++k)
+            if (!parse_double(tok[1 + k], d[k])) {
+                err = where + "expected 'i dx dy dz': " + shown(tok[1 + k]) + " is not a finite number";
+                return false;
+            }
+        if (idx >= n_controls) {
+            err = where + "control index " + std::to_string(idx) + " out of range (0.." +
+                  std::to_string(n_controls - 1) + ")";
+            return false;
+        }
+        if (first_line[idx]) {
+            err = where + "control " + std::to_string(idx) + " given twice (first at line " +
+                  std::to_string(first_line[idx]) + ")";
+            return false;
+        }
+        first_line[idx] = line;
+        for (int k = 0; k < 3; ++k) dP[3 * (size_t)idx + k] = d[k];
+    }
+    return true;
 }
 
 }  // namespace
@@ -90,6 +180,7 @@ int cmd_freeze(int argc, char** argv) {
     if (args.has("--box-scale") && (!parse_double(args.get("--box-scale"), opt.box_scale) || !(opt.box_scale > 1.0)))
         return fail(cmd, kExitUsage, "--box-scale must be a number > 1");
     opt.add_corners = args.has("--no-corners") ? 0 : 1;
+    if (const int rc = check_output(cmd, "-o", args.get("-o")); rc != kExitOk) return rc;
 
     dffd_io::Mesh model, control;
     if (!dffd_io::read_mesh(args.positional[0], model, err)) return fail(cmd, kExitInput, err);
@@ -98,6 +189,10 @@ int cmd_freeze(int argc, char** argv) {
         return fail(cmd, kExitCapacity, "too many vertices");
     const uint32_t n = (uint32_t)model.vertex_count(), m = (uint32_t)control.vertex_count();
     const uint32_t nt = (uint32_t)model.triangle_count();
+    if (!opt.add_corners && m < 4)
+        return fail(cmd, kExitGeometry,
+                    args.positional[1] + ": " + std::to_string(m) + " control point" + (m == 1 ? "" : "s") +
+                        ": without the corners at least 4, spanning a volume, are needed");
 
     dffd_binding_limits bl;
     bl.max_vertices = n;
@@ -123,8 +218,15 @@ int cmd_freeze(int argc, char** argv) {
     if (s == DFFD_ERR_OUTSIDE)
         return fail(cmd, kExitGeometry, args.positional[0] + ": vertex " + std::to_string(bad) +
                                              " is outside the control points' convex hull (drop --no-corners)");
+    if (s == DFFD_ERR_DEGENERATE && opt.add_corners)  // the corners' box is a point
+        return fail(cmd, kExitGeometry, args.positional[0] + " and " + args.positional[1] +
+                                             ": every vertex and control point is at the same place");
     if (s == DFFD_ERR_DEGENERATE)
-        return fail(cmd, kExitGeometry, args.positional[1] + ": the control points span no volume");
+        return fail(cmd, kExitGeometry, args.positional[1] + ": the control points span no volume (all coplanar, "
+                                                             "collinear or identical)");
+    if (s == DFFD_ERR_NUMERIC)
+        return fail(cmd, kExitNumeric, args.positional[0] + ": the Sibson coordinates are not finite (coordinates "
+                                                            "too large or too small in magnitude?)");
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
     if (sib.dt.n_duplicates)
         std::fprintf(stderr, "dffd freeze: %u duplicate control points get no weight\n", sib.dt.n_duplicates);
@@ -163,60 +265,22 @@ int cmd_deform(int argc, char** argv) {
     }
     if (args.positional.size() != 1 || !args.has("-o") || !args.has("--displacements"))
         return fail(cmd, kExitUsage, std::string("expected BINDING --displacements FILE -o OUT\n") + kDeformHelp);
+    if (dffd_io::format_from_name(args.get("-o")) != dffd_io::Format::Obj &&
+        dffd_io::format_from_name(args.get("-o")) != dffd_io::Format::Ply)
+        return fail(cmd, kExitUsage, args.get("-o") + ": output must end in .obj or .ply");
+    if (const int rc = check_output(cmd, "-o", args.get("-o")); rc != kExitOk) return rc;
     Loaded L;
     int rc = load_binding(cmd, args.positional[0], L);
     if (rc != kExitOk) return rc;
     const dffd_binding& b = L.b;
 
-    // Displacements: "i dx dy dz" lines.
-    const std::string dpath = args.get("--displacements");
-    unsigned char* data = nullptr;
-    size_t size = 0;
-    char e[256];
-    if (dffd_platform_read_file(dpath.c_str(), &data, &size, e, sizeof e) != 0)
-        return fail(cmd, kExitInput, dpath + ": " + e);
-    std::vector<double> dP(3 * (size_t)b.n_controls, 0.0);
-    std::vector<char> seen(b.n_controls, 0);
-    const char* p = (const char*)data;
-    const char* end = p + size;
-    size_t line = 0;
-    std::string bad;
-    while (p < end && bad.empty()) {
-        const char* eol = (const char*)std::memchr(p, '\n', (size_t)(end - p));
-        if (!eol) eol = end;
-        ++line;
-        std::string text(p, (size_t)(eol - p));
-        p = eol + 1;
-        const size_t hash = text.find('#');
-        if (hash != std::string::npos) text.resize(hash);
-        std::vector<std::string> tok;
-        size_t i = 0;
-        while (i < text.size()) {
-            while (i < text.size() && std::isspace((unsigned char)text[i])) ++i;
-            size_t j = i;
-            while (j < text.size() && !std::isspace((unsigned char)text[j])) ++j;
-            if (j > i) tok.push_back(text.substr(i, j - i));
-            i = j;
-        }
-        if (tok.empty()) continue;
-        const std::string where = dpath + ":" + std::to_string(line) + ": ";
-        uint32_t idx = 0;
-        double d[3];
-        if (tok.size() != 4 || !parse_u32(tok[0], idx) || !parse_double(tok[1], d[0]) ||
-            !parse_double(tok[2], d[1]) || !parse_double(tok[3], d[2])) {
-            bad = where + "expected 'i dx dy dz' with finite numbers";
-        } else if (idx >= b.n_controls) {
-            bad = where + "control index " + std::to_string(idx) + " out of range (0.." +
-                  std::to_string(b.n_controls - 1) + ")";
-        } else if (seen[idx]) {
-            bad = where + "control " + std::to_string(idx) + " given twice";
-        } else {
-            seen[idx] = 1;
-            for (int k = 0; k < 3; ++k) dP[3 * (size_t)idx + k] = d[k];
-        }
+    // Several files add up (a fit's displacements plus an edit).
+    std::vector<double> dP(3 * (size_t)b.n_controls, 0.0), one;
+    for (const auto& o : args.options) {
+        if (o.first != "--displacements") continue;
+        if (!read_displacements(o.second, b.n_controls, one, err)) return fail(cmd, kExitInput, err);
+        for (size_t k = 0; k < dP.size(); ++k) dP[k] += one[k];
     }
-    dffd_platform_free(data);
-    if (!bad.empty()) return fail(cmd, kExitInput, bad);
 
     dffd_io::Mesh out;
     out.xyz.resize(3 * (size_t)b.n_vertices);
@@ -226,6 +290,149 @@ int cmd_deform(int argc, char** argv) {
         if (!std::isfinite(v)) return fail(cmd, kExitNumeric, "deformed position is not finite (displacements too large)");
     out.tri.assign(b.triangles, b.triangles + 3 * (size_t)b.n_triangles);
     if (!dffd_io::write_mesh(args.get("-o"), out, err)) return fail(cmd, kExitOutput, err);
+    return kExitOk;
+}
+
+namespace {
+
+const char* kAnimateHelp =
+    "usage: dffd animate BINDING --displacements-dir DIR -o OUTDIR [--base FILE] [--verbose]\n"
+    "\n"
+    "One deformed model per displacement file in DIR: every regular file whose name does not\n"
+    "start with '.', in the byte order of the names, each in the format of 'dffd deform\n"
+    "--displacements'. OUTDIR/<name>.obj (<name>: the file's name without its extension) is\n"
+    "written atomically for each; OUTDIR is created when missing (its parent must exist).\n"
+    "\n"
+    "  --base FILE   displacements added to every frame, e.g. a fit's ('dffd fit\n"
+    "                --displacements'): the frames then move the fitted model\n"
+    "  --verbose     one line per frame (a run that passes 1 s reports every second anyway)\n"
+    "\n"
+    "A bad displacement file is named with its problem and skipped: nothing is written for it\n"
+    "(an OUTDIR/<name>.obj from an earlier run stays as it was). The other frames are written,\n"
+    "and the run then exits with the first bad file's code (3: bad input). A failed write stops\n"
+    "the run at once (7).\n";
+
+std::string join_path(const std::string& dir, const std::string& name) {
+    return dir.empty() || dir.back() == '/' ? dir + name : dir + "/" + name;
+}
+
+}  // namespace
+
+int cmd_animate(int argc, char** argv) {
+    const char* cmd = "animate";
+    Args args;
+    std::string err;
+    if (!parse_args(argc, argv, 2, {"-o", "--displacements-dir", "--base"}, {"--verbose", "--help", "-h"}, args, err))
+        return fail(cmd, kExitUsage, err + "\n" + kAnimateHelp);
+    if (args.has("--help") || args.has("-h")) {
+        std::fputs(kAnimateHelp, stdout);
+        return kExitOk;
+    }
+    if (args.positional.size() != 1 || !args.has("-o") || !args.has("--displacements-dir"))
+        return fail(cmd, kExitUsage,
+                    std::string("expected BINDING --displacements-dir DIR -o OUTDIR\n") + kAnimateHelp);
+    namespace fs = std::filesystem;
+    const std::string dir = args.get("--displacements-dir"), out_dir = args.get("-o");
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec))
+        return fail(cmd, kExitInput, dir + ": " + (fs::exists(dir, ec) ? "not a directory" : "no such directory"));
+    // The frames: regular files (symbolic links followed), hidden ones left out, sorted by name.
+    std::vector<std::string> names;
+    for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        std::error_code ec2;
+        if (name.empty() || name[0] == '.' || !fs::is_regular_file(it->path(), ec2)) continue;
+        names.push_back(name);
+    }
+    if (ec) return fail(cmd, kExitInput, dir + ": cannot read the directory: " + ec.message());
+    if (names.empty()) return fail(cmd, kExitInput, dir + ": no displacement files in the directory");
+    std::sort(names.begin(), names.end());
+    std::vector<std::string> stems(names.size());
+    for (size_t i = 0; i < names.size(); ++i) {
+        const size_t dot = names[i].find_last_of('.');
+        stems[i] = dot == std::string::npos || dot == 0 ? names[i] : names[i].substr(0, dot);
+    }
+    {
+        // Two files with one stem would write one output: refuse before anything is written.
+        std::vector<size_t> order(names.size());
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(),
+                  [&](size_t a, size_t b) { return stems[a] < stems[b] || (stems[a] == stems[b] && a < b); });
+        for (size_t k = 1; k < order.size(); ++k)
+            if (stems[order[k]] == stems[order[k - 1]])
+                return fail(cmd, kExitInput,
+                            join_path(dir, names[order[k - 1]]) + " and " + names[order[k]] +
+                                " would both be written to " + join_path(out_dir, stems[order[k]] + ".obj") +
+                                " (rename one)");
+    }
+    if (fs::exists(out_dir, ec)) {
+        if (!fs::is_directory(out_dir, ec))
+            return fail(cmd, kExitOutput, out_dir + ": cannot write the frames: not a directory");
+        if (fs::equivalent(out_dir, dir, ec))
+            return fail(cmd, kExitUsage, "-o and --displacements-dir name the same directory, " + dir);
+    }
+
+    Loaded L;
+    int rc = load_binding(cmd, args.positional[0], L);
+    if (rc != kExitOk) return rc;
+    const dffd_binding& b = L.b;
+    std::vector<double> base(3 * (size_t)b.n_controls, 0.0), dP;
+    if (args.has("--base") && !read_displacements(args.get("--base"), b.n_controls, base, err))
+        return fail(cmd, kExitInput, err);
+    if (!fs::exists(out_dir, ec) && !fs::create_directory(out_dir, ec))
+        return fail(cmd, kExitOutput, out_dir + ": cannot create the directory: " + ec.message());
+    if (const int r = check_output(cmd, "-o", join_path(out_dir, stems[0] + ".obj")); r != kExitOk) return r;
+
+    dffd_io::Mesh out;
+    out.xyz.resize(3 * (size_t)b.n_vertices);
+    out.tri.assign(b.triangles, b.triangles + 3 * (size_t)b.n_triangles);
+    const bool verbose = args.has("--verbose");
+    const double t0 = now_seconds();
+    double reported = t0;
+    size_t bad = 0, written = 0;
+    int first_bad = kExitOk;
+    for (size_t i = 0; i < names.size(); ++i) {
+        const std::string in = join_path(dir, names[i]);
+        int code = kExitOk;
+        std::string why;
+        if (!read_displacements(in, b.n_controls, dP, why)) {
+            code = kExitInput;
+        } else {
+            for (size_t k = 0; k < dP.size(); ++k) dP[k] += base[k];
+            const dffd_status s = dffd_deform(&b, dP.data(), out.xyz.data());
+            if (s != DFFD_OK) {
+                code = exit_code_for(s);
+                why = in + ": " + dffd_status_str(s);
+            }
+            for (size_t k = 0; code == kExitOk && k < out.xyz.size(); ++k)
+                if (!std::isfinite(out.xyz[k])) {
+                    code = kExitNumeric;
+                    why = in + ": a deformed position is not finite (displacements too large)";
+                }
+        }
+        if (code != kExitOk) {
+            std::fprintf(stderr, "dffd animate: %s (skipped: nothing written for it)\n", why.c_str());
+            if (bad++ == 0) first_bad = code;
+            continue;
+        }
+        const std::string target = join_path(out_dir, stems[i] + ".obj");
+        if (!dffd_io::write_obj(target, out, err))
+            return fail(cmd, kExitOutput, err + " (" + std::to_string(written) + " frames were written before it)");
+        ++written;
+        const double now = now_seconds();
+        if (verbose || (now - t0 > 1.0 && now - reported >= 1.0)) {
+            std::fprintf(stderr, "dffd animate: frame %zu/%zu %s -> %s, %.2fs\n", i + 1, names.size(), names[i].c_str(),
+                         target.c_str(), now - t0);
+            reported = now;
+        }
+    }
+    if (bad)
+        return fail(cmd, first_bad,
+                    std::to_string(bad) + " of " + std::to_string(names.size()) +
+                        " displacement files were bad (named above) and skipped; " + std::to_string(written) +
+                        " frames written to " + out_dir);
+    if (verbose)
+        std::fprintf(stderr, "animate: frames=%zu out=%s time_s=%.6f\n", written, out_dir.c_str(), now_seconds() - t0);
     return kExitOk;
 }
 

@@ -9,6 +9,7 @@
 #include "cli.h"
 #include "dffd/fit.h"
 #include "dffd/platform.h"
+#include "heap_count.h"
 #include "landmarks.h"
 #include "meshio.h"
 
@@ -20,6 +21,7 @@ const char* kHelp =
     "usage: dffd fit MODEL CONTROL POINTS -o OUT [--binding B] [--lambda L] [--iterations I]\n"
     "                [--weights exp|none] [--observations2d F --cameras F [--weight2d W]]\n"
     "                [--report REPORT.json] [--truth TRUTH] [--threads N] [--stats]\n"
+    "                [--save-binding B] [--displacements D]\n"
     "\n"
     "Deforms MODEL (OBJ/OFF/PLY) by moving the vertices of the control mesh CONTROL (its\n"
     "triangles carry the stiffness regulariser) so that it fits the 3D attractors POINTS (xyz or\n"
@@ -33,6 +35,10 @@ const char* kHelp =
     "  --cameras F        one 3x4 projection matrix per line (12 numbers, row-major)\n"
     "  --weight2d W       weight of the 2D term relative to the 3D term (default 1)\n"
     "  --report R         per-iteration figures as JSON\n"
+    "  --save-binding B   the binding the fit used (as 'dffd freeze' writes it)\n"
+    "  --displacements D  the fit's control displacements, 'i dx dy dz' per control vertex:\n"
+    "                     'dffd deform B --displacements D' gives OUT again (to rounding), and\n"
+    "                     a second --displacements with an edit moves the fitted model\n"
     "  --truth T          a mesh with MODEL's vertices in their true places: prints the error\n"
     "  --threads N        workers for the closest-point passes and the assembly (default: one\n"
     "                     per CPU); the result is the same bits with any number\n"
@@ -92,7 +98,7 @@ int cmd_fit(int argc, char** argv) {
     std::string err;
     if (!parse_args(argc, argv, 2,
                     {"-o", "--binding", "--lambda", "--iterations", "--weights", "--observations2d", "--cameras",
-                     "--weight2d", "--report", "--truth", "--threads"},
+                     "--weight2d", "--report", "--truth", "--threads", "--save-binding", "--displacements"},
                     {"--stats", "--verbose", "--help", "-h"}, args, err))
         return fail(cmd, kExitUsage, err + "\n" + kHelp);
     if (args.has("--help") || args.has("-h")) {
@@ -118,6 +124,34 @@ int cmd_fit(int argc, char** argv) {
         return fail(cmd, kExitUsage, "--observations2d and --cameras go together");
     uint32_t threads = 1;
     if (!parse_threads(args, threads, err)) return fail(cmd, kExitUsage, err);
+    const std::string out_path = args.get("-o");
+    if (dffd_io::format_from_name(out_path) != dffd_io::Format::Obj &&
+        dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
+        return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
+    if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
+    if (args.has("--report")) {
+        if (const int rc = check_output(cmd, "--report", args.get("--report")); rc != kExitOk) return rc;
+        if (const int rc = check_distinct(cmd, "-o", out_path, "--report", args.get("--report")); rc != kExitOk)
+            return rc;
+    }
+    {
+        // The binding and the displacements, for editing the fitted model with 'dffd deform':
+        // checked like the other outputs, and no two outputs may be one file.
+        const std::pair<std::string, std::string> outputs[] = {{"-o", out_path},
+                                                               {"--report", args.get("--report")},
+                                                               {"--save-binding", args.get("--save-binding")},
+                                                               {"--displacements", args.get("--displacements")}};
+        for (size_t i = 2; i < 4; ++i) {
+            if (!args.has(outputs[i].first)) continue;
+            if (const int rc = check_output(cmd, outputs[i].first, outputs[i].second); rc != kExitOk) return rc;
+            for (size_t j = 0; j < i; ++j)
+                if (j == 0 || args.has(outputs[j].first))
+                    if (const int rc = check_distinct(cmd, outputs[j].first, outputs[j].second, outputs[i].first,
+                                                      outputs[i].second);
+                        rc != kExitOk)
+                        return rc;
+        }
+    }
 
     const std::string model_path = args.positional[0], control_path = args.positional[1],
                       points_path = args.positional[2];
@@ -148,8 +182,29 @@ int cmd_fit(int argc, char** argv) {
             return fail(cmd, kExitInput, args.get("--truth") + ": has " + std::to_string(truth.vertex_count()) +
                                              " vertices, the model " + std::to_string(model.vertex_count()));
     }
-    if (model.vertex_count() >= (1u << 30) || control.vertex_count() + 8 >= 4096 || points.vertex_count() >= (1u << 30))
-        return fail(cmd, kExitCapacity, "too many vertices, control points or points (at most 4088 control points)");
+    if (control.vertex_count() + 8 >= 4096)
+        return fail(cmd, kExitCapacity, control_path + ": " + std::to_string(control.vertex_count()) +
+                                            " control points, the fit takes at most 4087 (and the 8 corners)");
+    if (model.vertex_count() >= (1u << 30) || points.vertex_count() >= (1u << 30))
+        return fail(cmd, kExitCapacity, (model.vertex_count() >= (1u << 30) ? model_path : points_path) +
+                                            ": too many vertices or points (at most 2^30)");
+    // The closest-facet queries refuse huge coordinates; say so here, with the file.
+    if (!check_coordinate_range(model_path, model.xyz, err) ||
+        !check_coordinate_range(control_path, control.xyz, err) ||
+        !check_coordinate_range(points_path, points.xyz, err))
+        return fail(cmd, kExitInput, err);
+    {
+        // The fit measures everything against the model's size (its bounding-box diagonal).
+        double lo[3], hi[3];
+        for (int k = 0; k < 3; ++k) lo[k] = hi[k] = model.xyz[k];
+        for (size_t i = 0; i < model.xyz.size(); i += 3)
+            for (int k = 0; k < 3; ++k) {
+                lo[k] = std::fmin(lo[k], model.xyz[i + k]);
+                hi[k] = std::fmax(hi[k], model.xyz[i + k]);
+            }
+        if (lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2])
+            return fail(cmd, kExitGeometry, model_path + ": every vertex is at the same place (the model has no size)");
+    }
     const uint32_t n = (uint32_t)model.vertex_count(), nt = (uint32_t)model.triangle_count();
     const uint32_t m = (uint32_t)control.vertex_count(), nct = (uint32_t)control.triangle_count();
     const uint32_t np = (uint32_t)points.vertex_count();
@@ -167,6 +222,7 @@ int cmd_fit(int argc, char** argv) {
     dffd_status s = dffd_binding_init(&b, &ba, &bl);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("binding: ") + dffd_status_str(s));
     double freeze_s = 0.0;
+    uint64_t heap_after_init = 0;  // allocations inside the freeze and the fit (after their inits)
     if (args.has("--binding")) {
         unsigned char* data = nullptr;
         size_t size = 0;
@@ -174,7 +230,17 @@ int cmd_fit(int argc, char** argv) {
         if (dffd_platform_read_file(args.get("--binding").c_str(), &data, &size, e, sizeof e) != 0)
             return fail(cmd, kExitInput, args.get("--binding") + ": " + e);
         const char* why = nullptr;
-        s = dffd_binding_load(&b, data, size, &why);
+        // A binding for a larger model would not fit the limits: tell that apart from corruption.
+        dffd_binding_limits need;
+        s = dffd_binding_peek(data, size, &need, &why);
+        if (s == DFFD_OK && (need.max_vertices != n || need.max_controls > m + 8)) {
+            dffd_platform_free(data);
+            return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh (" +
+                                             std::to_string(need.max_vertices) + " vertices, " +
+                                             std::to_string(need.max_controls) + " control points; " + model_path +
+                                             " has " + std::to_string(n) + " vertices)");
+        }
+        if (s == DFFD_OK) s = dffd_binding_load(&b, data, size, &why);
         dffd_platform_free(data);
         if (s != DFFD_OK)
             return fail(cmd, exit_code_for(s), args.get("--binding") + ": corrupt binding or not for this model: " +
@@ -194,9 +260,16 @@ int cmd_fit(int argc, char** argv) {
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
         uint32_t bad = 0;
         const double t0 = now_seconds();
+        const uint64_t h0 = dffd_io::heap_allocations();
         s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, nullptr, &bad);
+        heap_after_init += dffd_io::heap_allocations() - h0;
         freeze_s = now_seconds() - t0;
-        if (s == DFFD_ERR_DEGENERATE) return fail(cmd, kExitGeometry, control_path + ": the control points span no volume");
+        if (s == DFFD_ERR_DEGENERATE)  // with the corners: model and controls are one point
+            return fail(cmd, kExitGeometry, model_path + " and " + control_path +
+                                                 ": every vertex and control point is at the same place");
+        if (s == DFFD_ERR_NUMERIC)
+            return fail(cmd, kExitNumeric, model_path + ": the Sibson coordinates are not finite (coordinates too "
+                                                        "large or too small in magnitude?)");
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
     }
 
@@ -224,18 +297,40 @@ int cmd_fit(int argc, char** argv) {
     prog.total = opt.iterations;
     prog.verbose = args.has("--verbose");
     prog.t0 = prog.last = now_seconds();
+    prog.seconds.reserve(opt.iterations);  // the callback must not allocate: it runs inside the fit
     opt.progress = on_iteration;
     opt.progress_user = &prog;
     opt.clock = [](void*) { return now_seconds(); };
     Pool pool(threads);
     opt.parallel = pool.hook();
     const double t0 = now_seconds();
+    const uint64_t h0 = dffd_io::heap_allocations();
     s = dffd_fit_run(&fit, &b, control.tri.data(), nct, points.xyz.data(), np, obs.data(), (uint32_t)obs.size(),
                      cameras.data(), (uint32_t)(cameras.size() / 12), &opt, dP.data(), fitted.data(), &rep);
+    heap_after_init += dffd_io::heap_allocations() - h0;
     const double fit_s = now_seconds() - t0;
-    if (s == DFFD_ERR_DEGENERATE)
-        return fail(cmd, kExitGeometry, "degenerate input: every control facet has zero area, or a camera cannot see the model");
+    if (s == DFFD_ERR_DEGENERATE && nct && rep.degenerate_control_facets == nct)
+        return fail(cmd, kExitGeometry,
+                    control_path + ": every one of its " + std::to_string(nct) +
+                        " triangles has zero area (repeated or collinear vertices): no regulariser");
+    if (s == DFFD_ERR_DEGENERATE)  // what remains: a camera (the model's size was checked above)
+        return fail(cmd, kExitGeometry, args.get("--cameras") + ": a camera has the model's centre behind it or "
+                                                                "cannot see the model");
+    if (s == DFFD_ERR_NUMERIC)
+        return fail(cmd, kExitNumeric, "fit: numeric failure: the normal equations could not be solved or the "
+                                       "fitted model is not finite (try a larger --lambda)");
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("fit: ") + dffd_status_str(s));
+    {
+        // The report's figures go into JSON, which has no NaN: a fit whose own figures are not
+        // finite has failed, whatever its vertices.
+        bool finite = std::isfinite(rep.median_final) && std::isfinite(rep.rms_final) && std::isfinite(rep.cost_final);
+        for (uint32_t i = 0; i < rep.iterations; ++i) {
+            const dffd_fit_iteration& it = rep.it[i];
+            finite = finite && std::isfinite(it.median_distance) && std::isfinite(it.rms_distance) &&
+                     std::isfinite(it.cost_before) && std::isfinite(it.cost_after);
+        }
+        if (!finite) return fail(cmd, kExitNumeric, "fit: numeric failure: a distance or cost is not finite");
+    }
     if (rep.degenerate_control_facets)
         std::fprintf(stderr, "dffd fit: %s: %u zero-area control facets skipped by the regulariser (the first: %u)\n",
                      control_path.c_str(), rep.degenerate_control_facets, rep.first_degenerate_facet);
@@ -243,7 +338,9 @@ int cmd_fit(int argc, char** argv) {
     dffd_io::Mesh out;
     out.xyz = fitted;
     out.tri = model.tri;
-    if (!dffd_io::write_mesh(args.get("-o"), out, err)) return fail(cmd, kExitOutput, err);
+    // The mesh and the report are staged and committed together.
+    Outputs outs(cmd);
+    if (!dffd_io::write_mesh(outs.stage(out_path), out, err)) return outs.fail(err);
     double truth_before = -1, truth_after = -1;
     if (args.has("--truth")) {
         truth_before = rms_distance(model.xyz, truth.xyz);
@@ -286,8 +383,36 @@ int cmd_fit(int argc, char** argv) {
             j += buf;
         }
         j += "\n}\n";
-        if (!dffd_io::write_text(args.get("--report"), j, err)) return fail(cmd, kExitOutput, err);
+        if (!dffd_io::write_text(outs.stage(args.get("--report")), j, err)) return outs.fail(err);
     }
+    if (args.has("--save-binding")) {
+        std::vector<unsigned char> bytes(dffd_binding_serialized_size(&b));
+        size_t saved = 0;
+        s = dffd_binding_save(&b, bytes.data(), bytes.size(), &saved);
+        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("saving the binding: ") + dffd_status_str(s));
+        const std::string staged = outs.stage(args.get("--save-binding"));
+        char e[256];
+        if (dffd_platform_write_file(staged.c_str(), bytes.data(), saved, e, sizeof e) != 0)
+            return outs.fail(staged + ": " + e);
+    }
+    if (args.has("--displacements")) {
+        // Every control vertex, with 17 significant digits (they read back to the same doubles);
+        // the corners are left out: the fit keeps them fixed, and deform leaves unlisted ones put.
+        std::string shown = control_path;
+        for (char& c : shown)
+            if ((unsigned char)c < 0x20) c = '?';
+        std::string t = "# dffd fit: control displacements, 'i dx dy dz' (dffd deform --displacements)\n"
+                        "# controls 0.." + std::to_string(b.n_mesh_controls - 1) + " are the vertices of " + shown +
+                        "; the box corners that follow stay fixed\n";
+        char line[128];
+        for (uint32_t i = 0; i < b.n_mesh_controls; ++i) {
+            std::snprintf(line, sizeof line, "%u %.17g %.17g %.17g\n", i, dP[3 * (size_t)i], dP[3 * (size_t)i + 1],
+                          dP[3 * (size_t)i + 2]);
+            t += line;
+        }
+        if (!dffd_io::write_text(outs.stage(args.get("--displacements")), t, err)) return outs.fail(err);
+    }
+    if (const int rc = outs.commit(); rc != kExitOk) return rc;
     if (args.has("--stats")) {
         std::fprintf(stderr,
                      "fit: vertices=%u controls=%u observations=%u iterations=%u freeze_s=%.6f fit_s=%.6f "
@@ -303,7 +428,8 @@ int cmd_fit(int argc, char** argv) {
             assemble_s += rep.it[i].assemble_seconds;
             solve_s += rep.it[i].solve_seconds;
         }
-        std::fprintf(stderr, " attach_s=%.6f assemble_s=%.6f solve_s=%.6f", attach_s, assemble_s, solve_s);
+        std::fprintf(stderr, " attach_s=%.6f assemble_s=%.6f solve_s=%.6f heap_allocs_after_init=%llu", attach_s,
+                     assemble_s, solve_s, (unsigned long long)heap_after_init);
         if (truth_before >= 0) std::fprintf(stderr, " truth_rms_before=%.6g truth_rms_after=%.6g", truth_before, truth_after);
         std::fputc('\n', stderr);
     }

@@ -80,6 +80,7 @@ int cmd_sibson(int argc, char** argv) {
         delete buf;
         std::string why = args.positional[0] + ": " + dffd_status_str(s);
         if (s == DFFD_ERR_DEGENERATE) why += " (fewer than 4 affinely independent control points)";
+        if (s == DFFD_ERR_NUMERIC) why += " (coordinates too large or too small in magnitude?)";
         return fail(cmd, exit_code_for(s), why);
     }
 
@@ -108,7 +109,8 @@ int cmd_sibson(int argc, char** argv) {
         if (si != DFFD_OK) {
             delete buf;
             return fail(cmd, exit_code_for(si),
-                        args.positional[1] + ": query " + std::to_string(i) + ": " + dffd_status_str(si));
+                        args.positional[1] + ": query " + std::to_string(i) + ": " + dffd_status_str(si) +
+                            (si == DFFD_ERR_NUMERIC ? " (coordinates too large or too small in magnitude?)" : ""));
         }
         const uint32_t n = count[i];
         out += " 1 ";
@@ -125,7 +127,7 @@ int cmd_sibson(int argc, char** argv) {
         out += '\n';
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
-    if (std::fflush(stdout) != 0) {
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
         delete buf;
         return fail(cmd, kExitOutput, "cannot write to standard output");
     }

@@ -68,6 +68,13 @@ int cmd_synth(int argc, char** argv) {
         return fail(cmd, kExitUsage, "--warp must be a number in [0, 1]");
     const std::string missing = args.get("--missing", "back");
     if (missing != "back" && missing != "none") return fail(cmd, kExitUsage, "--missing must be back or none");
+    const std::string scan_path = args.get("-o"), truth_path = args.get("--truth");
+    if (dffd_io::format_from_name(truth_path) != dffd_io::Format::Obj &&
+        dffd_io::format_from_name(truth_path) != dffd_io::Format::Ply)
+        return fail(cmd, kExitUsage, truth_path + ": --truth must end in .obj or .ply");
+    if (const int rc = check_output(cmd, "-o", scan_path); rc != kExitOk) return rc;
+    if (const int rc = check_output(cmd, "--truth", truth_path); rc != kExitOk) return rc;
+    if (const int rc = check_distinct(cmd, "-o", scan_path, "--truth", truth_path); rc != kExitOk) return rc;
 
     dffd_io::Mesh model;
     if (!dffd_io::read_mesh(args.positional[0], model, err)) return fail(cmd, kExitInput, err);
@@ -88,12 +95,19 @@ int cmd_synth(int argc, char** argv) {
     std::string text = "# dffd synth: " + std::to_string(kept) + " surface points, " + std::to_string(n_out) +
                        " outliers\n";
     char buf[96];
+    for (double v : scan)
+        if (!std::isfinite(v)) return fail(cmd, kExitNumeric, args.positional[0] + ": a scan point is not finite");
+    for (double v : truth.xyz)
+        if (!std::isfinite(v)) return fail(cmd, kExitNumeric, args.positional[0] + ": a truth vertex is not finite");
     for (size_t i = 0; i < scan.size(); i += 3) {
         std::snprintf(buf, sizeof buf, "%.9g %.9g %.9g\n", scan[i], scan[i + 1], scan[i + 2]);
         text += buf;
     }
-    if (!dffd_io::write_text(args.get("-o"), text, err)) return fail(cmd, kExitOutput, err);
-    if (!dffd_io::write_mesh(args.get("--truth"), truth, err)) return fail(cmd, kExitOutput, err);
+    // The scan and the truth are staged and committed together.
+    Outputs outs(cmd);
+    if (!dffd_io::write_text(outs.stage(scan_path), text, err)) return outs.fail(err);
+    if (!dffd_io::write_mesh(outs.stage(truth_path), truth, err)) return outs.fail(err);
+    if (const int rc = outs.commit(); rc != kExitOk) return rc;
     std::fprintf(stderr, "synth: points=%zu surface=%zu outliers=%zu noise=%.4g warp=%.4g L=%.6g\n", kept + n_out,
                  kept, n_out, noise * L, warp * L, L);
     return kExitOk;
@@ -117,8 +131,9 @@ int cmd_compare(int argc, char** argv) {
     const bool b_mesh = dffd_io::format_from_name(args.positional[1]) != dffd_io::Format::Xyz &&
                         dffd_io::read_mesh(args.positional[1], bm, merr);
     if (a.vertex_count() != b.vertex_count())
-        return fail(cmd, kExitInput, "the meshes have " + std::to_string(a.vertex_count()) + " and " +
-                                         std::to_string(b.vertex_count()) + " vertices");
+        return fail(cmd, kExitInput, args.positional[0] + " has " + std::to_string(a.vertex_count()) + " vertices, " +
+                                         args.positional[1] + " " + std::to_string(b.vertex_count()) +
+                                         ": the meshes have different vertex counts");
     double ss = 0, mx = 0;
     for (size_t i = 0; i < a.xyz.size(); i += 3) {
         double d2 = 0;
@@ -135,9 +150,18 @@ int cmd_compare(int argc, char** argv) {
         }
     for (int k = 0; k < 3; ++k) L2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
     const double rms = std::sqrt(ss / (double)a.vertex_count());
-    std::printf("compare: vertices=%zu rms=%.6g max=%.6g rms_relative=%.6g", a.vertex_count(), rms, mx,
-                L2 > 0 ? rms / std::sqrt(L2) : 0.0);
+    if (!std::isfinite(rms) || !std::isfinite(mx) || !std::isfinite(L2))
+        return fail(cmd, kExitNumeric, args.positional[0] + " and " + args.positional[1] +
+                                           ": the distances overflow (coordinates too large)");
+    // The whole line is printed at the end: a failure leaves no partial line on standard output.
+    char line[256];
+    std::snprintf(line, sizeof line, "compare: vertices=%zu rms=%.6g max=%.6g rms_relative=%.6g", a.vertex_count(), rms,
+                  mx, L2 > 0 ? rms / std::sqrt(L2) : 0.0);
+    std::string text = line;
     if (b_mesh) {
+        if (!check_coordinate_range(args.positional[0], a.xyz, err) ||
+            !check_coordinate_range(args.positional[1], bm.xyz, err))
+            return fail(cmd, kExitInput, err);
         dffd_closest_limits cl{(uint32_t)bm.vertex_count(), (uint32_t)bm.triangle_count()};
         std::vector<unsigned char> mem(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
         dffd_arena ar;
@@ -155,13 +179,17 @@ int cmd_compare(int argc, char** argv) {
             s2 += h.dist2;
             smax = std::fmax(smax, std::sqrt(h.dist2));
         }
-        if (st != DFFD_OK) {
-            std::printf("\n");
-            return fail(cmd, exit_code_for(st), std::string("surface distance: ") + dffd_status_str(st));
-        }
-        std::printf(" surface_rms=%.6g surface_max=%.6g", std::sqrt(s2 / (double)a.vertex_count()), smax);
+        if (st != DFFD_OK)
+            return fail(cmd, exit_code_for(st), args.positional[1] + ": surface distance: " + dffd_status_str(st));
+        std::snprintf(line, sizeof line, " surface_rms=%.6g surface_max=%.6g", std::sqrt(s2 / (double)a.vertex_count()),
+                      smax);
+        text += line;
     }
-    std::printf("\n");
+    text += '\n';
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    // ferror too: a write that failed before the flush leaves nothing for fflush to fail on.
+    if (std::fflush(stdout) != 0 || std::ferror(stdout))
+        return fail(cmd, kExitOutput, "cannot write to standard output");
     return kExitOk;
 }
 

@@ -7,7 +7,8 @@
 #   2. align: a robust ICP (rigid + scale) of the generic head to the scan;
 #   3. an automatic control mesh of 60 vertices on the aligned head;
 #   4. fit: freeze, then 3 iterations of the regularised least-squares DFFD fit (lambda 1);
-#   5. the error to the truth before and after.
+#   5. the error to the truth before and after;
+#   6. pictures of the head before and after the fit, the scan's points on the first.
 set -euo pipefail
 dffd=$1
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -49,3 +50,8 @@ row "generic head as given" "$model"
 row "after align" "$out/head_aligned.obj"
 row "after fit (lambda 1, 3 it.)" "$out/head_fitted.obj"
 row "after fit (lambda 0.1, 10 it.)" "$out/head_fitted_soft.obj"
+
+echo "== 7. Pictures: the aligned head with the scan's points (red; hidden where behind the surface), and the fit"
+"$dffd" render "$out/head_aligned.obj" --points "$out/scan.xyz" --point-radius 0.8 -o "$out/render_before.png"
+"$dffd" render "$out/head_fitted.obj" -o "$out/render_after.png"
+echo "   wrote $out/render_before.png and $out/render_after.png (800x600, front view)"

@@ -57,17 +57,51 @@ bool for_each_line(const char* data, size_t size, const std::string& name, std::
     return true;
 }
 
+// For a decimal token that from_chars matched whole but found out of range: true if its magnitude
+// is below 1 (an underflow), false if it overflows. The exponent's sign alone does not tell:
+// "1" and 400 zeros then "e-10" overflows, "0." and 400 zeros then "1e10" underflows. The rule
+// is meshio's (tools/meshio.cpp): the decimal exponent of the first significant digit.
+bool magnitude_below_one(const char* s, const char* e) {
+    if (s < e && *s == '-') ++s;
+    long long int_digits = 0, frac_pos = 0, lead = 0;
+    bool frac = false, found = false;
+    for (; s < e && *s != 'e' && *s != 'E'; ++s) {
+        if (*s == '.') {
+            frac = true;
+        } else if (!frac) {
+            if (int_digits > 0 || *s != '0') ++int_digits;
+        } else {
+            ++frac_pos;
+            if (!found && *s != '0') {
+                found = true;
+                lead = -frac_pos;
+            }
+        }
+    }
+    if (int_digits > 0) lead = int_digits - 1;
+    long long ex = 0;
+    bool neg = false;
+    if (s < e) {
+        ++s;
+        if (s < e && (*s == '-' || *s == '+')) neg = *s++ == '-';
+        for (; s < e && *s >= '0' && *s <= '9'; ++s)
+            if (ex < 1000000000) ex = ex * 10 + (*s - '0');
+    }
+    return lead + (neg ? -ex : ex) < 0;
+}
+
 bool to_double(const std::string& s, double& out) {
     if (s.empty()) return false;
     const char* b = s.data();
     const char* e = b + s.size();
-    if (*b == '+') ++b;
+    if (*b == '+') {
+        ++b;
+        if (b < e && *b == '-') return false;  // from_chars would take "+-5" for -5
+    }
     const auto r = std::from_chars(b, e, out);
     if (r.ec == std::errc::result_out_of_range && r.ptr == e) {
-        // Underflow (a negative exponent) reads as a signed zero, as in meshio; overflow is an error.
-        const char* m = b;
-        while (m < e && *m != 'e' && *m != 'E') ++m;
-        if (m + 1 < e && m[1] == '-') {
+        // Underflow reads as a signed zero, as in meshio; overflow is an error.
+        if (magnitude_below_one(b, e)) {
             out = (*b == '-') ? -0.0 : 0.0;
             return true;
         }
@@ -328,8 +362,9 @@ bool parse_cameras(const char* data, size_t size, const std::string& name, std::
     return ok;
 }
 
-bool parse_pp(const char* data, size_t size, const std::string& name, std::vector<PickedPoint>& out,
-              std::string& err) {
+// parse_pp without the clean-up on failure.
+static bool parse_pp_elements(const char* data, size_t size, const std::string& name, std::vector<PickedPoint>& out,
+                              std::string& err) {
     out.clear();
     Xml x{data, data + size, name, err};
     if (size >= 3 && (unsigned char)data[0] == 0xEF && (unsigned char)data[1] == 0xBB && (unsigned char)data[2] == 0xBF)
@@ -471,6 +506,14 @@ bool parse_pp(const char* data, size_t size, const std::string& name, std::vecto
         return false;
     }
     return true;
+}
+
+bool parse_pp(const char* data, size_t size, const std::string& name, std::vector<PickedPoint>& out,
+              std::string& err) {
+    // As the other parsers: no points read before the error are left behind.
+    const bool ok = parse_pp_elements(data, size, name, out, err);
+    if (!ok) out.clear();
+    return ok;
 }
 
 // ---------------------------------------------------------------------------------------------

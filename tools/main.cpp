@@ -18,8 +18,12 @@ const char* kUsage =
     "  align MODEL (--points C | --landmarks3d F | --landmarks2d F --cameras F | --pp-model A.pp\n"
     "        --pp-target B.pp) -o OUT        initial similarity of the model to the data\n"
     "  fit MODEL CONTROL POINTS -o OUT       fit the model to 3D points (and 2D observations)\n"
+    "  patches RAW -o ATTRACTORS [--cell S]  a raw stereo cloud to attractors (robust plane per cell)\n"
     "  synth MODEL -o SCAN --truth TRUTH     a synthetic noisy, incomplete scan with a known truth\n"
     "  compare A B                           RMS and largest distance of corresponding vertices\n"
+    "  render MESH -o OUT.png [--view V]     a shaded picture (z-buffer, headlight), data points on it\n"
+    "  texture MODEL --images L --cameras F -o OUT.ply   per-vertex colours from calibrated images\n"
+    "  animate BINDING --displacements-dir D -o OUTDIR   one deformed mesh per displacement file\n"
     "\n"
     "Run 'dffd <command> --help' for a command's options. Exit codes: 0 ok, 2 usage,\n"
     "3 bad input, 4 capacity, 5 degenerate geometry, 6 numeric failure, 7 output not written.\n";
@@ -42,6 +46,10 @@ int main(int argc, char** argv) {
     if (!std::strcmp(cmd, "fit")) return dffd_cli::cmd_fit(argc, argv);
     if (!std::strcmp(cmd, "compare")) return dffd_cli::cmd_compare(argc, argv);
     if (!std::strcmp(cmd, "align")) return dffd_cli::cmd_align(argc, argv);
+    if (!std::strcmp(cmd, "patches")) return dffd_cli::cmd_patches(argc, argv);
+    if (!std::strcmp(cmd, "render")) return dffd_cli::cmd_render(argc, argv);
+    if (!std::strcmp(cmd, "texture")) return dffd_cli::cmd_texture(argc, argv);
+    if (!std::strcmp(cmd, "animate")) return dffd_cli::cmd_animate(argc, argv);
     std::fprintf(stderr, "dffd: unknown command '%s'\n%s", cmd, kUsage);
     return dffd_cli::kExitUsage;
 }

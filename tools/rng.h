@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "dffd/detmath.h"
+
 namespace dffd_io {
 
 struct Rng {
@@ -19,10 +21,10 @@ struct Rng {
     }
     double uniform() { return (double)(next() >> 11) * 0x1.0p-53; }  // [0, 1)
     uint32_t below(uint32_t n) { return (uint32_t)(((next() >> 32) * (uint64_t)n) >> 32); }
-    double normal() {  // Box-Muller (the C library's log, sqrt and cos)
+    double normal() {  // Box-Muller, with the core's log and cos: the same bits on every machine
         double u1 = uniform(), u2 = uniform();
         if (u1 < 1e-300) u1 = 1e-300;
-        return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+        return std::sqrt(-2.0 * dffd_log(u1)) * dffd_cos(6.283185307179586 * u2);
     }
 };
 

@@ -7,6 +7,14 @@
 #   tools/run.sh bench [--quick] [--only NAMES] [--no-peers] [--out DIR]
 #                               build, run the benchmarks: one CSV per experiment, SVG plots and
 #                               summary.md in bench/results/ (--quick: a subset in bench/results/quick/)
+#   tools/run.sh cross aarch64|armhf
+#                               static cross build (cmake/toolchain-*.cmake) in build-cross-ARCH, the
+#                               whole suite under qemu-user, then tools/cross_compare.sh: the CLI's
+#                               outputs there and from an x86-64 build (build-cross-host) must hash
+#                               the same
+#   tools/run.sh baremetal      the core for a Cortex-M7 with a double FPU (arm-none-eabi, newlib
+#                               nano), its example run under qemu-system-arm (MPS2-AN500): the
+#                               same output as the x86-64 build's (tools/baremetal.sh)
 #
 # On a fresh Debian 12 machine, as root, it installs what is missing first (apt-get update once,
 # then the packages). Without root it names the packages to install and stops.
@@ -20,7 +28,8 @@ shift || true
 jobs=$(nproc 2>/dev/null || echo 2)
 
 usage() {
-    echo "usage: tools/run.sh demo | test | bench [--quick] [--only NAMES] [--no-peers] [--out DIR]" >&2
+    echo "usage: tools/run.sh demo | test | bench [--quick] [--only NAMES] [--no-peers] [--out DIR] |" \
+        "cross aarch64|armhf | baremetal" >&2
     exit 2
 }
 
@@ -49,10 +58,10 @@ apt_install() {
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@"
 }
 
-ensure_packages() {
+ensure_packages() {  # [extra packages...]
     command -v dpkg-query >/dev/null 2>&1 || return 0  # not Debian: trust the environment
     local missing
-    missing=$(missing_pkgs "${base_pkgs[@]}")
+    missing=$(missing_pkgs "${base_pkgs[@]}" "$@")
     if [ -n "$missing" ]; then
         if [ "$(id -u)" = 0 ]; then
             # shellcheck disable=SC2086
@@ -107,6 +116,35 @@ case "$mode" in
         ensure_peers
         configure_build build
         exec bash "$root/bench/run_bench.sh" "$root/build" "$@"
+        ;;
+    cross)
+        # The target's compiler and C/C++ libraries come with Debian's cross g++; Eigen, nanoflann
+        # and doctest are header-only and taken from the build machine (base_pkgs).
+        arch=${1:-}
+        # Left out of the suite there: host_only, tests of the build machine's tools; on armhf,
+        # long_double_reference, whose reference needs a long double wider than double.
+        case "$arch" in
+            aarch64) triple=aarch64-linux-gnu exclude=host_only ;;
+            armhf) triple=arm-linux-gnueabihf exclude='host_only|long_double_reference' ;;
+            *) usage ;;
+        esac
+        ensure_packages "g++-$triple" qemu-user-static
+        [ "$(uname -m)" = x86_64 ] || echo "run.sh: the reference build is this machine's ($(uname -m))" >&2
+        configure_build "build-cross-$arch" -DCMAKE_TOOLCHAIN_FILE="$root/cmake/toolchain-$triple.cmake" \
+            -DDFFD_WERROR=ON -DDFFD_BUILD_BENCH=OFF
+        echo "run.sh: the suite under qemu, without the tests labelled $exclude" >&2
+        (cd "$root/build-cross-$arch" && ctest --output-on-failure -j "$jobs" -LE "$exclude")
+        # The reference: the same CLI built for this machine (no tests, no benchmarks).
+        cmake -S "$root" -B "$root/build-cross-host" -DCMAKE_BUILD_TYPE=Release -DDFFD_BUILD_BENCH=OFF \
+            -DDFFD_BUILD_TESTS=OFF >/dev/null
+        cmake --build "$root/build-cross-host" -j "$jobs" --target dffd
+        echo "run.sh: the CLI's outputs, $(uname -m) against $arch under qemu" >&2
+        bash "$root/tools/cross_compare.sh" "$root/build-cross-host/dffd" "$root/build-cross-$arch/emulated/dffd"
+        ;;
+    baremetal)
+        ensure_packages gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+        configure_build build
+        bash "$root/tools/baremetal.sh" "$root/build"
         ;;
     *)
         usage

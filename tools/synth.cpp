@@ -1,6 +1,7 @@
 // Synthetic scans with a known truth (synth.h).
 #include "synth.h"
 
+#include "dffd/detmath.h"
 #include "rng.h"
 
 #include <algorithm>
@@ -24,9 +25,9 @@ void bbox(const std::vector<double>& xyz, double lo[3], double hi[3]) {
 void synth_warp(const double c[3], double L, double warp, const double p[3], double out[3]) {
     // On coordinates normalised by L about the box centre.
     const double x = (p[0] - c[0]) / L, y = (p[1] - c[1]) / L, z = (p[2] - c[2]) / L;
-    const double bump = std::exp(-((x + 0.25) * (x + 0.25) + (y - 0.15) * (y - 0.15) + z * z) / (0.2 * 0.2));
-    const double d[3] = {warp * (std::sin(4.0 * y + 0.3) - 0.8 * bump), warp * 0.6 * std::sin(5.0 * z + 1.1),
-                         warp * (0.5 * std::cos(3.0 * x) + 0.7 * bump)};
+    const double bump = dffd_exp(-((x + 0.25) * (x + 0.25) + (y - 0.15) * (y - 0.15) + z * z) / (0.2 * 0.2));
+    const double d[3] = {warp * (dffd_sin(4.0 * y + 0.3) - 0.8 * bump), warp * 0.6 * dffd_sin(5.0 * z + 1.1),
+                         warp * (0.5 * dffd_cos(3.0 * x) + 0.7 * bump)};
     for (int a = 0; a < 3; ++a) out[a] = p[a] + L * d[a];
 }
 
@@ -44,9 +45,32 @@ bool synth_scan(const Mesh& model, const SynthOptions& o, SynthResult& out, std:
         L2 += (hi[a] - lo[a]) * (hi[a] - lo[a]);
     }
     const double L = std::sqrt(L2);
-    if (!(L > 0) || !std::isfinite(L)) {
-        err = "the model has no extent";
+    if (!std::isfinite(L)) {
+        err = "the model's size is not finite (coordinates too large)";
         return false;
+    }
+    if (!(L > 0)) {
+        err = "every vertex is at the same place (the model has no size)";
+        return false;
+    }
+    // The scan samples the surface by area: a model whose triangles all have zero area has none
+    // (its warped copy would have some, but sampling that would not be the model's surface).
+    {
+        double area = 0.0;
+        for (size_t f = 0; f < model.triangle_count(); ++f) {
+            const double* a = &model.xyz[3 * (size_t)model.tri[3 * f]];
+            const double* b = &model.xyz[3 * (size_t)model.tri[3 * f + 1]];
+            const double* d = &model.xyz[3 * (size_t)model.tri[3 * f + 2]];
+            const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+            const double e2[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+            const double cr[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                                  e1[0] * e2[1] - e1[1] * e2[0]};
+            area += std::sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+        }
+        if (!(area > 0)) {
+            err = "every triangle has zero area (the model has no surface to sample)";
+            return false;
+        }
     }
     out.L = L;
     // The misalignment: rotation of 8 degrees about a tilted axis, scale 1.04, translation.
@@ -55,7 +79,7 @@ bool synth_scan(const Mesh& model, const SynthOptions& o, SynthResult& out, std:
         double ax[3] = {0.3, 1.0, 0.2};
         const double an = std::sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]);
         for (double& v : ax) v /= an;
-        const double th = 8.0 * 3.14159265358979323846 / 180.0, cs = std::cos(th), sn = std::sin(th);
+        const double th = 8.0 * 3.14159265358979323846 / 180.0, cs = dffd_cos(th), sn = dffd_sin(th);
         // R = cos I + (1 - cos) a a^T + sin [a]x
         const double X[9] = {0, -ax[2], ax[1], ax[2], 0, -ax[0], -ax[1], ax[0], 0};
         for (int i = 0; i < 3; ++i)

@@ -7,7 +7,9 @@
 int main() {
     const double xyz[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1};
     const dffd_delaunay_limits l = dffd_delaunay_default_limits(8);
-    std::vector<unsigned char> mem(dffd_delaunay_size(&l));
+    // The size query assumes a DFFD_ARENA_ALIGN-aligned buffer; a vector is only as aligned as
+    // malloc (8 bytes on 32-bit ARM), so it gets the slack.
+    std::vector<unsigned char> mem(dffd_delaunay_size(&l) + DFFD_ARENA_ALIGN);
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_delaunay dt;

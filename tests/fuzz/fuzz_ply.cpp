@@ -1,0 +1,6 @@
+// libFuzzer target: the PLY reader (dffd_io::parse_ply) on arbitrary bytes.
+#include "fuzz_mesh.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    return fuzz::run_mesh_parser(dffd_io::parse_ply, data, size);
+}
