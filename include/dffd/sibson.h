@@ -92,6 +92,10 @@ dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n);
  *                                or `capacity`,
  *   DFFD_ERR_INVALID_ARGUMENT    q not finite, NULL pointers,
  *   DFFD_ERR_NUMERIC             a volume came out non-finite or not positive (never a NaN out),
+ *                                or the weights fail the linear-precision check (sum w (p - q)
+ *                                above 1e-6 of the farthest neighbour's distance: a query a
+ *                                rounding error inside the hull, whose cell is astronomically
+ *                                large, cannot be computed accurately),
  *   DFFD_ERR_STATE               not built.
  * The walk starts from the nearer of the tetrahedron where the previous query ended and the
  * one stored for q's cell of a coarse grid built with the triangulation (jump-and-walk), so both
