@@ -94,18 +94,6 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
     return true;
 }
 
-std::vector<uint32_t> parse_sizes(const char* s) {
-    std::vector<uint32_t> v;
-    while (*s) {
-        char* end = nullptr;
-        const unsigned long x = std::strtoul(s, &end, 10);
-        if (end == s) break;
-        v.push_back((uint32_t)x);
-        s = *end == ',' ? end + 1 : end;
-    }
-    return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -120,14 +108,14 @@ int main(int argc, char** argv) {
     int ceres_its = 20;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
-        else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) control_counts = parse_sizes(argv[++i]);
+        else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) control_counts = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--no-peer")) use_peer = false;
         else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--lambda") && i + 1 < argc) lambda = std::atof(argv[++i]);
-        else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = parse_sizes(argv[++i]);
+        else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--ceres-solver") && i + 1 < argc) solver = argv[++i];
         else if (!std::strcmp(argv[i], "--ceres-iterations") && i + 1 < argc) ceres_its = std::atoi(argv[++i]);
-        else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) thread_counts = parse_sizes(argv[++i]);
+        else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) thread_counts = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--quick")) {
             repeats = 3;
             sizes = {1000, 10000};
