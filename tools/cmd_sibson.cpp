@@ -56,8 +56,14 @@ int cmd_sibson(int argc, char** argv) {
     Buffer* buf = nullptr;
     size_t arena_bytes = 0;
     dffd_status s = DFFD_OK;
-    double build_s = 0.0;
-    for (int attempt = 0; attempt < 4; ++attempt) {
+    double build_s = 0.0, query_s = 0.0;
+    const size_t m = queries.vertex_count();
+    std::vector<uint32_t> idx, count(m, 0);
+    std::vector<double> w, vol(m, 0.0);
+    std::vector<dffd_status> status(m, DFFD_OK);
+    // The default limits, grown when the triangulation or a query needs more (a query near a
+    // surface of sites can have hundreds of natural neighbours and a large cavity): up to 6 tries.
+    for (int attempt = 0; attempt < 6; ++attempt) {
         arena_bytes = dffd_sibson_size(&limits);
         delete buf;
         buf = new Buffer(arena_bytes);
@@ -72,9 +78,26 @@ int cmd_sibson(int argc, char** argv) {
         const double t0 = now_seconds();
         s = dffd_sibson_build(&sib, controls.xyz.data(), k);
         build_s = now_seconds() - t0;
-        if (s != DFFD_ERR_CAPACITY) break;
+        bool grow = s == DFFD_ERR_CAPACITY;
+        if (s == DFFD_OK) {
+            // All queries first (timed), then the formatting (not timed).
+            const uint32_t cap = limits.max_neighbors;
+            idx.assign(m * cap, 0);
+            w.assign(m * cap, 0.0);
+            const double t1 = now_seconds();
+            for (size_t i = 0; i < m; ++i) {
+                status[i] = dffd_sibson_query(&sib, queries.xyz.data() + 3 * i, idx.data() + i * cap,
+                                              w.data() + i * cap, cap, &count[i], &vol[i]);
+                if (status[i] == DFFD_ERR_CAPACITY) grow = true;
+            }
+            query_s = now_seconds() - t1;
+        }
+        if (!grow) break;
+        const bool more = limits.max_neighbors < k || limits.max_tets < 0x1fffffff;
+        if (!more || attempt == 5) break;
         limits.max_tets = limits.max_tets * 2 > 0x1fffffff ? 0x1fffffff : limits.max_tets * 2;
         limits.max_cavity = limits.max_cavity * 4 > limits.max_tets ? limits.max_tets : limits.max_cavity * 4;
+        limits.max_neighbors = limits.max_neighbors * 4 > k ? k : limits.max_neighbors * 4;
     }
     if (s != DFFD_OK) {
         delete buf;
@@ -83,18 +106,7 @@ int cmd_sibson(int argc, char** argv) {
         if (s == DFFD_ERR_NUMERIC) why += " (coordinates too large or too small in magnitude?)";
         return fail(cmd, exit_code_for(s), why);
     }
-
-    const size_t m = queries.vertex_count();
-    // All queries first (timed), then the formatting (not timed).
     const uint32_t cap = limits.max_neighbors;
-    std::vector<uint32_t> idx(m * cap), count(m, 0);
-    std::vector<double> w(m * cap), vol(m, 0.0);
-    std::vector<dffd_status> status(m, DFFD_OK);
-    const double t0 = now_seconds();
-    for (size_t i = 0; i < m; ++i)
-        status[i] = dffd_sibson_query(&sib, queries.xyz.data() + 3 * i, idx.data() + i * cap,
-                                      w.data() + i * cap, cap, &count[i], &vol[i]);
-    const double query_s = now_seconds() - t0;
     std::string out;
     out.reserve(m * 200);
     size_t outside = 0;
