@@ -42,14 +42,6 @@ void on_iteration(void* user, uint32_t, const dffd_fit_iteration*) {
     t->vertex_rms.push_back(bench::vertex_rms_to_truth(*t->s, t->verts));
 }
 
-uint64_t envelope_of(const bench::FitScenario& s) {
-    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(s.binding.n_mesh_controls) / 8 + 1);
-    uint64_t blocks = 0;
-    if (dffd_fit_envelope_blocks(&s.binding, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3),
-                                 scratch.data(), scratch.size() * 8, &blocks) != DFFD_OK)
-        return 0;
-    return blocks;
-}
 
 }  // namespace
 
@@ -111,7 +103,7 @@ int main(int argc, char** argv) {
         }
         const dffd_binding* b = &s.binding;
         const uint32_t nct = (uint32_t)(s.control_tri.size() / 3);
-        dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, nct, n, 0, 0, 1, envelope_of(s)};
+        dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, nct, n, 0, 0, 1, bench::envelope_blocks(s)};
         mem.assign(dffd_fit_size(&fl) + DFFD_ARENA_ALIGN, 0);
         std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
         for (double lambda : lambdas) {

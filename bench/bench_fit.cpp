@@ -37,17 +37,8 @@ struct OurRun {
     std::vector<double> state;
 };
 
-// The normal matrices' envelope of the scenario (the blocks the limits need).
-uint64_t envelope_of(const bench::FitScenario& s) {
-    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(s.binding.n_mesh_controls) / 8 + 1);
-    uint64_t blocks = 0;
-    if (dffd_fit_envelope_blocks(&s.binding, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3), scratch.data(),
-                                 scratch.size() * 8, &blocks) != DFFD_OK)
-        return 0;
-    return blocks;
-}
 
-// blocks: the scenario's envelope (envelope_of).
+// blocks: the scenario's envelope (bench::envelope_blocks).
 bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, uint32_t n, double lambda,
               uint32_t iterations, const dffd_parallel* par, std::vector<unsigned char>& mem, size_t* arena_bytes,
               OurRun& out) {
@@ -145,7 +136,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "%s\n", err.c_str());
             return 1;
         }
-        envelopes[k] = envelope_of(scenarios[k]);
+        envelopes[k] = bench::envelope_blocks(scenarios[k]);
     }
     std::printf("%s\n", bench::header_line().c_str());
     for (const bench::FitScenario& s : scenarios)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "dffd/fit.h"
 #include "dffd/simplify.h"
 #include "synth.h"
 
@@ -83,6 +84,15 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
         }
     for (int k = 0; k < 3; ++k) s.centre[k] = 0.5 * (lo[k] + hi[k]);
     return true;
+}
+
+uint64_t envelope_blocks(const FitScenario& s) {
+    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(s.binding.n_mesh_controls) / 8 + 1);
+    uint64_t blocks = 0;
+    if (dffd_fit_envelope_blocks(&s.binding, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3),
+                                 scratch.data(), scratch.size() * 8, &blocks) != DFFD_OK)
+        return 0;
+    return blocks;
 }
 
 void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts) {

@@ -34,6 +34,10 @@ struct FitScenario {
 bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_t max_points, FitScenario& s,
                        std::string& err);
 
+// The normal matrices' envelope of the scenario: the blocks its fit limits need
+// (dffd_fit_envelope_blocks); 0 if it cannot be planned.
+uint64_t envelope_blocks(const FitScenario& s);
+
 // The model deformed by S (normalised displacements of the m mesh controls), as src/fit.cpp's
 // deform: rest + L * sum_c u_c S_c; and the RMS over the vertices of its distance to the truth
 // (the scan's source: same vertices), input units.
