@@ -80,7 +80,6 @@ bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double la
                CeresFitResult& out, std::string& err) {
     const dffd_binding* b = &s.binding;
     const uint32_t m = b->n_mesh_controls;
-    const double c3 = n ? (double)b->n_vertices / n : 0.0;
     // Element stiffness factors, once (the control mesh at rest).
     std::vector<std::array<double, 6>> factors;
     std::vector<uint32_t> ftri;
@@ -147,7 +146,7 @@ bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double la
         for (uint32_t j = 0; j < n; ++j) {
             const double w = at.w[j];
             if (w < 1e-15) {
-                constant += 0.5 * c3 * w * at.r[j] * at.r[j];
+                constant += 0.5 * w * at.r[j] * at.r[j];
                 continue;
             }
             // Combined Sibson row of the attachment: g_i = sum_v beta_v u_vi over mesh controls.
@@ -174,10 +173,10 @@ bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double la
                 slot[idx[q]] = -1;
             }
             if (idx.empty()) {
-                constant += 0.5 * c3 * w * at.r[j] * at.r[j];
+                constant += 0.5 * w * at.r[j] * at.r[j];
                 continue;
             }
-            problem.AddResidualBlock(new AttractorCost(std::sqrt(c3 * w), at.r[j], &at.normal[3 * (size_t)j],
+            problem.AddResidualBlock(new AttractorCost(std::sqrt(w), at.r[j], &at.normal[3 * (size_t)j],
                                                        std::move(g), std::move(s0)),
                                      nullptr, blocks);
         }

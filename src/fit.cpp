@@ -400,9 +400,9 @@ struct Problem {
     uint32_t n_points;
     const dffd_obs2d* obs2d;
     uint32_t n_obs2d;
-    double c3, c2;     // data-term scales
+    double c2;         // weight of the 2D term (the options' weight2d)
     double lambda;
-    double E0;         // c3 * sum w r0^2 at the linearisation point
+    double E0;         // sum w r0^2 at the linearisation point
     const dffd_parallel* par;  // the caller's workers (NULL: none)
     uint32_t workers;  // workers used: min(f->workers, par->workers), at least 1
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in f->sort_tmp)
@@ -607,7 +607,7 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
             val[s] = (beta[0] * u[0] + beta[1] * u[1]) + beta[2] * u[2];
         }
         positions(f, fr.idx, fr.n, P, Rb);
-        add_rank1(H6, bp, fr.idx, P, Rb, val, fr.n, f->hit_n + 3 * (size_t)j, pr.c3 * f->hit_w[j], f->hit_r[j],
+        add_rank1(H6, bp, fr.idx, P, Rb, val, fr.n, f->hit_n + 3 * (size_t)j, f->hit_w[j], f->hit_r[j],
                   natural);
     }
     // Per facet: (U^T M U) kron (n n^T), U the facet vertices' Sibson rows.
@@ -645,11 +645,9 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
             for (uint32_t s = 0; s < n; ++s)
                 MU[(size_t)v * n + s] = Ms[v][0] * U[3 * s] + Ms[v][1] * U[3 * s + 1] + Ms[v][2] * U[3 * s + 2];
         positions(f, ix, n, P, Rb);
-        double* cU = Us;  // the scratch copy of U, scaled in place below (fr.U is Us)
         for (uint32_t s = 0; s < n; ++s) {
             const double ub = (M[6] * U[3 * s] + M[7] * U[3 * s + 1]) + M[8] * U[3 * s + 2];
-            for (int a = 0; a < 3; ++a) bp[3 * ix[s] + a] += pr.c3 * ub * n_f[a];
-            for (int a = 0; a < 3; ++a) cU[3 * s + a] = pr.c3 * U[3 * s + a];
+            for (int a = 0; a < 3; ++a) bp[3 * ix[s] + a] += ub * n_f[a];
         }
         // Blocks (ix[s], ix[u]), s <= u, each once: u outer, so that the writes run along a
         // stored block row where the order is the controls' own.
@@ -658,13 +656,13 @@ void accumulate(const Problem& pr, uint32_t n_facets, double* H6, double* bp, ui
             if (natural) {  // the controls' own order: block (s, u) is in row u
                 double* row = H6 + 6 * (size_t)Rb[u];
                 for (uint32_t s = 0; s <= u; ++s) {
-                    const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
+                    const double G = (U[3 * s] * mu0 + U[3 * s + 1] * mu1) + U[3 * s + 2] * mu2;
                     double* blk = row + 6 * (size_t)P[s];
                     for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
                 }
             } else {
                 for (uint32_t s = 0; s <= u; ++s) {
-                    const double G = (cU[3 * s] * mu0 + cU[3 * s + 1] * mu1) + cU[3 * s + 2] * mu2;
+                    const double G = (U[3 * s] * mu0 + U[3 * s + 1] * mu1) + U[3 * s + 2] * mu2;
                     double* blk = block_of(H6, P, Rb, s, u);
                     for (int e = 0; e < 6; ++e) blk[e] += G * nn[e];
                 }
@@ -763,7 +761,7 @@ void assemble(Problem& pr) {
             f->sort_tmp[n_edge++] = j;
         }
     }
-    pr.E0 = pr.c3 * E0;
+    pr.E0 = E0;
     pr.n_edge_hits = n_edge;
     AssembleCtx ac{&pr, n_facets, balanced_mid(pr, n_facets)};
     run_tasks(pr, 2, assemble_task, &ac);
@@ -1281,8 +1279,7 @@ dffd_status setup(Problem& pr, dffd_fit* f, const dffd_binding* b, const uint32_
     pr.lambda = o->lambda;
     pr.par = o->parallel && o->parallel->run && o->parallel->workers > 1 ? o->parallel : nullptr;
     pr.workers = pr.par ? (o->parallel->workers < f->workers ? o->parallel->workers : f->workers) : 1;
-    pr.c3 = n_points ? (double)b->n_vertices / n_points : 0.0;
-    pr.c2 = n_obs2d ? o->weight2d * (double)b->n_vertices / n_obs2d : 0.0;
+    pr.c2 = o->weight2d;
     f->m = pr.m;
 
     // Normalisation: the model's bounding box.

@@ -205,7 +205,7 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
             if (f.hit_face[j]) return (p1 - p0).cross(p2 - p0).normalized().dot(x - c) / f.L;
             return (x - c).norm() / f.L;
         };
-        const double c3 = 1487.0 / np, h = 1e-6;
+        const double h = 1e-6;
         Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n3, n3);
         Eigen::VectorXd bvec = Eigen::VectorXd::Zero(n3);
         uint32_t faces = 0;
@@ -220,8 +220,8 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
                 J(i) = -(residual(j, sp) - residual(j, sm)) / (2 * h);  // r(S0 + d) = r0 - J d
                 sp[i] = sm[i] = state[i];
             }
-            H += c3 * f.hit_w[j] * J * J.transpose();
-            bvec += c3 * f.hit_w[j] * f.hit_r[j] * J;
+            H += f.hit_w[j] * J * J.transpose();
+            bvec += f.hit_w[j] * f.hit_r[j] * J;
         }
         CHECK(faces > np / 2);       // both kinds of hits are exercised
         CHECK(faces < np);

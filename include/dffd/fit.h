@@ -5,17 +5,17 @@
  * minimises, in coordinates normalised by the model's size L (the diagonal of its bounding
  * box, so that lambda means the same in any units),
  *
- *   C(S) = (N_v / N) * 1/2 sum_j w_j r_j^2                    3D attractors
- *        + weight2d * (N_v / M) * 1/2 sum_k |e_k|^2            2D observations
+ *   C(S) = 1/2 sum_j w_j r_j^2                                3D attractors
+ *        + weight2d * 1/2 sum_k |e_k|^2                       2D observations
  *        + lambda / 2 * sum over x, y, z of S_axis^T K S_axis  stiffness of the control mesh
  *
- * with N_v model vertices, N attractors, M 2D observations (the two data terms are means scaled
- * to the model's vertex count, so that lambda means the same whatever the number of
- * observations), r_j the orthogonal distance of attractor j to its closest facet of the current
- * model (normalised), w_j = exp(-d_j / median d) its robust weight, e_k the reprojection error of
- * a model vertex in its camera, converted from pixels to normalised length at the model (divided
- * by the camera's pixels per unit length at the model's centre, times L), and K the cotangent
- * stiffness matrix of the control mesh at rest (C0 linear triangle elements).
+ * the paper's chi^2 (Eq. 9 and 11: sums over the observations) plus its regulariser: r_j the
+ * orthogonal distance of attractor j to its closest facet of the current model (normalised),
+ * w_j = exp(-d_j / median d) its robust weight, e_k the reprojection error of a model vertex in
+ * its camera, converted from pixels to normalised length at the model (divided by the camera's
+ * pixels per unit length at the model's centre, times L), and K the cotangent stiffness matrix
+ * of the control mesh at rest (C0 linear triangle elements). Being sums, the data terms weigh
+ * more against the regulariser as observations are added, as in the paper.
  *
  * Each outer iteration attaches every attractor to its closest facet (exactly, closest.h),
  * recomputes the weights, then runs Levenberg-Marquardt with the attachments, barycentric
