@@ -83,6 +83,9 @@ if(DFFD_BUILD_CLI)
   add_test(NAME bad_input COMMAND bash ${PROJECT_SOURCE_DIR}/tests/bad_input_test.sh ${DFFD_CLI_UNDER_TEST})
   # render, texture, animate and the editing of a fitted model (fit --save-binding, deform + edit).
   add_test(NAME pipeline COMMAND bash ${PROJECT_SOURCE_DIR}/tests/pipeline_test.sh ${DFFD_CLI_UNDER_TEST})
+  # A committed list of CLI runs whose outputs must hash as tests/golden/hashes.txt says, on
+  # every machine (fits at 60 to 960 controls, 2D observations, align, sibson, freeze, deform, ...).
+  add_test(NAME golden COMMAND bash ${PROJECT_SOURCE_DIR}/tests/golden_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}

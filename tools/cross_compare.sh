@@ -42,15 +42,9 @@ printf '# i dx dy dz\n0 0.5 -0.25 1\n7 -1 0.75 0.125\n33 0.3 0.3 -0.6\n61 2 0 0\
 differences=0
 failures=0
 
-# The bytes that are hashed: a fit report without its timings and the names of its inputs.
-canonical() {  # file
-    case "$1" in
-        *.json) sed -E -e 's/"(seconds|freeze_s|fit_s|attach_s|assemble_s|solve_s)": [0-9.e+-]+/"\1": T/g' \
-                       -e 's/^  "(model|control|points|binding)": .*/  "\1": F,/' "$1" ;;
-        *) cat "$1" ;;
-    esac
-}
-digest() { canonical "$1" | sha256sum | cut -d' ' -f1; }
+# canonical FILE and digest FILE: the bytes that are hashed (fit reports without their timings).
+# shellcheck source=tools/canonical.sh
+source "$root/tools/canonical.sh"
 
 # step NAME STDOUT OUTPUTS -- ARGS...: runs `dffd ARGS` in host/ and in target/ (STDOUT: a file
 # for standard output, or - for none), compares OUTPUTS (space-separated), then copies the host's
