@@ -109,5 +109,8 @@ target_include_directories(test_baremetal_example PRIVATE ${PROJECT_SOURCE_DIR}/
   ${PROJECT_SOURCE_DIR}/platform/baremetal)
 target_link_libraries(test_baremetal_example PRIVATE dffd_core)
 target_compile_options(test_baremetal_example PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
-add_test(NAME baremetal_example COMMAND test_baremetal_example)
-set_tests_properties(baremetal_example PROPERTIES PASS_REGULAR_EXPRESSION "fitted vertices fnv1a [0-9a-f]+")
+# Its whole output (arena bytes, the RMS before and after, the fitted vertices' hash) must be
+# platform/baremetal/example_expected.txt, and its exit status 0 (the fit lowered the error).
+add_test(NAME baremetal_example COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:test_baremetal_example>
+  "-DEMULATOR=${CMAKE_CROSSCOMPILING_EMULATOR}" -DEXPECTED=${PROJECT_SOURCE_DIR}/platform/baremetal/example_expected.txt
+  -P ${PROJECT_SOURCE_DIR}/tests/expect_output.cmake)

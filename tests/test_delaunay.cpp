@@ -420,10 +420,7 @@ TEST_CASE("degenerate and invalid input get a status, not a crash") {
 
 TEST_CASE("the bundled head's vertices") {
     std::vector<double> xyz;
-    if (!test_util::load_vertices(DFFD_DATA_DIR "/head_cgal.obj", xyz)) {
-        MESSAGE("head_cgal.obj not readable yet; skipped");
-        return;
-    }
+    REQUIRE_MESSAGE(test_util::load_vertices(DFFD_DATA_DIR "/head_cgal.obj", xyz), "missing data/head_cgal.obj");
     CHECK(xyz.size() / 3 == 1487);
     check_valid(xyz, true);
 }

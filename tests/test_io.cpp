@@ -1168,16 +1168,13 @@ TEST_CASE("the real meshes read with their known counts") {
         const char* file;
         size_t v, f;
     } meshes[] = {
-        {"head_cgal.obj", 1487, 2918}, {"bunny.obj", 1839, 3674}, {"face_nefertiti.obj", 299, 562}};
-    int found = 0;
+        {"head_cgal.obj", 1487, 2918}, {"bunny.obj", 1839, 3674}, {"face_nefertiti.obj", 299, 562},
+        {"head_man.obj", 3680, 7288}, {"lion_head.obj", 8356, 16674}};
     for (const R& r : meshes) {
+        // Bundled in data/ (data/PROVENANCE.md): a missing one is a failure, not a skip.
         const std::string p = std::string(DFFD_DATA_DIR) + "/" + r.file;
-        if (!fs::exists(p)) {
-            MESSAGE("skipping " << p << ": not bundled (yet)");
-            continue;
-        }
-        ++found;
         INFO(p);
+        REQUIRE_MESSAGE(fs::exists(p), "missing bundled mesh " << p);
         Mesh m;
         std::string err;
         REQUIRE_MESSAGE(dffd_io::read_mesh(p, m, err), err);
@@ -1190,7 +1187,6 @@ TEST_CASE("the real meshes read with their known counts") {
         CHECK(same_bits(pts.xyz, m.xyz));
         CHECK(pts.tri.empty());
     }
-    if (found == 0) MESSAGE("no real meshes under " << DFFD_DATA_DIR);
 }
 
 // =============================================================================================

@@ -538,7 +538,7 @@ TEST_CASE("closed surfaces keep their genus: bunny (0), icosphere (0), torus (1)
         long euler;
     };
     std::vector<Case> cases;
-    cases.push_back({"bunny", load("/work/shared/data/meshes/bunny.obj"), 60, 2});
+    cases.push_back({"bunny", load(DFFD_DATA_DIR "/bunny.obj"), 60, 2});
     cases.push_back({"icosphere", icosphere(3), 40, 2});
     cases.push_back({"torus", torus(32, 12), 40, 0});
     for (const Case& c : cases) {
@@ -1015,7 +1015,7 @@ TEST_CASE("near-singular quadrics fall back to endpoints and midpoints on a plan
 }
 
 TEST_CASE("orientation guard alone (shape guard off) keeps the bunny unfolded") {
-    const Mesh bunny = load("/work/shared/data/meshes/bunny.obj");
+    const Mesh bunny = load(DFFD_DATA_DIR "/bunny.obj");
     dffd_simplify_options o = dffd_simplify_default_options(100);
     o.min_angle_deg = 0;
     Run r;

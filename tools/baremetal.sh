@@ -27,8 +27,14 @@ timeout 300 qemu-system-arm -M mps2-an500 -nographic -semihosting -kernel "$elf"
 "$host_build/tests/test_baremetal_example" >"$out_host"
 echo "baremetal: Cortex-M7 (qemu-system-arm -M mps2-an500):"
 sed 's/^/  /' "$out_arm"
+expected="$root/platform/baremetal/example_expected.txt"
+if ! cmp -s "$out_arm" "$expected"; then
+    echo "baremetal: DIFFERENT from the committed expected output (platform/baremetal/example_expected.txt):" >&2
+    diff "$expected" "$out_arm" >&2 || true
+    exit 1
+fi
 if cmp -s "$out_arm" "$out_host"; then
-    echo "baremetal: identical to the x86-64 build's output"
+    echo "baremetal: identical to the x86-64 build's output and to platform/baremetal/example_expected.txt"
 else
     echo "baremetal: DIFFERENT from the x86-64 build's output:" >&2
     diff "$out_host" "$out_arm" >&2 || true

@@ -3,7 +3,9 @@
 // mesh the same icosahedron 15% larger (the freeze adds its 8 box corners), the data the
 // icosahedron stretched by (1.25, 1, 0.8): vertices and face centres. It prints the fitted vertices'
 // hash (FNV-1a of their bytes) and the RMS distance to the target, in integers, so that the
-// output is the same text on every target, and returns 0 on success.
+// output is the same text on every target, and returns 0 on success: the fit must have cut the
+// RMS vertex error to the target below a quarter (0.35 to 0.07 units now). The expected output is
+// committed beside it (example_expected.txt); ctest baremetal_example compares the two.
 //
 // Built for the host by the test suite (ctest baremetal_example) and for arm-none-eabi by
 // tools/run.sh baremetal, which runs it under qemu-arm and compares the two outputs.
@@ -86,5 +88,9 @@ int main() {
     dffd_platform_log("vertex rms to the target: before %ld, after %ld (micro-units)\n",
                       (long)llround(1e6 * sqrt(before / 12)), (long)llround(1e6 * sqrt(after / 12)));
     dffd_platform_log("fitted vertices fnv1a %08lx%08lx\n", (unsigned long)(h >> 32), (unsigned long)(h & 0xffffffffu));
+    if (!(after < 0.25 * before)) {  // the fit must bring the vertices well towards the target
+        dffd_platform_log("failed: the fit did not lower the vertex error enough\n");
+        return 1;
+    }
     return 0;
 }
