@@ -1,0 +1,453 @@
+// The accuracy suite: the generic head fitted to shapes it was not made from, judged on the
+// surface the data covers. One CSV per target shape on stdout (tools/run.sh bench writes them as
+// bench/results/accuracy_<shape>.csv; bench_report tabulates them in summary.md).
+//
+//   bench_suite --shape NAME [--sizes 1000,10000,100000] [--methods paper,default] [--quick] [--dump DIR]
+//
+// --dump DIR writes, per scan, the target (target.obj), the scan (scan_N.xyz), the start
+// (start_N.obj) and each method's last fit (fit_N_METHOD.obj), to look at.
+//
+// Targets (data/, data/PROVENANCE.md), each brought into the generic head's frame (y up, the
+// face toward -x) by a fixed rotation, then scaled and moved to the generic head's bounding box:
+//   warp       the generic head under synth's smooth warp (two waves and a bump, 0.03 L): not a DFFD
+//   bumps      the generic head under four Gaussian bumps (0.04 L, width 0.2 L): not a DFFD either
+//   head_man   a man's head cut from a whole-body model (ears included, open at the neck)
+//   lion_head  a lion's head
+//   devil      a bald mannequin head with horns and a third eye
+//   nefertiti  a low-poly face mask
+// Scans: `dffd synth`'s kind without the warp or the misalignment (the warps above are the
+// truth's): uniform samples on the target, Gaussian noise 0.005 L, the back (+x) missing, 20%
+// outliers in the box; the first N of a fixed shuffle, N = 10^3, 10^4, 10^5; and, for the warps, a
+// clean scan of 10^4 points (no noise, no outliers). The start: the generic head itself for the
+// warps (no misalignment); for the other shapes the generic head aligned to the scan by the
+// core's ICP (similarity, from the identity). The control mesh: 60 vertices simplified from the
+// start (dffd_simplify), as in the demo.
+//
+// Metrics, after each outer iteration (0: the start), L the start's bounding-box diagonal:
+//   surf_mean, surf_p95  the symmetric surface distance over the region the data covers
+//                        (surface_metrics.h: 20000 samples on each surface), over L
+//   vertex_rms           for the warps: the RMS distance of the vertices to the truth's, over L
+//   inverted             model triangles whose normal turned by more than 90 degrees
+//   median               the fit's median data-to-model distance, over L
+//   seconds              the fit's wall time for that many iterations (its own untraced run), at
+//                        3 and 10 iterations
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "dffd/align.h"
+#include "dffd/fit.h"
+#include "surface_metrics.h"
+#include "synth.h"
+
+namespace {
+
+struct Target {
+    std::string name;
+    dffd_io::Mesh mesh;           // in the generic head's frame
+    std::vector<double> truth;    // warps: the generic head's vertices moved (empty otherwise)
+};
+
+void bbox(const std::vector<double>& xyz, double lo[3], double hi[3]) {
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = xyz[a];
+    for (size_t i = 0; i < xyz.size(); i += 3)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], xyz[i + a]);
+            hi[a] = std::max(hi[a], xyz[i + a]);
+        }
+}
+double diagonal(const std::vector<double>& xyz) {
+    double lo[3], hi[3];
+    bbox(xyz, lo, hi);
+    return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                     (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+// Four Gaussian bumps at fixed places of the box (normalised coordinates), fixed directions.
+void bumps_warp(const double c[3], double L, const double p[3], double out[3]) {
+    static const double kCentre[4][3] = {{-0.3, 0.1, 0.0}, {-0.1, 0.3, 0.15}, {0.0, -0.2, -0.2}, {-0.2, -0.05, 0.25}};
+    static const double kDir[4][3] = {{-0.8, 0.2, 0.1}, {0.3, 0.9, -0.3}, {0.2, -0.4, 0.9}, {-0.5, 0.5, 0.7}};
+    const double x[3] = {(p[0] - c[0]) / L, (p[1] - c[1]) / L, (p[2] - c[2]) / L};
+    for (int a = 0; a < 3; ++a) out[a] = p[a];
+    for (int k = 0; k < 4; ++k) {
+        double r2 = 0, n2 = 0;
+        for (int a = 0; a < 3; ++a) {
+            r2 += (x[a] - kCentre[k][a]) * (x[a] - kCentre[k][a]);
+            n2 += kDir[k][a] * kDir[k][a];
+        }
+        const double g = 0.04 * std::exp(-r2 / (2 * 0.2 * 0.2)) / std::sqrt(n2);
+        for (int a = 0; a < 3; ++a) out[a] += L * g * kDir[k][a];
+    }
+}
+
+// The target shape in the generic head's frame.
+bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& t, std::string& err) {
+    t.name = name;
+    double lo[3], hi[3], c[3];
+    bbox(generic.xyz, lo, hi);
+    for (int a = 0; a < 3; ++a) c[a] = 0.5 * (lo[a] + hi[a]);
+    const double L = diagonal(generic.xyz);
+    if (name == "warp" || name == "bumps") {
+        t.mesh = generic;
+        for (size_t i = 0; i < generic.xyz.size(); i += 3) {
+            if (name == "warp")
+                dffd_io::synth_warp(c, L, 0.03, &generic.xyz[i], &t.mesh.xyz[i]);
+            else
+                bumps_warp(c, L, &generic.xyz[i], &t.mesh.xyz[i]);
+        }
+        t.truth = t.mesh.xyz;
+        return true;
+    }
+    // Real shapes: file, and the rotation taking it to y up with the face toward -x (rows).
+    struct Source {
+        const char* name;
+        const char* file;
+        int axis[3];  // new coordinate a = sign * old coordinate |axis[a]| - 1
+    };
+    static const Source kSources[] = {{"head_man", "head_man.obj", {2, 3, 1}},
+                                      {"lion_head", "lion_head.obj", {-3, 2, 1}},
+                                      {"devil", "mannequin_devil.off", {2, 3, 1}},
+                                      {"nefertiti", "face_nefertiti.obj", {-3, 2, 1}}};
+    const Source* src = nullptr;
+    for (const Source& s : kSources)
+        if (name == s.name) src = &s;
+    if (!src) {
+        err = "unknown shape '" + name + "'";
+        return false;
+    }
+    if (!dffd_io::read_mesh(std::string(DFFD_BENCH_DATA_DIR) + "/" + src->file, t.mesh, err)) return false;
+    std::vector<double>& x = t.mesh.xyz;
+    for (size_t i = 0; i < x.size(); i += 3) {
+        const double p[3] = {x[i], x[i + 1], x[i + 2]};
+        for (int a = 0; a < 3; ++a) {
+            const int k = std::abs(src->axis[a]) - 1;
+            x[i + a] = src->axis[a] < 0 ? -p[k] : p[k];
+        }
+    }
+    double tlo[3], thi[3], tc[3];
+    bbox(x, tlo, thi);
+    for (int a = 0; a < 3; ++a) tc[a] = 0.5 * (tlo[a] + thi[a]);
+    const double s = L / diagonal(x);
+    for (size_t i = 0; i < x.size(); i += 3)
+        for (int a = 0; a < 3; ++a) x[i + a] = c[a] + s * (x[i + a] - tc[a]);
+    return true;
+}
+
+// A scan of the target: the first n points of a fixed shuffle of synth's samples.
+bool make_scan(const Target& t, uint32_t n, bool clean, std::vector<double>& scan, std::string& err) {
+    dffd_io::SynthOptions o;
+    o.warp = 0;
+    o.misalign = false;
+    if (clean) {
+        o.noise = 0;
+        o.outliers = 0;
+    }
+    o.seed = 11;
+    o.points = (uint32_t)std::ceil(n / (0.5 * (1 + o.outliers))) + 1000;
+    dffd_io::SynthResult r;
+    for (;;) {
+        if (!dffd_io::synth_scan(t.mesh, o, r, err)) return false;
+        if (r.scan.size() / 3 >= n) break;
+        o.points *= 2;
+    }
+    const size_t np = r.scan.size() / 3;
+    uint64_t x = 987654321;
+    for (size_t i = np - 1; i > 0; --i) {
+        uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        z ^= z >> 31;
+        const size_t j = (size_t)(z % (i + 1));
+        for (int k = 0; k < 3; ++k) std::swap(r.scan[3 * i + k], r.scan[3 * j + k]);
+    }
+    scan.assign(r.scan.begin(), r.scan.begin() + 3 * (size_t)n);
+    return true;
+}
+
+// The generic head aligned to the scan (similarity ICP from the identity).
+bool align_to(const dffd_io::Mesh& generic, const std::vector<double>& scan, dffd_io::Mesh& out, std::string& err) {
+    const uint32_t n = (uint32_t)(scan.size() / 3);
+    dffd_icp_limits l{n, (uint32_t)generic.vertex_count(), (uint32_t)generic.triangle_count(), 1};
+    std::vector<unsigned char> mem(dffd_icp_size(&l) + DFFD_ARENA_ALIGN);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    dffd_icp icp;
+    dffd_icp_options o;
+    dffd_icp_options_default(&o);
+    o.axis_starts = 0;
+    dffd_similarity T;
+    dffd_status st = dffd_icp_init(&icp, &a, &l);
+    if (st == DFFD_OK)
+        st = dffd_icp_run(&icp, generic.xyz.data(), l.max_vertices, generic.tri.data(), l.max_triangles, scan.data(), n,
+                          &o, nullptr, &T, nullptr);
+    if (st != DFFD_OK) {
+        err = std::string("icp: ") + dffd_status_str(st);
+        return false;
+    }
+    out = generic;
+    dffd_similarity_apply_points(&T, generic.xyz.data(), l.max_vertices, out.xyz.data());
+    return true;
+}
+
+struct Method {
+    std::string name;
+    double lambda;
+    uint32_t kernel;
+};
+
+// One fit: the model, its control mesh, the scan. With a trace, the vertices after every
+// iteration.
+struct Fit {
+    std::vector<unsigned char> mem;
+    dffd_problem p;
+    std::vector<std::vector<double>> trace;
+    bool tracing = false;
+    const dffd_io::Mesh* model = nullptr;
+    std::vector<double> disp, verts;
+};
+
+void on_iteration(void* user, uint32_t, const dffd_fit_iteration*) {
+    Fit* f = (Fit*)user;
+    if (!f->tracing) return;
+    const dffd_binding* b = &f->p.binding;
+    std::vector<double> d(3 * (size_t)b->n_controls, 0.0), v(3 * (size_t)b->n_vertices);
+    for (uint32_t i = 0; i < 3 * b->n_mesh_controls; ++i) d[i] = f->p.fit.L * f->p.fit.state[i];
+    dffd_deform(b, d.data(), v.data());
+    f->trace.push_back(v);
+}
+
+bool run_fit(Fit& f, const dffd_io::Mesh& model, const std::vector<double>& cxyz, const std::vector<uint32_t>& ctri,
+             const std::vector<double>& scan, const Method& m, uint32_t iterations, bool trace, double& seconds,
+             dffd_fit_report& rep, std::string& err) {
+    const uint32_t n = (uint32_t)(scan.size() / 3), mc = (uint32_t)(cxyz.size() / 3);
+    dffd_problem_limits pl{};
+    pl.max_vertices = (uint32_t)model.vertex_count();
+    pl.max_triangles = (uint32_t)model.triangle_count();
+    pl.max_controls = mc;
+    pl.max_control_triangles = (uint32_t)(ctri.size() / 3);
+    pl.max_observations = n;
+    pl.max_workers = 1;
+    const size_t bytes = dffd_problem_size(&pl);
+    if (f.mem.size() < bytes + DFFD_ARENA_ALIGN) f.mem.assign(bytes + DFFD_ARENA_ALIGN, 0);
+    f.trace.clear();
+    f.tracing = trace;
+    f.model = &model;
+    const double t0 = bench::now();
+    dffd_arena a;
+    dffd_arena_init(&a, f.mem.data(), f.mem.size());
+    dffd_status st = dffd_problem_init(&f.p, &a, &pl);
+    if (st == DFFD_OK)
+        st = dffd_freeze(&f.p.binding, &f.p.sibson, model.xyz.data(), pl.max_vertices, model.tri.data(),
+                         pl.max_triangles, cxyz.data(), mc, nullptr, nullptr);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.lambda = m.lambda;
+    o.kernel = m.kernel;
+    o.iterations = iterations;
+    o.progress = on_iteration;
+    o.progress_user = &f;
+    f.disp.assign(3 * (size_t)f.p.binding.n_controls + 24, 0.0);
+    f.verts.assign(model.xyz.size(), 0.0);
+    if (st == DFFD_OK)
+        st = dffd_fit_run(&f.p.fit, &f.p.binding, ctri.data(), pl.max_control_triangles, scan.data(), n, nullptr, 0,
+                          nullptr, 0, &o, f.disp.data(), f.verts.data(), &rep);
+    seconds = bench::now() - t0;
+    if (st != DFFD_OK) {
+        err = std::string("fit (") + m.name + "): " + dffd_status_str(st);
+        return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string shape;
+    std::vector<uint32_t> sizes{1000, 10000, 100000};
+    std::vector<std::string> methods{"paper", "default"};
+    uint32_t samples = 20000, iterations = 10;
+    std::string dump;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--shape") && i + 1 < argc) shape = argv[++i];
+        else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = bench::parse_list(argv[++i]);
+        else if (!std::strcmp(argv[i], "--methods") && i + 1 < argc) {
+            methods.clear();
+            std::string s = argv[++i];
+            for (size_t p = 0; p <= s.size();) {
+                const size_t q = std::min(s.find(',', p), s.size());
+                if (q > p) methods.push_back(s.substr(p, q - p));
+                p = q + 1;
+            }
+        } else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) {
+            dump = argv[++i];
+        } else if (!std::strcmp(argv[i], "--quick")) {
+            sizes = {2000};
+            samples = 4000;
+            iterations = 4;
+        } else {
+            std::fprintf(stderr, "usage: %s --shape warp|bumps|head_man|lion_head|devil|nefertiti"
+                                 " [--sizes n1,n2,...] [--methods paper,default] [--quick]\n", argv[0]);
+            return 2;
+        }
+    }
+    if (shape.empty() || sizes.empty()) {
+        std::fprintf(stderr, "bench_suite: --shape is required\n");
+        return 2;
+    }
+    dffd_io::Mesh generic;
+    std::string err;
+    if (!dffd_io::read_mesh(DFFD_BENCH_DATA_DIR "/head_cgal.obj", generic, err)) {
+        std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+        return 1;
+    }
+    Target t;
+    if (!make_target(shape, generic, t, err)) {
+        std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+        return 1;
+    }
+    const bool warp = !t.truth.empty();
+    std::printf("%s\n", bench::header_line().c_str());
+    std::printf("# accuracy suite, shape %s: the generic head (1487 vertices, 60 controls) fitted to scans of it"
+                " (noise 0.005 L, 20%% outliers, back missing; 'clean': no noise, no outliers); L = the start's"
+                " bounding-box diagonal; %u surface samples each way\n",
+                shape.c_str(), samples);
+    std::printf("# method paper: lambda 1, weights exp (the paper's); default: dffd fit's defaults\n");
+    std::printf("shape,scan,points,method,iteration,surf_mean_over_L,surf_p95_over_L,vertex_rms_over_L,inverted,"
+                "median_over_L,seconds\n");
+    std::fflush(stdout);
+
+    bench::Surface target;
+    if (!target.build(t.mesh.xyz, t.mesh.tri, err)) {
+        std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+        return 1;
+    }
+    double tlo[3], thi[3];
+    bbox(t.mesh.xyz, tlo, thi);
+    const double cut = 0.5 * (tlo[0] + thi[0]) + 0.05 * diagonal(t.mesh.xyz);  // synth's missing back
+    const std::function<bool(const double*)> covered = [cut](const double* p) { return p[0] <= cut; };
+
+    struct Scan {
+        std::string kind;
+        uint32_t n;
+    };
+    std::vector<Scan> scans;
+    for (uint32_t n : sizes) scans.push_back({"noisy", n});
+    if (warp) scans.push_back({"clean", sizes.size() > 1 ? 10000u : sizes[0]});
+    Fit fit;
+    for (const Scan& sc : scans) {
+        std::vector<double> scan;
+        if (!make_scan(t, sc.n, sc.kind == "clean", scan, err)) {
+            std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+            return 1;
+        }
+        dffd_io::Mesh start;
+        if (warp)
+            start = generic;
+        else if (!align_to(generic, scan, start, err)) {
+            std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+            return 1;
+        }
+        const double L = diagonal(start.xyz);
+        const std::string tag = sc.kind + "_" + std::to_string(sc.n);
+        auto write = [&](const std::string& file, const std::vector<double>& xyz, bool faces) {
+            if (dump.empty()) return;
+            dffd_io::Mesh m;
+            m.xyz = xyz;
+            if (faces) m.tri = start.tri;
+            std::string e;
+            std::string text;
+            char line[96];
+            if (!faces)
+                for (size_t i = 0; i < xyz.size(); i += 3) {
+                    std::snprintf(line, sizeof line, "%.9g %.9g %.9g\n", xyz[i], xyz[i + 1], xyz[i + 2]);
+                    text += line;
+                }
+            if (!(faces ? dffd_io::write_obj(dump + "/" + file, m, e) : dffd_io::write_text(dump + "/" + file, text, e)))
+                std::fprintf(stderr, "bench_suite: %s\n", e.c_str());
+        };
+        if (!dump.empty()) {
+            std::string e;
+            dffd_io::write_obj(dump + "/target.obj", t.mesh, e);
+        }
+        write("scan_" + tag + ".xyz", scan, false);
+        write("start_" + tag + ".obj", start.xyz, true);
+        std::vector<double> cxyz;
+        std::vector<uint32_t> ctri;
+        if (!bench::control_mesh(start, 60, cxyz, ctri, err)) {
+            std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+            return 1;
+        }
+        auto measure = [&](const std::vector<double>& v, double& mean, double& p95, double& vrms, uint32_t& inv) {
+            bench::Surface model;
+            std::string e;
+            if (!model.build(v, start.tri, e)) return false;
+            const bench::SurfaceDistance d = bench::surface_distance(model, target, covered, samples, 5);
+            mean = d.mean / L;
+            p95 = d.p95 / L;
+            vrms = NAN;
+            if (warp) {
+                double s = 0;
+                for (size_t i = 0; i < v.size(); ++i) s += (v[i] - t.truth[i]) * (v[i] - t.truth[i]);
+                vrms = std::sqrt(s / (double)(v.size() / 3)) / L;
+            }
+            inv = bench::inverted_triangles(start.xyz, v, start.tri);
+            return true;
+        };
+        for (const std::string& mname : methods) {
+            Method m{mname, 1.0, DFFD_FIT_KERNEL_EXP};
+            if (mname == "default") {
+                dffd_fit_options d;
+                dffd_fit_options_default(&d);
+                m.lambda = d.lambda;
+                m.kernel = d.kernel;
+            } else if (mname != "paper") {  // KERNEL:LAMBDA, e.g. none:0.1
+                const size_t colon = mname.find(':');
+                const std::string k = mname.substr(0, colon);
+                m.kernel = k == "none" ? DFFD_FIT_KERNEL_NONE : DFFD_FIT_KERNEL_EXP;
+                const std::vector<double> l =
+                    bench::parse_doubles(colon == std::string::npos ? "" : mname.c_str() + colon + 1);
+                if (l.size() != 1 || (k != "none" && k != "exp")) {
+                    std::fprintf(stderr, "bench_suite: unknown method '%s'\n", mname.c_str());
+                    return 2;
+                }
+                m.lambda = l[0];
+            }
+            double secs;
+            dffd_fit_report rep;
+            if (!run_fit(fit, start, cxyz, ctri, scan, m, iterations, true, secs, rep, err)) {
+                std::fprintf(stderr, "bench_suite: %s, %s %u: %s\n", shape.c_str(), sc.kind.c_str(), sc.n, err.c_str());
+                return 1;
+            }
+            const std::vector<std::vector<double>> trace = fit.trace;
+            write("fit_" + tag + "_" + mname + ".obj", trace.back(), true);
+            double timed[2] = {NAN, NAN};
+            const uint32_t timed_its[2] = {3, iterations};
+            for (int k = 0; k < 2; ++k) {
+                if (timed_its[k] > iterations) continue;
+                dffd_fit_report r2;
+                if (!run_fit(fit, start, cxyz, ctri, scan, m, timed_its[k], false, timed[k], r2, err)) return 1;
+            }
+            for (uint32_t it = 0; it <= iterations; ++it) {
+                double mean, p95, vrms;
+                uint32_t inv;
+                if (!measure(it == 0 ? start.xyz : trace[it - 1], mean, p95, vrms, inv)) return 1;
+                const double med = (it < rep.iterations ? rep.it[it].median_distance : rep.median_final) / L;
+                char secs_s[32] = "";
+                if (it == timed_its[0]) std::snprintf(secs_s, sizeof secs_s, "%.5f", timed[0]);
+                if (it == timed_its[1]) std::snprintf(secs_s, sizeof secs_s, "%.5f", timed[1]);
+                char vr[32] = "";
+                if (warp) std::snprintf(vr, sizeof vr, "%.6g", vrms);
+                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%u,%.6g,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
+                            mname.c_str(), it, mean, p95, vr, inv, med, secs_s);
+            }
+            std::fflush(stdout);
+        }
+    }
+    return 0;
+}
