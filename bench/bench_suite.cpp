@@ -19,8 +19,9 @@
 // truth's): uniform samples on the target, Gaussian noise 0.005 L, the back (+x) missing, 20%
 // outliers in the box; the first N of a fixed shuffle, N = 10^3, 10^4, 10^5; and, for the warps, a
 // clean scan of 10^4 points (no noise, no outliers). The start: the generic head itself for the
-// warps (no misalignment); for the other shapes the generic head aligned to the scan by the
-// core's ICP (similarity, from the identity). The control mesh: 60 vertices simplified from the
+// warps (no misalignment); for the other shapes the generic head moved by the similarity that
+// takes its five landmarks (the paper's picks: outer eye corners, nose tip, mouth corners;
+// data/landmarks/*.pp) onto the target's. The control mesh: 60 vertices simplified from the
 // start (dffd_simplify), as in the demo.
 //
 // Metrics, after each outer iteration (0: the start), L the start's bounding-box diagonal:
@@ -52,7 +53,12 @@ struct Target {
     std::string name;
     dffd_io::Mesh mesh;           // in the generic head's frame
     std::vector<double> truth;    // warps: the generic head's vertices moved (empty otherwise)
+    uint32_t landmarks[5] = {0, 0, 0, 0, 0};  // real shapes: the five picks' vertices
 };
+
+// The paper's five picks (outer eye corners, nose tip, mouth corners), as vertex indices; the
+// same points as data/landmarks/*.pp.
+const uint32_t kGenericLandmarks[5] = {444, 533, 800, 611, 703};
 
 void bbox(const std::vector<double>& xyz, double lo[3], double hi[3]) {
     for (int a = 0; a < 3; ++a) lo[a] = hi[a] = xyz[a];
@@ -109,11 +115,12 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
         const char* name;
         const char* file;
         int axis[3];  // new coordinate a = sign * old coordinate |axis[a]| - 1
+        uint32_t landmarks[5];
     };
-    static const Source kSources[] = {{"head_man", "head_man.obj", {2, 3, 1}},
-                                      {"lion_head", "lion_head.obj", {-3, 2, 1}},
-                                      {"devil", "mannequin_devil.off", {2, 3, 1}},
-                                      {"nefertiti", "face_nefertiti.obj", {-3, 2, 1}}};
+    static const Source kSources[] = {{"head_man", "head_man.obj", {2, 3, 1}, {715, 2987, 1994, 1083, 2655}},
+                                      {"lion_head", "lion_head.obj", {-3, 2, 1}, {839, 6448, 7588, 3000, 7601}},
+                                      {"devil", "mannequin_devil.off", {2, 3, 1}, {3256, 5229, 4236, 9061, 8782}},
+                                      {"nefertiti", "face_nefertiti.obj", {-3, 2, 1}, {114, 215, 87, 59, 258}}};
     const Source* src = nullptr;
     for (const Source& s : kSources)
         if (name == s.name) src = &s;
@@ -122,6 +129,13 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
         return false;
     }
     if (!dffd_io::read_mesh(std::string(DFFD_BENCH_DATA_DIR) + "/" + src->file, t.mesh, err)) return false;
+    for (int k = 0; k < 5; ++k) {
+        t.landmarks[k] = src->landmarks[k];
+        if (t.landmarks[k] >= t.mesh.vertex_count()) {
+            err = std::string(src->file) + ": landmark vertex out of range";
+            return false;
+        }
+    }
     std::vector<double>& x = t.mesh.xyz;
     for (size_t i = 0; i < x.size(); i += 3) {
         const double p[3] = {x[i], x[i + 1], x[i + 2]};
@@ -170,28 +184,25 @@ bool make_scan(const Target& t, uint32_t n, bool clean, std::vector<double>& sca
     return true;
 }
 
-// The generic head aligned to the scan (similarity ICP from the identity).
-bool align_to(const dffd_io::Mesh& generic, const std::vector<double>& scan, dffd_io::Mesh& out, std::string& err) {
-    const uint32_t n = (uint32_t)(scan.size() / 3);
-    dffd_icp_limits l{n, (uint32_t)generic.vertex_count(), (uint32_t)generic.triangle_count(), 1};
-    std::vector<unsigned char> mem(dffd_icp_size(&l) + DFFD_ARENA_ALIGN);
-    dffd_arena a;
-    dffd_arena_init(&a, mem.data(), mem.size());
-    dffd_icp icp;
-    dffd_icp_options o;
-    dffd_icp_options_default(&o);
-    o.axis_starts = 0;
+// The generic head brought onto the target as the paper does it: the similarity that takes its
+// five picks onto the target's (Horn's closed form with the scale). A rigid ICP to the scan from
+// there was tried and dropped: on shapes this different it slides to another pose (the lion's
+// start went from 1.3% to 3.4% of L in mean surface distance after 3 iterations of the fit).
+bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out, std::string& err) {
+    double a[15], b[15];
+    for (int k = 0; k < 5; ++k)
+        for (int c = 0; c < 3; ++c) {
+            a[3 * k + c] = generic.xyz[3 * (size_t)kGenericLandmarks[k] + c];
+            b[3 * k + c] = t.mesh.xyz[3 * (size_t)t.landmarks[k] + c];
+        }
     dffd_similarity T;
-    dffd_status st = dffd_icp_init(&icp, &a, &l);
-    if (st == DFFD_OK)
-        st = dffd_icp_run(&icp, generic.xyz.data(), l.max_vertices, generic.tri.data(), l.max_triangles, scan.data(), n,
-                          &o, nullptr, &T, nullptr);
+    dffd_status st = dffd_align_landmarks(a, b, nullptr, 5, 1, &T, nullptr);
     if (st != DFFD_OK) {
-        err = std::string("icp: ") + dffd_status_str(st);
+        err = std::string("landmarks: ") + dffd_status_str(st);
         return false;
     }
     out = generic;
-    dffd_similarity_apply_points(&T, generic.xyz.data(), l.max_vertices, out.xyz.data());
+    dffd_similarity_apply_points(&T, generic.xyz.data(), (uint32_t)generic.vertex_count(), out.xyz.data());
     return true;
 }
 
@@ -273,6 +284,7 @@ int main(int argc, char** argv) {
     std::vector<std::string> methods{"paper", "default"};
     uint32_t samples = 20000, iterations = 10;
     std::string dump;
+    uint32_t controls = 60;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--shape") && i + 1 < argc) shape = argv[++i];
         else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = bench::parse_list(argv[++i]);
@@ -284,6 +296,8 @@ int main(int argc, char** argv) {
                 if (q > p) methods.push_back(s.substr(p, q - p));
                 p = q + 1;
             }
+        } else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) {
+            controls = (uint32_t)std::atoi(argv[++i]);
         } else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) {
             dump = argv[++i];
         } else if (!std::strcmp(argv[i], "--quick")) {
@@ -349,7 +363,7 @@ int main(int argc, char** argv) {
         dffd_io::Mesh start;
         if (warp)
             start = generic;
-        else if (!align_to(generic, scan, start, err)) {
+        else if (!align_to(generic, t, start, err)) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
@@ -379,7 +393,7 @@ int main(int argc, char** argv) {
         write("start_" + tag + ".obj", start.xyz, true);
         std::vector<double> cxyz;
         std::vector<uint32_t> ctri;
-        if (!bench::control_mesh(start, 60, cxyz, ctri, err)) {
+        if (!bench::control_mesh(start, controls, cxyz, ctri, err)) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
