@@ -7,7 +7,9 @@
 // (point-to-point) with Besl & McKay's acceleration (section IV.C); near the answer the
 // iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
 #include "align_internal.h"  // first: it configures Eigen
+#include "sort_internal.h"
 #include "spatial_sort.h"
+#include "tasks.h"
 
 namespace {
 
@@ -45,47 +47,13 @@ dffd_status icp_layout_own(dffd_icp* icp, dffd_arena* a, uint32_t n, uint32_t wo
     return DFFD_OK;
 }
 
-// k-th smallest of a[0..m) (m >= 1), reordering a: Hoare's selection with a median-of-three
-// pivot, iterative.
-double select_kth(double* a, uint32_t m, uint32_t k) {
-    int64_t lo = 0, hi = (int64_t)m - 1;
-    const int64_t kk = k;
-    while (lo < hi) {
-        const int64_t mid = lo + (hi - lo) / 2;
-        if (a[mid] < a[lo]) { const double t = a[mid]; a[mid] = a[lo]; a[lo] = t; }
-        if (a[hi] < a[lo]) { const double t = a[hi]; a[hi] = a[lo]; a[lo] = t; }
-        if (a[hi] < a[mid]) { const double t = a[hi]; a[hi] = a[mid]; a[mid] = t; }
-        const double pivot = a[mid];
-        int64_t i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < pivot) ++i;
-            while (a[j] > pivot) --j;
-            if (i <= j) {
-                const double t = a[i];
-                a[i] = a[j];
-                a[j] = t;
-                ++i;
-                --j;
-            }
-        }
-        if (kk <= j)
-            hi = j;
-        else if (kk >= i)
-            lo = i;
-        else
-            return a[kk];
-    }
-    return a[kk];
-}
-
 struct IcpProblem {
     dffd_icp* icp;
     const double* model;         // vertices and triangles (the facet normals of the matches)
     const uint32_t* triangles;
     const double* points;
     uint32_t n;
-    const dffd_parallel* par;  // the caller's workers (NULL: none)
-    uint32_t workers;          // used: min(icp->workers, par->workers), at least 1
+    dffd::Workers workers;     // the caller's, at most icp->workers
     int with_scale;
     double trim;
     double diagonal;  // of the model's bounding box
@@ -180,10 +148,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     const uint64_t span = (uint64_t)kIcpBatch * stride;
     const uint32_t tasks = (uint32_t)(((uint64_t)pr.n + span - 1) / span);
     for (uint32_t w = 0; w < icp->workers; ++w) icp->worker_status[w] = DFFD_OK;
-    if (pr.par && pr.workers > 1 && tasks > 1)
-        pr.par->run(pr.par->user, tasks, pr.workers, match_task, &mc);
-    else
-        for (uint32_t t = 0; t < tasks; ++t) match_task(&mc, t, 0);
+    dffd::run_tasks(pr.workers, tasks, match_task, &mc);
     for (uint32_t w = 0; w < icp->workers; ++w)
         if (icp->worker_status[w] != DFFD_OK) return icp->worker_status[w];
     for (uint32_t p = 0; p < pr.n; ++p) {
@@ -196,7 +161,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     if (m == 0) return DFFD_ERR_DEGENERATE;
     out.count = m;
     out.sum2 = sum2;
-    out.median = select_kth(icp->scratch, m, m / 2);
+    out.median = dffd::select_kth(icp->scratch, m, m / 2);
     // An exact fit has median 0: keep the kernel finite.
     const double floor_d = 1e-12 * pr.diagonal * T.scale;
     if (!(out.median > floor_d)) out.median = floor_d;
@@ -553,10 +518,9 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     pr.triangles = triangles;
     pr.points = points;
     pr.n = n;
-    pr.par = options->parallel && options->parallel->run && options->parallel->workers > 1 ? options->parallel : nullptr;
-    pr.workers = pr.par ? (pr.par->workers < icp->workers ? pr.par->workers : icp->workers) : 1;
-    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles, pr.par,
-                                                 pr.workers);
+    pr.workers = dffd::workers_of(options->parallel, icp->workers);
+    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles,
+                                                 pr.workers.par, pr.workers.count);
     if (st != DFFD_OK) return st;
     pr.with_scale = options->with_scale ? 1 : 0;
     pr.trim = options->trim;

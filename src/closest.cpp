@@ -72,6 +72,7 @@
 #include "dffd/closest.h"
 
 #include "spatial_sort.h"
+#include "tasks.h"
 
 #include <math.h>
 #include <string.h>
@@ -1076,25 +1077,18 @@ void nodes_task(void* ctx, uint32_t t, uint32_t) {
     for (uint32_t i = b; i < e; ++i) fill_node(fc.c, i);
 }
 
-void run_chunks(const dffd_parallel* par, uint32_t workers, uint32_t n, dffd_task_fn fn, void* ctx) {
-    if (par && workers > 1 && n > 1)
-        par->run(par->user, n, workers, fn, ctx);
-    else
-        for (uint32_t t = 0; t < n; ++t) fn(ctx, t, 0);
-}
-
 void fill_leaves(dffd_closest* c, const double* xyz, const uint32_t* triangles, uint32_t nt,
-                 const dffd_parallel* par, uint32_t workers) {
+                 const dffd::Workers& workers) {
     FillCtx fc{c, xyz, triangles, nt, 0, 0};
-    run_chunks(par, workers, (nt + kLeafChunk - 1) / kLeafChunk, leaves_task, &fc);
+    dffd::run_tasks(workers, (nt + kLeafChunk - 1) / kLeafChunk, leaves_task, &fc);
 }
 
-void fill_boxes(dffd_closest* c, const dffd_parallel* par, uint32_t workers) {
+void fill_boxes(dffd_closest* c, const dffd::Workers& workers) {
     FillCtx fc{c, nullptr, nullptr, 0, 0, 0};
     for (uint32_t d = c->max_depth + 1; d-- > 0;) {
         fc.lo = c->level_start[d];
         fc.hi = c->level_start[d + 1];
-        run_chunks(par, workers, (fc.hi - fc.lo + kNodeChunk - 1) / kNodeChunk, nodes_task, &fc);
+        dffd::run_tasks(workers, (fc.hi - fc.lo + kNodeChunk - 1) / kNodeChunk, nodes_task, &fc);
     }
 }
 
@@ -1177,7 +1171,7 @@ dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint
     for (int k = 0; k < 3; ++k) c->morton_origin[k] = cmin[k];
     c->morton_scale = scale;
     for (uint32_t p = 0; p < n_triangles; ++p) c->leaf_of[c->order[p]] = p;
-    fill_leaves(c, xyz, triangles, n_triangles, par, max_workers);
+    fill_leaves(c, xyz, triangles, n_triangles, dffd::workers_of(par, max_workers));
 
     // Topology, breadth first: node i's children get the next free indices and the loop reaches
     // them in turn, so the node array is its own queue (no build stack); a level ends where the
@@ -1237,7 +1231,7 @@ dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint
 
     c->level_start[depth + 1] = n_nodes;
     c->max_depth = depth;
-    fill_boxes(c, par, max_workers);
+    fill_boxes(c, dffd::workers_of(par, max_workers));
     c->n_nodes = n_nodes;
     c->n_triangles = n_triangles;
     c->built = 1;
@@ -1260,8 +1254,8 @@ dffd_status dffd_closest_refit_parallel(dffd_closest* c, const double* xyz, uint
         if (!coord_ok(xyz[i])) return DFFD_ERR_INVALID_ARGUMENT;
     for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
         if (triangles[i] >= n_vertices) return DFFD_ERR_INVALID_ARGUMENT;
-    fill_leaves(c, xyz, triangles, n_triangles, par, max_workers);
-    fill_boxes(c, par, max_workers);
+    fill_leaves(c, xyz, triangles, n_triangles, dffd::workers_of(par, max_workers));
+    fill_boxes(c, dffd::workers_of(par, max_workers));
     return DFFD_OK;
 }
 

@@ -1,6 +1,8 @@
 // dffd: DFFD freeze and deform (see include/dffd/dffd.h).
 #include "dffd/dffd.h"
 
+#include "deform.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -45,6 +47,17 @@ void clear(dffd_binding* b) {
 }
 
 }  // namespace
+
+void dffd::deform_rows(const dffd_binding* b, const double* D, uint32_t limit, double scale, double* out) {
+    for (uint32_t k = 0; k < b->n_vertices; ++k) {
+        double d[3] = {0.0, 0.0, 0.0};
+        add_row(b, k, D, limit, d);
+        for (int c = 0; c < 3; ++c) {
+            const double r = b->rest[3 * (size_t)k + c];
+            out[3 * (size_t)k + c] = d[c] == 0.0 ? r : r + scale * d[c];
+        }
+    }
+}
 
 extern "C" {
 
@@ -171,21 +184,7 @@ dffd_status dffd_freeze(dffd_binding* b, dffd_sibson* s, const double* model, ui
 dffd_status dffd_deform(const dffd_binding* b, const double* dP, double* out) {
     if (!b || !dP || !out) return DFFD_ERR_INVALID_ARGUMENT;
     if (!b->row_start) return DFFD_ERR_STATE;
-    for (uint32_t k = 0; k < b->n_vertices; ++k) {
-        double d[3] = {0.0, 0.0, 0.0};
-        for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e) {
-            const double w = b->weight[e];
-            const double* p = dP + 3 * (size_t)b->col[e];
-            d[0] += w * p[0];
-            d[1] += w * p[1];
-            d[2] += w * p[2];
-        }
-        // Adding an exact zero would turn a rest coordinate -0.0 into +0.0: keep it as it is.
-        for (int c = 0; c < 3; ++c) {
-            const double r = b->rest[3 * (size_t)k + c];
-            out[3 * (size_t)k + c] = d[c] == 0.0 ? r : r + d[c];
-        }
-    }
+    dffd::deform_rows(b, dP, b->n_controls, 1.0, out);
     return DFFD_OK;
 }
 

@@ -2,8 +2,10 @@
 #include "dffd/fit.h"
 #include "dffd/detmath.h"
 
+#include "deform.h"
 #include "sort_internal.h"
 #include "spatial_sort.h"
+#include "tasks.h"
 
 #include <math.h>
 #include <string.h>
@@ -11,8 +13,6 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-
-#include <algorithm>
 
 namespace {
 
@@ -348,9 +348,7 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
 // From this order on, the panels' rows are dealt to the workers.
 constexpr uint32_t kParallelCholesky = 128;
 
-bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const dffd_parallel* par,
-                  uint32_t workers) {
-    const bool parallel = par && workers > 1 && n >= kParallelCholesky;
+bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const dffd::Workers& workers) {
     CholCtx cc{A, n, env, off, 0, 0};
     for (uint32_t p0 = 0; p0 < n; p0 += kPanel) {
         const uint32_t p1 = n - p0 < kPanel ? n : p0 + kPanel;
@@ -365,11 +363,7 @@ bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* of
         if (p1 == n) break;
         cc.p0 = p0;
         cc.p1 = p1;
-        const uint32_t groups = (n - p1 + 3) / 4;
-        if (parallel)
-            par->run(par->user, groups, workers, panel_rows, &cc);
-        else
-            for (uint32_t g = 0; g < groups; ++g) panel_rows(&cc, g, 0);
+        dffd::run_tasks(n >= kParallelCholesky ? workers : dffd::kInline, (n - p1 + 3) / 4, panel_rows, &cc);
     }
     return true;
 }
@@ -403,19 +397,9 @@ struct Problem {
     double c2;         // weight of the 2D term (the options' weight2d)
     double lambda;
     double E0;         // sum w r0^2 at the linearisation point
-    const dffd_parallel* par;  // the caller's workers (NULL: none)
-    uint32_t workers;  // workers used: min(f->workers, par->workers), at least 1
+    dffd::Workers workers;  // the caller's, at most f->workers
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in f->sort_tmp)
 };
-
-// Runs fn for tasks 0 .. n - 1: on the caller's workers when it gave some, else in order here.
-void run_tasks(const Problem& pr, uint32_t n, dffd_task_fn fn, void* ctx) {
-    if (pr.par && pr.workers > 1 && n > 1) {
-        pr.par->run(pr.par->user, n, pr.workers, fn, ctx);
-        return;
-    }
-    for (uint32_t t = 0; t < n; ++t) fn(ctx, t, 0);
-}
 
 inline void normalise(const dffd_fit* f, const double* x, double* out) {
     const double inv = 1.0 / f->L;
@@ -425,38 +409,13 @@ inline void normalise(const dffd_fit* f, const double* x, double* out) {
 }
 
 // Deformed model in input units for the state S (normalised; corners fixed).
-void deform(const Problem& pr, const double* S, double* out) {
-    const dffd_binding* b = pr.b;
-    const double L = pr.f->L;
-    for (uint32_t k = 0; k < b->n_vertices; ++k) {
-        double d[3] = {0.0, 0.0, 0.0};
-        for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e) {
-            const uint32_t c = b->col[e];
-            if (c >= pr.m) continue;  // a corner: fixed
-            const double w = b->weight[e];
-            d[0] += w * S[3 * c];
-            d[1] += w * S[3 * c + 1];
-            d[2] += w * S[3 * c + 2];
-        }
-        for (int a = 0; a < 3; ++a) {
-            const double r = b->rest[3 * (size_t)k + a];
-            out[3 * (size_t)k + a] = d[a] == 0.0 ? r : r + L * d[a];
-        }
-    }
-}
+void deform(const Problem& pr, const double* S, double* out) { dffd::deform_rows(pr.b, S, pr.m, pr.f->L, out); }
 
 // Normalised deformed position of vertex k for state S.
 void vertex_at(const Problem& pr, uint32_t k, const double* S, double* out) {
     const dffd_binding* b = pr.b;
     normalise(pr.f, b->rest + 3 * (size_t)k, out);
-    for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e) {
-        const uint32_t c = b->col[e];
-        if (c >= pr.m) continue;
-        const double w = b->weight[e];
-        out[0] += w * S[3 * c];
-        out[1] += w * S[3 * c + 1];
-        out[2] += w * S[3 * c + 2];
-    }
+    dffd::add_row(b, k, S, pr.m, out);
 }
 
 // The union of the Sibson rows of a triangle's three vertices over the mesh controls, in
@@ -694,12 +653,7 @@ void assemble_task(void* ctx, uint32_t part, uint32_t w) {
 constexpr uint32_t kRowRun = 32;
 
 void for_rows(const Problem& pr, uint32_t rows, dffd_task_fn fn, void* ctx) {
-    const uint32_t runs = (rows + kRowRun - 1) / kRowRun;
-    if (pr.m >= kEnvelopeMin) {
-        run_tasks(pr, runs, fn, ctx);
-        return;
-    }
-    for (uint32_t t = 0; t < runs; ++t) fn(ctx, t, 0);
+    dffd::run_tasks(pr.m >= kEnvelopeMin ? pr.workers : dffd::kInline, (rows + kRowRun - 1) / kRowRun, fn, ctx);
 }
 
 // Block rows [t kRowRun, ...) of H from H6: block (i, k) is H6's (i, k) for k >= i, else its
@@ -764,7 +718,7 @@ void assemble(Problem& pr) {
     pr.E0 = E0;
     pr.n_edge_hits = n_edge;
     AssembleCtx ac{&pr, n_facets, balanced_mid(pr, n_facets)};
-    run_tasks(pr, 2, assemble_task, &ac);
+    dffd::run_tasks(pr.workers, 2, assemble_task, &ac);
     const double* H6b = f->H;
     for (size_t k = 0; k < 6 * (size_t)f->block_off[m]; ++k) H6[k] += H6b[k];
     for (uint32_t r = 0; r < n3; ++r) f->b[r] = f->bpart[r] + f->bpart[n3 + r];
@@ -1048,12 +1002,12 @@ dffd_status attach(Problem& pr, bool refit) {
     const dffd_binding* b = pr.b;
     // The first pass builds the hierarchy; later passes (the same facets, moved) refit it.
     dffd_status st = refit ? dffd_closest_refit_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
-                                                         b->n_triangles, pr.par, pr.workers)
+                                                         b->n_triangles, pr.workers.par, pr.workers.count)
                            : dffd_closest_build_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
-                                                         b->n_triangles, pr.par, pr.workers);
+                                                         b->n_triangles, pr.workers.par, pr.workers.count);
     if (st != DFFD_OK) return st;
     for (uint32_t w = 0; w < f->workers; ++w) f->worker_status[w] = DFFD_OK;
-    run_tasks(pr, (pr.n_points + kBatch - 1) / kBatch, attach_batch, &pr);
+    dffd::run_tasks(pr.workers, (pr.n_points + kBatch - 1) / kBatch, attach_batch, &pr);
     for (uint32_t w = 0; w < f->workers; ++w)
         if (f->worker_status[w] != DFFD_OK) return f->worker_status[w];
     return DFFD_OK;
@@ -1216,8 +1170,7 @@ void distance_figures(const dffd_fit* f, uint32_t n, double* median, double* rms
     double ss = 0.0;
     for (uint32_t j = 0; j < n; ++j) ss += f->dist[j] * f->dist[j];
     *rms = sqrt(ss / n);
-    std::nth_element(f->dist, f->dist + (n - 1) / 2, f->dist + n);
-    *median = f->dist[(n - 1) / 2];
+    *median = dffd::median_lower(f->dist, n);
 }
 
 // The robust weights w = exp(-|r| / (median / L)) (or 1), in tasks of 1024 attractors.
@@ -1238,7 +1191,7 @@ void weight_range(void* ctx, uint32_t t, uint32_t) {
 void set_weights(const Problem& pr, const dffd_fit_options* o, double median) {
     const double scale = median > 0.0 ? median / pr.f->L : 0.0;
     WeightCtx wc{&pr, scale, o->kernel == DFFD_FIT_KERNEL_EXP && scale > 0.0};
-    run_tasks(pr, (pr.n_points + 1023) / 1024, weight_range, &wc);
+    dffd::run_tasks(pr.workers, (pr.n_points + 1023) / 1024, weight_range, &wc);
 }
 
 // Validates the inputs and prepares the problem: normalisation, stiffness, cameras.
@@ -1277,8 +1230,7 @@ dffd_status setup(Problem& pr, dffd_fit* f, const dffd_binding* b, const uint32_
     pr.obs2d = obs2d;
     pr.n_obs2d = n_obs2d;
     pr.lambda = o->lambda;
-    pr.par = o->parallel && o->parallel->run && o->parallel->workers > 1 ? o->parallel : nullptr;
-    pr.workers = pr.par ? (o->parallel->workers < f->workers ? o->parallel->workers : f->workers) : 1;
+    pr.workers = dffd::workers_of(o->parallel, f->workers);
     pr.c2 = o->weight2d;
     f->m = pr.m;
 
@@ -1503,7 +1455,7 @@ dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* con
                 A[at(f, r, r)] += mu * d;
             }
             ++steps;
-            if (!cholesky_env(A, n3, f->fenv, f->row_off, pr.par, pr.workers)) {
+            if (!cholesky_env(A, n3, f->fenv, f->row_off, pr.workers)) {
                 mu = mu == 0.0 ? 1e-6 : mu * 10.0;
                 if (mu > 1e16) {
                     why = DFFD_FIT_LM_NO_DECREASE;
