@@ -61,7 +61,9 @@ add_library(dffd_core STATIC
   src/dffd.cpp
   src/binding.cpp
   src/simplify.cpp
-  src/closest.cpp
+  src/closest/triangle.cpp
+  src/closest/build.cpp
+  src/closest/query.cpp
   src/fit.cpp
   src/problem.cpp
   src/patches.cpp

@@ -8,7 +8,7 @@
  * triangle with dffd_closest_point_triangle, ties broken by the lower triangle index. It does not
  * depend on the hint, the tree or the order of the search.
  *
- * Why pruning is safe (src/closest.cpp has the details): the point-triangle routine clamps the
+ * Why pruning is safe (src/closest/query.cpp has the details): the point-triangle routine clamps the
  * point it returns into the triangle's axis-aligned box and computes dist2 from that point as
  * ((dx*dx + dy*dy) + dz*dz); the box distance is computed with the same operations in the same
  * order from the per-axis gaps, each of which is at most the corresponding |dx|. IEEE rounding is
@@ -17,7 +17,7 @@
  * squared distance found so far.
  *
  * A cheaper bound goes before each point-triangle evaluation: the distance to the triangle's
- * plane, less a rounding margin proven in src/closest.cpp, squared and shrunk; a triangle is
+ * plane, less a rounding margin proven in src/closest/query.cpp, squared and shrunk; a triangle is
  * skipped only when it is strictly above the best (its computed dist2 then is too).
  *
  * Batches walk the tree as packets: a run of consecutive, nearby points (the fit sorts its points
@@ -95,7 +95,7 @@ typedef struct dffd_closest_node {
 
 typedef struct dffd_closest {
     dffd_closest_limits limits;
-    /* the implementation's arrays (see src/closest.cpp); read-only for callers */
+    /* the implementation's arrays (see src/closest/build.cpp); read-only for callers */
     dffd_closest_node* nodes; /* n_nodes, the root at 0, breadth-first order, 64-byte aligned */
     double* tri_cache;        /* per leaf position: the triangle's three vertices (9 doubles) */
     double* tri_plane;        /* per leaf position: unit normal and 2^-10 of the largest
