@@ -64,7 +64,11 @@ add_library(dffd_core STATIC
   src/closest/triangle.cpp
   src/closest/build.cpp
   src/closest/query.cpp
-  src/fit.cpp
+  src/fit/fit.cpp
+  src/fit/attach.cpp
+  src/fit/assemble.cpp
+  src/fit/stiffness.cpp
+  src/fit/order.cpp
   src/problem.cpp
   src/patches.cpp
   src/align.cpp

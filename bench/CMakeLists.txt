@@ -54,6 +54,8 @@ endif()
 add_library(dffd_bench_fit STATIC fit_problem.cpp)
 target_link_libraries(dffd_bench_fit PUBLIC dffd_bench_common)
 target_compile_options(dffd_bench_fit PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+# fit_problem.cpp uses the fit's own pieces (src/fit/fit_internal.h).
+target_include_directories(dffd_bench_fit PRIVATE ${PROJECT_SOURCE_DIR}/src)
 add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE dffd_bench_fit)
 target_compile_options(bench_fit PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "dffd/fit.h"
+#include "fit/fit_internal.h"
 #include "dffd/simplify.h"
 #include "synth.h"
 
@@ -115,6 +116,8 @@ void deform_state(const FitScenario& s, const double* S, std::vector<double>& ve
         }
     }
 }
+
+const double* fit_state(const dffd_fit* f) { return f->work->state; }
 
 double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts) {
     const size_t n = s.truth.xyz.size() / 3;

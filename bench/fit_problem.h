@@ -12,6 +12,7 @@
 
 #include "dffd/closest.h"
 #include "dffd/dffd.h"
+#include "dffd/fit.h"
 #include "meshio.h"
 
 namespace bench {
@@ -42,6 +43,9 @@ uint64_t envelope_blocks(const FitScenario& s);
 // deform: rest + L * sum_c u_c S_c; and the RMS over the vertices of its distance to the truth
 // (the scan's source: same vertices), input units.
 void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts);
+// The state S of a fit (normalised displacements of the mesh controls): after a run, or in its
+// progress callback the state after that iteration's solve.
+const double* fit_state(const dffd_fit* f);
 double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts);
 
 // Attachments of n points to the model deformed by S (normalised displacements of the m mesh

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dffd/fit.h"
+#include "fit/fit_internal.h"
 #include "dffd/platform.h"
 #include "dffd/simplify.h"
 #include "heap_count.h"
@@ -190,7 +191,7 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
         dffd_fit_options_default(&o);
         o.kernel = kernel;
         REQUIRE(dffd_fit_linearise(&S.f, &S.b, pts.data(), np, state.data(), &o) == DFFD_OK);
-        const dffd_fit& f = S.f;
+        const dffd_fit_work& f = *S.f.work;
         // The residual of attachment j (attractor f.order[j]) with its attachment fixed, as a
         // function of the state: along the facet's normal (face hits) or the distance (edge and
         // vertex hits), over L.
@@ -226,9 +227,9 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
         CHECK(faces > np / 2);       // both kinds of hits are exercised
         CHECK(faces < np);
         std::vector<double> Hfull((size_t)n3 * n3);
-        REQUIRE(dffd_fit_normal_matrix(&f, Hfull.data()) == DFFD_OK);
+        REQUIRE(dffd_fit_normal_matrix(&S.f, Hfull.data()) == DFFD_OK);
         Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> Hc(Hfull.data(), n3, n3);
-        Eigen::Map<const Eigen::VectorXd> bc(f.b, n3);
+        Eigen::Map<const Eigen::VectorXd> bc(f.rhs, n3);
         const double err = (Hc - H).cwiseAbs().maxCoeff() / H.cwiseAbs().maxCoeff();
         const double errb = (bc - bvec).cwiseAbs().maxCoeff() / bvec.cwiseAbs().maxCoeff();
         CAPTURE(err);
@@ -559,9 +560,9 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
     // And in each of the 4 builds or refits of the closest-point hierarchy, one job for the
     // leaves (2918 in chunks of 512) and one per level of more than 64 nodes (a chunk).
     uint32_t level_jobs = 0;
-    for (uint32_t d = 0; d <= S.f.closest.max_depth; ++d)
-        level_jobs += S.f.closest.level_start[d + 1] - S.f.closest.level_start[d] > 64 ? 1 : 0;
-    CHECK(S.f.closest.level_start[S.f.closest.max_depth + 1] == S.f.closest.n_nodes);
+    for (uint32_t d = 0; d <= S.f.work->closest.max_depth; ++d)
+        level_jobs += S.f.work->closest.level_start[d + 1] - S.f.work->closest.level_start[d] > 64 ? 1 : 0;
+    CHECK(S.f.work->closest.level_start[S.f.work->closest.max_depth + 1] == S.f.work->closest.n_nodes);
     const uint32_t hierarchy_jobs = 4 * (1 + level_jobs);
     if (controls == 60) CHECK(sc.calls == 4 + 3 + 3 + panel_jobs + hierarchy_jobs);
     else CHECK(sc.calls > 4 + 3 + 3 + panel_jobs + hierarchy_jobs);
@@ -607,7 +608,7 @@ TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one
     std::vector<double> ref, got;
     dffd_fit_report rref, rgot;
     REQUIRE(run(S, pts, o, ref, rref) == DFFD_OK);  // limits: the whole triangle
-    CHECK(S.f.block_off[m] == blocks);
+    CHECK(S.f.work->block_off[m] == blocks);
     // The same fit in a fit sized for exactly the planner's blocks: the same bits, less memory;
     // one block fewer does not fit.
     dffd_fit_limits fl = S.f.limits;

@@ -142,68 +142,14 @@ typedef struct dffd_fit_report {
     uint32_t first_degenerate_facet;
 } dffd_fit_report;
 
+/* The fit's working memory (the attachments, the normal matrices, the state: src/fit/fit_internal.h),
+ * carved from the arena by dffd_fit_init; the last run's normalisation length is its report's
+ * scale. */
+struct dffd_fit_work;
+
 typedef struct dffd_fit {
-    dffd_fit_limits limits;
-    dffd_closest closest;
-    /* state and scratch (src/fit.cpp) */
-    double* verts;        /* deformed model, input units, 3 per vertex */
-    double* state;        /* S: 3 per control-mesh vertex, normalised */
-    double* trial;        /* a trial S */
-    /* The normal matrices, symmetric, stored as their lower envelopes in the factorisation's
-     * order (rows and columns by pos), packed by rows: row R holds columns fenv[R] .. R, from
-     * row_off[R] (dffd_fit_normal_matrix expands H). */
-    double* H;            /* A^T W A of the current attachments */
-    double* A;            /* the matrix factorised in a step (the assembly's scratch before) */
-    uint64_t* row_off;    /* 3m + 1: where each row of H and A starts */
-    uint64_t* block_off;  /* m + 1: the assembly's 3 x 3 blocks, packed by block rows the same way */
-    uint32_t* bfirst;     /* m: first block column of each block row (fenv / 3) */
-    uint32_t* cover_end;  /* 3m: the last row whose envelope reaches each column */
-    uint32_t* gpos;       /* per worker scratch (1 per control): positions of a facet's controls */
-    uint64_t* gbase;      /* per worker scratch (1 per control): their block rows' offsets */
-    double* dperm;        /* 3m: S - S0 in the factorisation's order */
-    uint64_t cap_blocks;  /* blocks the matrices can hold (the limits') */
-    double* b;            /* 3m: A^T W r0 */
-    double* g;            /* 3m: the gradient */
-    double* step;         /* 3m */
-    uint32_t* k_start;    /* m + 1: the stiffness matrix K by rows: row i is entries */
-    uint32_t* k_col;      /*   k_start[i] .. k_start[i + 1] - 1, columns increasing (the control */
-    double* k_val;        /*   mesh's edges and diagonal: m + 6 per control triangle at most) */
-    double* diag;         /* 3m: the damping scale D */
-    double* facet_m;      /* 6 per model triangle: sum w beta beta^T (face hits) */
-    uint32_t* facet_list; /* model triangles with face hits */
-    uint8_t* facet_used;
-    /* The per-attractor arrays below (hit_*, dist) are in the attractors' Morton order: entry q
-     * is attractor order[q]. */
-    uint32_t* hit_tri;    /* per attractor: attached triangle */
-    uint32_t* order;      /* the attractors in Morton order (queried in that order) */
-    uint32_t* sort_tmp;   /* 2 per attractor: the sort's scratch */
-    double* batch_q;      /* per worker: a batch of closest-point queries (64) */
-    uint32_t* batch_hint;
-    dffd_closest_hit* batch_hit;
-    dffd_status* worker_status; /* per worker */
-    double* bpart;        /* per assembly half (2): its part of b (3m) */
-    uint8_t* hit_face;    /* per attractor: 1 for a face hit (normal = facet normal) */
-    double* hit_bary;     /* 3 per attractor */
-    double* hit_n;        /* 3 per attractor: residual direction (unit) */
-    double* hit_r;        /* per attractor: residual at the linearisation point (normalised) */
-    double* hit_w;        /* per attractor: robust weight */
-    double* dist;         /* per attractor: distance (scratch for the median) */
-    double* cam;          /* 12 per camera, acting on normalised coordinates */
-    double* cam_scale;    /* per camera: pixels per normalised unit at the model's centre */
-    double* gsum;         /* per worker scratch (3 per control): a combined Sibson row, or M U */
-    uint32_t* gidx;       /* per worker scratch (1 per control): the controls of a facet's rows */
-    double* gmat;         /* per worker scratch (3 per control): a facet's U */
-    uint32_t* perm;       /* the factorisation's order: position -> control (reverse Cuthill-McKee) */
-    uint32_t* pos;        /* control -> position */
-    uint32_t* degree;     /* scratch: couplings per control */
-    uint32_t* fenv;       /* 3m: first column of each row of the reordered matrix (its envelope) */
-    double* ptmp;         /* 3m: a vector in the factorisation's order */
-    double* rowdot;       /* 3m: the cost's row products H_r . d */
-    uint64_t* coupling;   /* m x ceil(m / 64) bits: which controls share a facet's rows */
-    uint32_t workers;     /* per-worker scratch copies (max_workers, at least 1) */
-    uint32_t m;           /* control-mesh vertices in the state */
-    double L;             /* normalisation length */
-    double centre[3];     /* normalisation origin */
+    dffd_fit_limits limits;     /* as given to dffd_fit_init */
+    struct dffd_fit_work* work; /* NULL before a successful dffd_fit_init */
 } dffd_fit;
 
 size_t dffd_fit_size(const dffd_fit_limits* limits);

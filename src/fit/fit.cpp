@@ -1,0 +1,466 @@
+// dffd: the least-squares DFFD fit (see include/dffd/fit.h for the cost and the method, and
+// fit_internal.h for its sources): the arena layout, the inputs' checks and normalisation, the
+// outer iterations and their Levenberg-Marquardt steps, the public calls.
+#include "fit_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+#include <new>
+
+namespace {
+
+using namespace dffd::fit;
+
+bool limits_valid(const dffd_fit_limits* l) {
+    return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
+           l->max_controls <= 4096 && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
+           l->max_observations < (1u << 30) && l->max_observations2d < (1u << 30) &&
+           l->max_cameras < (1u << 20) && l->max_control_triangles < (1u << 30) && l->max_workers <= kMaxWorkers;
+}
+
+inline uint32_t workers_of(const dffd_fit_limits* l) { return l->max_workers > 1 ? l->max_workers : 1; }
+
+// The arrays of the working memory f (fit_internal.h), carved in this order.
+dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
+    dffd_closest_limits cl{l->max_vertices, l->max_triangles};
+    dffd_status st = dffd_closest_init(&f->closest, a, &cl);
+    if (st != DFFD_OK) return st;
+    const size_t mc = l->max_controls;
+    const size_t n3 = 3 * mc;
+    const size_t no = l->max_observations;
+    const size_t nw = workers_of(l);
+    f->max_controls = l->max_controls;
+    f->workers = (uint32_t)nw;
+    void* p = nullptr;
+#define DFFD_CARVE(field, type, count)                                                                   \
+    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), alignof(type) < 8 ? 8 : alignof(type), &p); \
+    if (st != DFFD_OK) return st;                                                                        \
+    f->field = (type*)p;
+    DFFD_CARVE(verts, double, 3 * (size_t)l->max_vertices);
+    DFFD_CARVE(state, double, n3);
+    DFFD_CARVE(lin_point, double, n3);
+    DFFD_CARVE(gradient, double, n3);
+    DFFD_CARVE(step, double, n3);
+    DFFD_CARVE(candidate, double, n3);
+    DFFD_CARVE(damping, double, n3);
+    // The matrices: 9 doubles a block at most (a block row I of width w holds 9 w - 3 entries).
+    const uint64_t full = (uint64_t)mc * ((uint64_t)mc + 1) / 2;
+    f->cap_blocks = l->max_envelope_blocks && l->max_envelope_blocks < full ? l->max_envelope_blocks : full;
+    if (f->cap_blocks > (uint64_t)SIZE_MAX / 72) return DFFD_ERR_CAPACITY;
+    DFFD_CARVE(H, double, 9 * (size_t)f->cap_blocks);
+    DFFD_CARVE(factor, double, 9 * (size_t)f->cap_blocks);
+    DFFD_CARVE(rhs, double, n3);
+    DFFD_CARVE(row_off, uint64_t, n3 + 1);
+    DFFD_CARVE(block_off, uint64_t, mc + 1);
+    DFFD_CARVE(bfirst, uint32_t, mc);
+    DFFD_CARVE(fenv, uint32_t, n3);
+    DFFD_CARVE(cover_end, uint32_t, n3);
+    DFFD_CARVE(perm, uint32_t, mc);
+    DFFD_CARVE(pos, uint32_t, mc);
+    DFFD_CARVE(coupling, uint64_t, mc * ((mc + 63) / 64));
+    DFFD_CARVE(ctrl_scratch, uint32_t, mc);
+    DFFD_CARVE(dperm, double, n3);
+    DFFD_CARVE(perm_vec, double, n3);
+    DFFD_CARVE(Hd, double, n3);
+    DFFD_CARVE(k_start, uint32_t, mc + 1);
+    DFFD_CARVE(k_col, uint32_t, mc + 6 * (size_t)l->max_control_triangles);
+    DFFD_CARVE(k_val, double, mc + 6 * (size_t)l->max_control_triangles);
+    DFFD_CARVE(facet_m, double, 9 * (size_t)l->max_triangles);
+    DFFD_CARVE(facet_list, uint32_t, l->max_triangles);
+    DFFD_CARVE(facet_used, uint8_t, l->max_triangles);
+    DFFD_CARVE(b_half, double, 2 * n3);
+    DFFD_CARVE(rows_ctrl, uint32_t, mc * nw);
+    DFFD_CARVE(rows_pos, uint32_t, mc * nw);
+    DFFD_CARVE(rows_base, uint64_t, mc * nw);
+    DFFD_CARVE(rows_val, double, 3 * mc * nw);
+    DFFD_CARVE(rows_U, double, 3 * mc * nw);
+    DFFD_CARVE(order, uint32_t, no);
+    DFFD_CARVE(sort_tmp, uint32_t, 2 * no);
+    f->edge_hits = f->sort_tmp;  // the sort is over by the assembly
+    DFFD_CARVE(hit_tri, uint32_t, no);
+    DFFD_CARVE(hit_face, uint8_t, no);
+    DFFD_CARVE(hit_bary, double, 3 * no);
+    DFFD_CARVE(hit_n, double, 3 * no);
+    DFFD_CARVE(hit_r, double, no);
+    DFFD_CARVE(hit_w, double, no);
+    DFFD_CARVE(dist, double, no);
+    DFFD_CARVE(batch_q, double, 3 * (size_t)kBatch * nw);
+    DFFD_CARVE(batch_hint, uint32_t, kBatch * nw);
+    DFFD_CARVE(batch_hit, dffd_closest_hit, kBatch * nw);
+    DFFD_CARVE(worker_status, dffd_status, nw);
+    DFFD_CARVE(cam, double, 12 * (size_t)l->max_cameras);
+    DFFD_CARVE(cam_scale, double, l->max_cameras);
+#undef DFFD_CARVE
+    return DFFD_OK;
+}
+
+bool finite_all(const double* x, size_t n) {
+    for (size_t i = 0; i < n; ++i)
+        if (!isfinite(x[i])) return false;
+    return true;
+}
+
+// Validates the inputs and prepares the problem: normalisation, stiffness, cameras.
+dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32_t* control_triangles,
+                  uint32_t n_control_triangles, const double* points, uint32_t n_points,
+                  const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras, uint32_t n_cameras,
+                  const dffd_fit_options* o, dffd_fit_report* report) {
+    if (!(o->lambda >= 0.0) || !isfinite(o->lambda) || o->iterations > DFFD_FIT_MAX_ITERATIONS ||
+        !(o->weight2d >= 0.0) || !isfinite(o->weight2d) || o->kernel > DFFD_FIT_KERNEL_EXP ||
+        o->max_lm_steps == 0)
+        return DFFD_ERR_INVALID_ARGUMENT;
+    if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
+    if ((!points && n_points) || (!obs2d && n_obs2d) || (!cameras && n_cameras) ||
+        (!control_triangles && n_control_triangles))
+        return DFFD_ERR_INVALID_ARGUMENT;
+    if (n_points == 0 && n_obs2d == 0) return DFFD_ERR_INVALID_ARGUMENT;
+    const dffd_fit_limits& l = fit->limits;
+    if (b->n_vertices > l.max_vertices || b->n_triangles > l.max_triangles || b->n_controls > l.max_controls ||
+        n_points > l.max_observations || n_obs2d > l.max_observations2d || n_cameras > l.max_cameras ||
+        n_control_triangles > l.max_control_triangles)
+        return DFFD_ERR_CAPACITY;
+    if (!finite_all(points, 3 * (size_t)n_points) || !finite_all(cameras, 12 * (size_t)n_cameras))
+        return DFFD_ERR_INVALID_ARGUMENT;
+    for (uint32_t q = 0; q < n_obs2d; ++q)
+        if (obs2d[q].vertex >= b->n_vertices || obs2d[q].camera >= n_cameras || !isfinite(obs2d[q].u) ||
+            !isfinite(obs2d[q].v))
+            return DFFD_ERR_INVALID_ARGUMENT;
+
+    dffd_fit_work* f = fit->work;
+    pr = FitRun{};
+    pr.w = f;
+    pr.b = b;
+    pr.m = b->n_mesh_controls;
+    pr.n3 = 3 * pr.m;
+    pr.points = points;
+    pr.n_points = n_points;
+    pr.obs2d = obs2d;
+    pr.n_obs2d = n_obs2d;
+    pr.lambda = o->lambda;
+    pr.workers = dffd::workers_of(o->parallel, f->workers);
+    pr.c2 = o->weight2d;
+    f->m = pr.m;
+
+    // Normalisation: the model's bounding box.
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = b->rest[a];
+    for (uint32_t k = 1; k < b->n_vertices; ++k)
+        for (int a = 0; a < 3; ++a) {
+            const double x = b->rest[3 * (size_t)k + a];
+            if (x < lo[a]) lo[a] = x;
+            if (x > hi[a]) hi[a] = x;
+        }
+    const double diag2 = (hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                         (hi[2] - lo[2]) * (hi[2] - lo[2]);
+    if (!(diag2 > 0.0) || !isfinite(diag2)) return DFFD_ERR_DEGENERATE;
+    f->L = sqrt(diag2);
+    for (int a = 0; a < 3; ++a) f->centre[a] = 0.5 * (lo[a] + hi[a]);
+    report->scale = f->L;
+
+    // Stiffness of the control mesh at rest (cotangent weights do not depend on the scale), by
+    // rows: its pattern (the diagonal and the control mesh's edges), then the same terms as
+    // dffd_stiffness adds into a dense matrix, in the same order.
+    {
+        const dffd_status st = sparse_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles,
+                                                &report->degenerate_control_facets, &report->first_degenerate_facet);
+        if (st != DFFD_OK) return st;
+    }
+    // Cameras, acting on normalised coordinates: P [L x + c; 1]; their pixels per unit at the
+    // model's centre (RMS singular value of the projection's Jacobian there).
+    for (uint32_t c = 0; c < n_cameras; ++c) {
+        const double* P = cameras + 12 * (size_t)c;
+        double* Q = f->cam + 12 * (size_t)c;
+        for (int r = 0; r < 3; ++r) {
+            for (int a = 0; a < 3; ++a) Q[4 * r + a] = P[4 * r + a] * f->L;
+            Q[4 * r + 3] = ((P[4 * r] * f->centre[0] + P[4 * r + 1] * f->centre[1]) + P[4 * r + 2] * f->centre[2]) + P[4 * r + 3];
+        }
+        const double h2 = Q[11];
+        if (!(h2 > 0.0)) return DFFD_ERR_DEGENERATE;  // the model's centre is behind this camera
+        const double u = Q[3] / h2, v = Q[7] / h2;
+        double s = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double ju = (Q[a] - u * Q[8 + a]) / h2, jv = (Q[4 + a] - v * Q[8 + a]) / h2;
+            s += ju * ju + jv * jv;
+        }
+        f->cam_scale[c] = sqrt(0.5 * s);
+        if (!(f->cam_scale[c] > 0.0) || !isfinite(f->cam_scale[c])) return DFFD_ERR_DEGENERATE;
+    }
+
+    return DFFD_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+void dffd_fit_options_default(dffd_fit_options* o) {
+    o->lambda = 1.0;
+    o->iterations = 3;
+    o->max_lm_steps = 20;
+    o->kernel = DFFD_FIT_KERNEL_EXP;
+    o->weight2d = 1.0;
+    o->cost_tolerance = 1e-12;
+    o->step_tolerance = 1e-12;
+    o->progress = nullptr;
+    o->parallel = nullptr;
+    o->progress_user = nullptr;
+    o->clock = nullptr;
+    o->clock_user = nullptr;
+}
+
+size_t dffd_fit_size(const dffd_fit_limits* limits) {
+    if (!limits_valid(limits)) return 0;
+    dffd_arena m;
+    dffd_arena_init_measure(&m);
+    void* p = nullptr;
+    if (dffd_arena_carve(&m, sizeof(dffd_fit_work), alignof(dffd_fit_work), &p) != DFFD_OK) return 0;
+    dffd_fit_work scratch;
+    memset(&scratch, 0, sizeof scratch);
+    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
+    return m.high_water;
+}
+
+dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits* limits) {
+    if (!f || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
+    memset(f, 0, sizeof *f);
+    const size_t mark = dffd_arena_mark(arena);
+    void* p = nullptr;
+    dffd_status st = dffd_arena_carve(arena, sizeof(dffd_fit_work), alignof(dffd_fit_work), &p);
+    dffd_fit_work scratch;  // a measuring arena's carves have no memory
+    dffd_fit_work* w = st != DFFD_OK ? nullptr : arena->measuring ? &scratch : new (p) dffd_fit_work;
+    if (w) {
+        memset(w, 0, sizeof *w);
+        st = layout(w, arena, limits);
+    }
+    if (st != DFFD_OK) {
+        dffd_arena_release(arena, mark);
+        memset(f, 0, sizeof *f);
+        return st;
+    }
+    f->limits = *limits;
+    if (arena->measuring) return DFFD_OK;
+    memset(w->facet_used, 0, limits->max_triangles);
+    f->work = w;
+    return DFFD_OK;
+}
+
+dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* control_triangles,
+                         uint32_t n_control_triangles, const double* points, uint32_t n_points,
+                         const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras,
+                         uint32_t n_cameras, const dffd_fit_options* options,
+                         double* displacements, double* vertices, dffd_fit_report* report) {
+    if (!fit || !b || !displacements || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!fit->work) return DFFD_ERR_STATE;
+    memset(report, 0, sizeof *report);
+    dffd_fit_options defaults;
+    dffd_fit_options_default(&defaults);
+    const dffd_fit_options* o = options ? options : &defaults;
+    FitRun pr;
+    {
+        const dffd_status st = setup(pr, fit, b, control_triangles, n_control_triangles, points, n_points, obs2d,
+                                     n_obs2d, cameras, n_cameras, o, report);
+        if (st != DFFD_OK) return st;
+    }
+    dffd_fit_work* f = pr.w;
+    double* S = f->state;
+    memset(S, 0, sizeof(double) * pr.n3);
+    {
+        const dffd_status st = order_controls(pr, control_triangles, n_control_triangles);
+        if (st != DFFD_OK) return st;
+    }
+    start_attachments(f, points, n_points);
+    const uint32_t n3 = pr.n3;
+
+    // The options' clock, if any (0 without one).
+    auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
+    for (uint32_t it = 0; it <= o->iterations; ++it) {
+        const double t_start = tick();
+        deform(pr, S, f->verts);
+        if (n_points) {
+            const dffd_status st = attach(pr, it > 0);
+            if (st != DFFD_OK) return st;
+        }
+        double med = 0.0, rms = 0.0;
+        // Weights from the distances (the median of the same distances the report shows).
+        if (n_points) {
+            distance_figures(f, n_points, &med, &rms);
+            // distance_figures reordered f->dist: the weights come from r (not after the last
+            // attachment, which only gives the final figures).
+            if (it < o->iterations) set_weights(pr, o->kernel, med);
+        }
+        const double t_attached = tick();
+        if (it == o->iterations) {
+            report->median_final = med;
+            report->rms_final = rms;
+            report->final_attach_seconds = t_attached - t_start;
+            break;
+        }
+        dffd_fit_iteration& rep = report->it[it];
+        rep.median_distance = med;
+        rep.rms_distance = rms;
+        rep.attach_seconds = t_attached - t_start;
+        if (n_points) assemble(pr);
+        else {
+            memset(f->H, 0, sizeof(double) * (size_t)f->row_off[n3]);
+            memset(f->rhs, 0, sizeof(double) * n3);
+            pr.E0 = 0.0;
+        }
+        const double t_assembled = tick();
+        rep.assemble_seconds = t_assembled - t_attached;
+        // Levenberg-Marquardt on the linearised problem, from S0 = S.
+        double* S0 = f->lin_point;
+        memcpy(S0, S, sizeof(double) * n3);
+        double cost = cost_at(pr, S0, S);
+        rep.cost_before = cost;
+        // Without 2D observations the linearised problem is quadratic: an undamped step (mu = 0,
+        // Gauss-Newton) reaches its minimum at once; the damping only comes in if the normal
+        // matrix is singular, or with the nonlinear 2D term.
+        double mu = n_obs2d ? 1e-6 : 0.0;
+        uint32_t steps = 0, accepted = 0;
+        uint32_t why = DFFD_FIT_LM_MAX_STEPS;
+        double* A = f->factor;
+        double* g = f->gradient;
+        double* step = f->step;
+        double* C = f->candidate;
+        while (steps < o->max_lm_steps) {
+            // Gradient and matrix at S: A = H + lambda K (+ the 2D term), rows and columns in
+            // the factorisation's order (f->perm), the lower envelope only.
+            gradient_3d(pr, S0, S, g);
+            copy_normal_matrix(pr);
+            add_stiffness(pr, A);
+            regulariser(pr, S, g);
+            if (n_obs2d) obs2d_terms(pr, S, A, g);
+            double gmax = 0.0;
+            for (uint32_t r = 0; r < n3; ++r) gmax = fmax(gmax, fabs(g[r]));
+            if (!(gmax > 1e-300)) {
+                why = DFFD_FIT_LM_OPTIMUM;
+                break;
+            }
+            double dmax = 0.0;
+            // Not fmax(dmax, A[..]): GCC 12.2 for AArch64 (Debian 12's g++, native or cross) dies
+            // vectorising that reduction over the envelope's scattered diagonal (internal compiler
+            // error in vect_transform_reduction at -O3). The same value: a NaN is skipped, as by fmax.
+            for (uint32_t r = 0; r < n3; ++r) {
+                const double a = A[at(f, r, r)];
+                if (a > dmax) dmax = a;
+            }
+            for (uint32_t r = 0; r < n3; ++r) {
+                const double d = fmax(A[at(f, r, r)], 1e-9 * dmax + 1e-300);
+                f->damping[r] = d;
+                A[at(f, r, r)] += mu * d;
+            }
+            ++steps;
+            if (!cholesky_env(A, n3, f->fenv, f->row_off, pr.workers)) {
+                mu = mu == 0.0 ? 1e-6 : mu * 10.0;
+                if (mu > 1e16) {
+                    why = DFFD_FIT_LM_NO_DECREASE;
+                    break;
+                }
+                continue;
+            }
+            for (uint32_t I = 0; I < pr.m; ++I)
+                for (int a = 0; a < 3; ++a) f->perm_vec[3 * I + a] = -g[3 * (size_t)f->perm[I] + a];
+            cholesky_env_solve(A, n3, f->fenv, f->row_off, f->perm_vec);
+            for (uint32_t I = 0; I < pr.m; ++I)
+                for (int a = 0; a < 3; ++a) step[3 * (size_t)f->perm[I] + a] = f->perm_vec[3 * I + a];
+            double smax = 0.0;
+            for (uint32_t r = 0; r < n3; ++r) {
+                C[r] = S[r] + step[r];
+                smax = fmax(smax, fabs(step[r]));
+            }
+            const double c_new = cost_at(pr, S0, C);
+            if (c_new < cost) {
+                ++accepted;
+                const double rel = (cost - c_new) / (cost > 0.0 ? cost : 1.0);
+                memcpy(S, C, sizeof(double) * n3);
+                cost = c_new;
+                if (mu == 0.0) {  // the exact minimum of the quadratic
+                    why = DFFD_FIT_LM_OPTIMUM;
+                    break;
+                }
+                mu = fmax(mu * 0.1, 1e-12);
+                if (rel < o->cost_tolerance) {
+                    why = DFFD_FIT_LM_COST;
+                    break;
+                }
+                if (smax < o->step_tolerance) {
+                    why = DFFD_FIT_LM_STEP;
+                    break;
+                }
+            } else {
+                if (smax < o->step_tolerance) {
+                    why = DFFD_FIT_LM_STEP;
+                    break;
+                }
+                mu = mu == 0.0 ? 1e-6 : mu * 10.0;
+                if (mu > 1e16) {
+                    why = DFFD_FIT_LM_NO_DECREASE;
+                    break;
+                }
+            }
+        }
+        rep.solve_seconds = tick() - t_assembled;
+        rep.cost_after = cost;
+        rep.lm_steps = steps;
+        rep.lm_accepted = accepted;
+        rep.termination = why;
+        report->iterations = it + 1;
+        report->cost_final = cost;
+        if (o->progress) o->progress(o->progress_user, it, &rep);
+    }
+    // Outputs in input units: the state is normalised.
+    for (uint32_t i = 0; i < b->n_controls; ++i)
+        for (int a = 0; a < 3; ++a)
+            displacements[3 * (size_t)i + a] = i < pr.m ? S[3 * i + a] * f->L : 0.0;
+    memcpy(vertices, f->verts, sizeof(double) * 3 * (size_t)b->n_vertices);
+    for (size_t i = 0; i < 3 * (size_t)b->n_vertices; ++i)
+        if (!isfinite(vertices[i])) return DFFD_ERR_NUMERIC;
+    return DFFD_OK;
+}
+
+dffd_status dffd_fit_normal_matrix(const dffd_fit* fit, double* out) {
+    if (!fit || !out) return DFFD_ERR_INVALID_ARGUMENT;
+    const dffd_fit_work* f = fit->work;
+    if (!f || f->m == 0) return DFFD_ERR_STATE;
+    const uint32_t n3 = 3 * f->m;
+    for (uint32_t r = 0; r < n3; ++r) {
+        const uint32_t R = spos(f, r);
+        for (uint32_t c = 0; c < n3; ++c) {
+            const uint32_t C = spos(f, c);
+            const uint32_t hi = R > C ? R : C, lo = R > C ? C : R;
+            out[(size_t)r * n3 + c] = lo >= f->fenv[hi] ? f->H[at(f, hi, lo)] : 0.0;
+        }
+    }
+    return DFFD_OK;
+}
+
+dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const double* points, uint32_t n_points,
+                               const double* state, const dffd_fit_options* options) {
+    if (!fit || !b) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!fit->work) return DFFD_ERR_STATE;
+    dffd_fit_options defaults;
+    dffd_fit_options_default(&defaults);
+    const dffd_fit_options* o = options ? options : &defaults;
+    dffd_fit_report report;
+    memset(&report, 0, sizeof report);
+    FitRun pr;
+    dffd_status st = setup(pr, fit, b, nullptr, 0, points, n_points, nullptr, 0, nullptr, 0, o, &report);
+    if (st != DFFD_OK) return st;
+    dffd_fit_work* f = pr.w;
+    if (state) memcpy(f->state, state, sizeof(double) * pr.n3);
+    else memset(f->state, 0, sizeof(double) * pr.n3);
+    st = order_controls(pr, nullptr, 0);
+    if (st != DFFD_OK) return st;
+    deform(pr, f->state, f->verts);
+    start_attachments(f, points, n_points);
+    st = attach(pr, false);
+    if (st != DFFD_OK) return st;
+    double med = 0.0, rms = 0.0;
+    distance_figures(f, n_points, &med, &rms);
+    set_weights(pr, o->kernel, med);
+    assemble(pr);
+    return DFFD_OK;
+}
+
+}  // extern "C"

@@ -1,0 +1,191 @@
+// dffd internal: the fit's working memory and the phases of a run (include/dffd/fit.h has the
+// cost and the method). One header for the fit's sources:
+//   fit.cpp        the arena layout, the inputs' checks and normalisation, the outer iterations
+//                  and the Levenberg-Marquardt steps, the public calls;
+//   attach.cpp     the attachment of the attractors to the model, their distances and weights;
+//   assemble.cpp   the normal equations (3D terms from the attachments, the 2D term), the cost
+//                  and the gradient, the passes over the stored matrices;
+//   stiffness.cpp  the cotangent stiffness of the control mesh;
+//   order.cpp      the controls' reverse Cuthill-McKee order, the envelope storage and its
+//                  Cholesky factorisation.
+// Tests and benchmarks include it to read the attachments and the matrices (dffd_fit.work).
+#ifndef DFFD_FIT_INTERNAL_H
+#define DFFD_FIT_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "deform.h"
+#include "dffd/fit.h"
+#include "tasks.h"
+
+// The fit's working memory, carved from the arena by dffd_fit_init (dffd_fit.work), and the
+// normalisation of the last run or linearisation. Vectors of "3m" hold 3 values per control-mesh
+// vertex (m of them) in the controls' order unless said otherwise; the arrays are sized by the
+// limits.
+struct dffd_fit_work {
+    dffd_closest closest;   // the current model's closest-point hierarchy
+    uint32_t max_controls;  // the limits': the stride of the per-worker scratch below
+    uint32_t workers;       // per-worker scratch copies (the limits' max_workers, at least 1)
+    uint64_t cap_blocks;    // 3 x 3 blocks the normal matrices can hold (the limits')
+
+    // The last run's problem: m control-mesh vertices (3 m unknowns), coordinates normalised as
+    // (x - centre) / L, L the diagonal of the model's bounding box and centre its centre.
+    uint32_t m;
+    double L;
+    double centre[3];
+
+    // Model and state.
+    double* verts;      // the deformed model, input units, 3 per vertex
+    double* state;      // S, normalised
+    double* lin_point;  // S0: the state the 3D terms are linearised at (the outer iteration's start)
+    double* gradient;   // the Levenberg-Marquardt step's gradient at S
+    double* step;       // its step
+    double* candidate;  // S + step, whose cost decides whether the step is taken
+    double* damping;    // D: the damping scale (the diagonal of the undamped matrix, floored)
+
+    // The normal matrices, symmetric, stored as their lower envelopes in the factorisation's
+    // order (rows and columns by pos), packed by rows: row R holds columns fenv[R] .. R, from
+    // row_off[R] (dffd_fit_normal_matrix expands H). During the assembly both hold 3 x 3 blocks
+    // (6 distinct entries each), packed by block rows the same way (block_off, bfirst).
+    double* H;          // A^T W A of the current attachments (the 3D terms)
+    double* factor;     // the matrix of a step, factorised in place (the assembly's scratch before)
+    double* rhs;        // 3m: A^T W r0, r0 the residuals at S0
+    uint64_t* row_off;  // 3m + 1: where each row of H and factor starts
+    uint64_t* block_off;  // m + 1: where each block row starts
+    uint32_t* bfirst;   // m: first block column of each block row (fenv / 3)
+    uint32_t* fenv;     // 3m: first column of each row (its envelope)
+    uint32_t* cover_end;  // 3m: the last row whose envelope reaches each column
+    uint32_t* perm;     // m: the factorisation's order, position -> control (reverse Cuthill-McKee)
+    uint32_t* pos;      // m: control -> position
+    uint64_t* coupling;  // m x ceil(m / 64) bits: which controls share a facet's rows
+    uint32_t* ctrl_scratch;  // m: the order's couplings per control; the stiffness' row cursors
+    double* dperm;      // 3m, factorisation's order: S - S0
+    double* perm_vec;   // 3m, factorisation's order: the step's right side, then the step
+    double* Hd;         // 3m: the cost's row products H_r . (S - S0)
+
+    // The stiffness matrix K by rows: row i is the entries k_start[i] .. k_start[i + 1] - 1, columns
+    // increasing (the diagonal and the control mesh's edges: m + 6 per control triangle at most).
+    uint32_t* k_start;  // m + 1
+    uint32_t* k_col;
+    double* k_val;
+
+    // The assembly.
+    double* facet_m;       // 9 per model triangle: sum w beta beta^T (6) and sum w r beta (3) of its face hits
+    uint32_t* facet_list;  // the model triangles with face hits
+    uint8_t* facet_used;   // per model triangle: in facet_list (all 0 between assemblies)
+    uint32_t* edge_hits;   // the attachments on an edge or a vertex (the memory of sort_tmp)
+    double* b_half;        // 2 x 3m: each half of the assembly's part of rhs
+    // Per worker (max_controls each): a facet's merged Sibson rows (assemble.cpp, FacetRows).
+    uint32_t* rows_ctrl;   // the controls, increasing
+    uint32_t* rows_pos;    // their positions in the factorisation's order
+    uint64_t* rows_base;   // their block rows' offsets (block_off - bfirst)
+    double* rows_val;      // 3 per control: an attachment's combined row, or M U
+    double* rows_U;        // 3 per control: the facet's U (each vertex's weight)
+
+    // The attachments, in the attractors' Morton order: entry q is attractor order[q].
+    uint32_t* order;     // the attractors in Morton order (queried in that order)
+    uint32_t* sort_tmp;  // 2 per attractor: the sort's scratch
+    uint32_t* hit_tri;   // attached triangle (the next pass's hint)
+    uint8_t* hit_face;   // 1 for a face hit (the residual along the facet's normal)
+    double* hit_bary;    // 3: barycentric coordinates of the closest point
+    double* hit_n;       // 3: residual direction (unit)
+    double* hit_r;       // residual at S0 (normalised)
+    double* hit_w;       // robust weight
+    double* dist;        // distance, input units (reordered by the median)
+    // Per worker: a batch of closest-point queries (kBatch), and the worker's status.
+    double* batch_q;
+    uint32_t* batch_hint;
+    dffd_closest_hit* batch_hit;
+    dffd_status* worker_status;
+
+    // The cameras, acting on normalised coordinates (12 each), and their pixels per normalised
+    // unit at the model's centre.
+    double* cam;
+    double* cam_scale;
+};
+
+namespace dffd {
+namespace fit {
+
+constexpr uint32_t kNone = 0xffffffffu;
+constexpr uint32_t kBatch = 64;  // closest-point queries per batch
+constexpr uint32_t kMaxWorkers = 256;
+// From this many controls on, the factorisation is reordered (order_controls) and the passes
+// over the matrices go to the workers (assemble.cpp).
+constexpr uint32_t kEnvelopeMin = 128;
+
+// One run (or linearisation): the problem's sizes and data, and the caller's workers.
+struct FitRun {
+    dffd_fit_work* w;
+    const dffd_binding* b;
+    uint32_t m;  // control-mesh vertices (state: 3 m)
+    uint32_t n3;
+    const double* points;
+    uint32_t n_points;
+    const dffd_obs2d* obs2d;
+    uint32_t n_obs2d;
+    double c2;      // weight of the 2D term (the options' weight2d)
+    double lambda;
+    double E0;      // sum w r0^2 at the linearisation point
+    Workers workers;  // the caller's, at most w->workers
+    uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in w->edge_hits)
+};
+
+// Entry (R, C), fenv[R] <= C <= R, of a matrix stored as H and factor are.
+inline size_t at(const dffd_fit_work* f, uint32_t R, uint32_t C) {
+    return (size_t)f->row_off[R] + (C - f->fenv[R]);
+}
+
+// Row r of the controls' order in the factorisation's.
+inline uint32_t spos(const dffd_fit_work* f, uint32_t r) { return 3 * f->pos[r / 3] + r % 3; }
+
+// The deformed model in input units for the state S (normalised; the corners fixed).
+inline void deform(const FitRun& pr, const double* S, double* out) { deform_rows(pr.b, S, pr.m, pr.w->L, out); }
+
+// attach.cpp. The attractors in Morton order (w->order), every hint cleared.
+void start_attachments(dffd_fit_work* f, const double* points, uint32_t n);
+// Attaches every attractor to its closest facet of w->verts (the first pass builds the
+// hierarchy, later ones refit it): the hit_* arrays and dist.
+dffd_status attach(FitRun& pr, bool refit);
+// Median and RMS of w->dist (reordering it).
+void distance_figures(dffd_fit_work* f, uint32_t n, double* median, double* rms);
+// hit_w from hit_r: exp(-|r| / (median / L)) for the exponential kernel, else 1.
+void set_weights(const FitRun& pr, uint32_t kernel, double median);
+
+// assemble.cpp. The union of the Sibson rows of a triangle's three vertices over the mesh
+// controls: the controls into idx (increasing), each vertex's weight into U[3 s + v]; the count.
+uint32_t facet_union(const dffd_binding* b, uint32_t m, const uint32_t* tri, uint32_t* idx, double* U);
+// H, rhs and E0 from the attachments.
+void assemble(FitRun& pr);
+// The 2D observations at S: their cost, and when Hout is given their Gauss-Newton matrix added
+// into the lower envelope of the factorisation's matrix, and when gout is given their gradient.
+double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout);
+// The cost at S of the problem linearised at S0: 3D terms, stiffness and 2D terms.
+double cost_at(const FitRun& pr, const double* S0, const double* S);
+// g = H (S - S0) - rhs: the 3D terms' gradient.
+void gradient_3d(const FitRun& pr, const double* S0, const double* S, double* g);
+// factor = H (the lower envelope), by rows.
+void copy_normal_matrix(const FitRun& pr);
+
+// stiffness.cpp. K of the control triangles at rest (w->k_*; none: K = 0).
+dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
+                             uint32_t* n_degenerate, uint32_t* first_degenerate);
+// lambda / 2 sum over the axes of S^T K S; its gradient added to gout when given.
+double regulariser(const FitRun& pr, const double* S, double* gout);
+// lambda K added to the factorisation's matrix A (its lower envelope).
+void add_stiffness(const FitRun& pr, double* A);
+
+// order.cpp. The order and the storage of the normal matrices for this run: perm, pos, bfirst,
+// fenv, block_off, row_off, cover_end. DFFD_ERR_CAPACITY when the envelope exceeds the limits.
+dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, uint32_t n_control_triangles);
+// Cholesky of the lower envelope in place (env: each row's first column, off: where it starts);
+// false when the matrix is not positive definite. Panels on the workers from 128 unknowns on.
+bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const Workers& workers);
+// Solves L L^T x = x with the factor of cholesky_env.
+void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, const uint64_t* off, double* x);
+
+}  // namespace fit
+}  // namespace dffd
+
+#endif
