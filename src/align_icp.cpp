@@ -7,6 +7,7 @@
 // (point-to-point) with Besl & McKay's acceleration (section IV.C); near the answer the
 // iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
 #include "align_internal.h"  // first: it configures Eigen
+#include "closest_pass.h"
 #include "sort_internal.h"
 #include "spatial_sort.h"
 #include "tasks.h"
@@ -16,7 +17,6 @@ namespace {
 using namespace dffd_align_internal;
 
 constexpr uint32_t kMaxIcpPoints = 1u << 28;
-constexpr uint32_t kIcpBatch = 64;  // closest-point queries per batch
 
 bool icp_limits_valid(const dffd_icp_limits* l) {
     return l && l->max_points >= 1 && l->max_points <= kMaxIcpPoints && l->max_vertices >= 1 &&
@@ -37,10 +37,10 @@ dffd_status icp_layout_own(dffd_icp* icp, dffd_arena* a, uint32_t n, uint32_t wo
     DFFD_CARVE(hint, uint32_t, n);
     DFFD_CARVE(order, uint32_t, n);
     DFFD_CARVE(sort_tmp, uint32_t, 2 * (size_t)n);
-    DFFD_CARVE(batch_q, double, 3 * (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_hint, uint32_t, (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_idx, uint32_t, (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_hit, dffd_closest_hit, (size_t)kIcpBatch * workers);
+    DFFD_CARVE(batch_q, double, 3 * (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_hint, uint32_t, (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_idx, uint32_t, (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_hit, dffd_closest_hit, (size_t)dffd::kPassBatch * workers);
     DFFD_CARVE(worker_status, dffd_status, workers);
     icp->workers = workers;
 #undef DFFD_CARVE
@@ -72,67 +72,47 @@ inline double icp_weight(const IcpProblem& pr, double d, double median) {
     return dffd_exp(-d / median);
 }
 
-struct MatchCtx {
+// The data points as a closest-point pass (closest_pass.h): position p is data point order[p],
+// queried when j = order[p] is a multiple of stride, mapped to the model's frame by T^-1 and hinted
+// by its last triangle; its answer gives its hint, matched point, normal and distance (in data
+// units: the pose's scale times the model's).
+struct DataPoints {
     const IcpProblem* pr;
     const dffd_similarity* inv;  // data -> model frame
     uint32_t stride;
-    double scale;                // the pose's: model distances to data distances
-};
+    double scale;
 
-// Task t: the points j = 0 mod stride at Morton positions [t 64 stride, (t + 1) 64 stride),
-// in batches of at most 64 (worker w's buffers): hints, matched points, distances.
-void match_task(void* ctx, uint32_t t, uint32_t w) {
-    const MatchCtx& mc = *(const MatchCtx*)ctx;
-    const IcpProblem& pr = *mc.pr;
-    dffd_icp* icp = pr.icp;
-    const dffd_similarity& T_inv = *mc.inv;
-    double* bq = icp->batch_q + 3 * (size_t)kIcpBatch * w;
-    uint32_t* bh = icp->batch_hint + (size_t)kIcpBatch * w;
-    uint32_t* bi = icp->batch_idx + (size_t)kIcpBatch * w;
-    dffd_closest_hit* hits = icp->batch_hit + (size_t)kIcpBatch * w;
-    const uint64_t p0 = (uint64_t)t * kIcpBatch * mc.stride;
-    const uint64_t p1 = p0 + (uint64_t)kIcpBatch * mc.stride < pr.n ? p0 + (uint64_t)kIcpBatch * mc.stride : pr.n;
-    const double scale = mc.scale;
-    uint32_t nb = 0;
-    for (uint64_t p = p0; p <= p1; ++p) {
-        if (p < p1) {
-            const uint32_t j = icp->order[p];
-            if (j % mc.stride != 0) continue;
-            const Vec3 y = apply(T_inv, load3(pr.points + 3 * (size_t)j));
-            for (int k = 0; k < 3; ++k) bq[3 * nb + k] = y(k);
-            bh[nb] = icp->hint[j];
-            bi[nb++] = j;
-            if (nb < kIcpBatch) continue;
-        }
-        if (nb == 0) break;
-        const dffd_status st = dffd_closest_query_batch(&icp->closest, nb, bq, bh, hits, nullptr);
-        if (st != DFFD_OK) {
-            icp->worker_status[w] = st;
-            return;
-        }
-        for (uint32_t b = 0; b < nb; ++b) {
-            const uint32_t j = bi[b];
-            const dffd_closest_hit& h = hits[b];
-            icp->hint[j] = h.triangle;
-            for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = h.point[k];
-            icp->dist[j] = scale * sqrt(h.dist2);
-            // The gradient of the distance to the model at the query (model frame): the facet's
-            // normal on a face (either side: the residual's sign follows), the direction from
-            // the closest point on an edge or a vertex; the facet's normal for a query on the
-            // surface, or a zero vector for a zero-area facet (that pair then pulls nothing).
-            const uint32_t* tv = pr.triangles + 3 * (size_t)h.triangle;
-            const Vec3 a = load3(pr.model + 3 * (size_t)tv[0]);
-            Vec3 nv = (load3(pr.model + 3 * (size_t)tv[1]) - a).cross(load3(pr.model + 3 * (size_t)tv[2]) - a);
-            const double ln = nv.norm();
-            nv = ln > 0 ? Vec3(nv / ln) : Vec3::Zero();
-            const Vec3 dq(bq[3 * b] - h.point[0], bq[3 * b + 1] - h.point[1], bq[3 * b + 2] - h.point[2]);
-            const double ld = dq.norm();
-            if (h.feature != DFFD_CLOSEST_FACE && ld > 1e-12 * pr.diagonal) nv = dq / ld;
-            for (int k = 0; k < 3; ++k) icp->normal[3 * (size_t)j + k] = nv(k);
-        }
-        nb = 0;
+    bool query(uint32_t p, double* x, uint32_t* hint) const {
+        const dffd_icp* icp = pr->icp;
+        const uint32_t j = icp->order[p];
+        if (j % stride != 0) return false;
+        const Vec3 y = apply(*inv, load3(pr->points + 3 * (size_t)j));
+        for (int k = 0; k < 3; ++k) x[k] = y(k);
+        *hint = icp->hint[j];
+        return true;
     }
-}
+
+    void store(uint32_t p, const double* x, const dffd_closest_hit& h, const dffd::Residual&) const {
+        dffd_icp* icp = pr->icp;
+        const uint32_t j = icp->order[p];
+        icp->hint[j] = h.triangle;
+        for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = h.point[k];
+        icp->dist[j] = scale * sqrt(h.dist2);
+        // The gradient of the distance to the model at the query (model frame): the facet's
+        // normal on a face (either side: the residual's sign follows), the direction from
+        // the closest point on an edge or a vertex; the facet's normal for a query on the
+        // surface, or a zero vector for a zero-area facet (that pair then pulls nothing).
+        const uint32_t* tv = pr->triangles + 3 * (size_t)h.triangle;
+        const Vec3 a = load3(pr->model + 3 * (size_t)tv[0]);
+        Vec3 nv = (load3(pr->model + 3 * (size_t)tv[1]) - a).cross(load3(pr->model + 3 * (size_t)tv[2]) - a);
+        const double ln = nv.norm();
+        nv = ln > 0 ? Vec3(nv / ln) : Vec3::Zero();
+        const Vec3 dq(x[0] - h.point[0], x[1] - h.point[1], x[2] - h.point[2]);
+        const double ld = dq.norm();
+        if (h.feature != DFFD_CLOSEST_FACE && ld > 1e-12 * pr->diagonal) nv = dq / ld;
+        for (int k = 0; k < 3; ++k) icp->normal[3 * (size_t)j + k] = nv(k);
+    }
+};
 
 // Matches the data points 0, stride, 2 stride, ... at pose T: closest model points, distances.
 dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t stride, Matched& out) {
@@ -144,13 +124,13 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     // The points j = 0 mod stride, in the data's Morton order (icp->order: a similarity keeps
     // them coherent), queried in batches, a task per 64 stride positions; then the figures in
     // that order (the same bits with any number of workers).
-    MatchCtx mc{&pr, &inv, stride, T.scale};
-    const uint64_t span = (uint64_t)kIcpBatch * stride;
-    const uint32_t tasks = (uint32_t)(((uint64_t)pr.n + span - 1) / span);
-    for (uint32_t w = 0; w < icp->workers; ++w) icp->worker_status[w] = DFFD_OK;
-    dffd::run_tasks(pr.workers, tasks, match_task, &mc);
-    for (uint32_t w = 0; w < icp->workers; ++w)
-        if (icp->worker_status[w] != DFFD_OK) return icp->worker_status[w];
+    const DataPoints source{&pr, &inv, stride, T.scale};
+    const dffd::Pass<DataPoints> pass{&icp->closest, pr.model, pr.triangles, 1.0 / pr.diagonal, &source,
+                                      dffd::PassBuffers{icp->batch_q, icp->batch_hint, icp->batch_idx, icp->batch_hit,
+                                                        icp->worker_status, icp->workers},
+                                      pr.n, (uint64_t)dffd::kPassBatch * stride};
+    const dffd_status st = dffd::run_pass(pr.workers, pass);
+    if (st != DFFD_OK) return st;
     for (uint32_t p = 0; p < pr.n; ++p) {
         const uint32_t j = icp->order[p];
         if (j % stride != 0) continue;

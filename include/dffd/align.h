@@ -211,7 +211,7 @@ typedef struct dffd_icp {
     uint32_t* hint;       /* per data point: its last closest triangle */
     uint32_t* order;      /* the data points in Morton order (the queries' order) */
     uint32_t* sort_tmp;   /* 2 per data point: the sort's scratch */
-    double* batch_q;      /* a batch of 64 queries, their hints, points and answers */
+    double* batch_q;      /* per worker: a batch of 64 queries, their hints, positions and answers */
     uint32_t* batch_hint;
     uint32_t* batch_idx;
     dffd_closest_hit* batch_hit;

@@ -2,6 +2,8 @@
 // the cost and gradient of the linearised problem (see fit_internal.h).
 #include "fit_internal.h"
 
+#include "closest_pass.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -193,13 +195,8 @@ void accumulate(const FitRun& pr, uint32_t n_facets, double* H6, double* bp, uin
         // The facet's unit normal (every face hit on it carries this one).
         double n_f[3];
         {
-            const double* p0 = f->verts + 3 * (size_t)tri[0];
-            const double* p1 = f->verts + 3 * (size_t)tri[1];
-            const double* p2 = f->verts + 3 * (size_t)tri[2];
-            const double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
-            const double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-            double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-            const double len = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+            double c[3];
+            const double len = facet_cross(f->verts, tri, c);
             if (!(len > 0.0)) continue;  // cannot happen: a face hit needs a facet with area
             n_f[0] = c[0] / len;
             n_f[1] = c[1] / len;

@@ -3,6 +3,8 @@
 // outer iterations and their Levenberg-Marquardt steps, the public calls.
 #include "fit_internal.h"
 
+#include "closest_pass.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -11,6 +13,7 @@
 namespace {
 
 using namespace dffd::fit;
+using dffd::kPassBatch;
 
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
@@ -85,9 +88,10 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(hit_r, double, no);
     DFFD_CARVE(hit_w, double, no);
     DFFD_CARVE(dist, double, no);
-    DFFD_CARVE(batch_q, double, 3 * (size_t)kBatch * nw);
-    DFFD_CARVE(batch_hint, uint32_t, kBatch * nw);
-    DFFD_CARVE(batch_hit, dffd_closest_hit, kBatch * nw);
+    DFFD_CARVE(batch_q, double, 3 * (size_t)kPassBatch * nw);
+    DFFD_CARVE(batch_hint, uint32_t, kPassBatch * nw);
+    DFFD_CARVE(batch_slot, uint32_t, kPassBatch * nw);
+    DFFD_CARVE(batch_hit, dffd_closest_hit, kPassBatch * nw);
     DFFD_CARVE(worker_status, dffd_status, nw);
     DFFD_CARVE(cam, double, 12 * (size_t)l->max_cameras);
     DFFD_CARVE(cam_scale, double, l->max_cameras);

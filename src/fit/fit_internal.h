@@ -93,9 +93,11 @@ struct dffd_fit_work {
     double* hit_r;       // residual at S0 (normalised)
     double* hit_w;       // robust weight
     double* dist;        // distance, input units (reordered by the median)
-    // Per worker: a batch of closest-point queries (kBatch), and the worker's status.
+    // Per worker: a batch of closest-point queries (kPassBatch: closest_pass.h), and the worker's
+    // status.
     double* batch_q;
     uint32_t* batch_hint;
+    uint32_t* batch_slot;
     dffd_closest_hit* batch_hit;
     dffd_status* worker_status;
 
@@ -109,7 +111,6 @@ namespace dffd {
 namespace fit {
 
 constexpr uint32_t kNone = 0xffffffffu;
-constexpr uint32_t kBatch = 64;  // closest-point queries per batch
 constexpr uint32_t kMaxWorkers = 256;
 // From this many controls on, the factorisation is reordered (order_controls) and the passes
 // over the matrices go to the workers (assemble.cpp).
