@@ -120,11 +120,14 @@ int main(int argc, char** argv) {
             o.progress = on_iteration;
             o.progress_user = &t;
             dffd_fit_report rep;
+            dffd_fit_data data;
+            dffd_fit_data_default(&data);
+            data.points = s.scan.data();
+            data.n_points = n;
             const double t0 = bench::now();
             dffd_status st = dffd_fit_init(&f, &a, &fl);
             if (st == DFFD_OK)
-                st = dffd_fit_run(&f, b, s.control_tri.data(), nct, s.scan.data(), n, nullptr, 0, nullptr, 0, &o,
-                                  disp.data(), verts.data(), &rep);
+                st = dffd_fit_run(&f, b, s.control_tri.data(), nct, &data, &o, disp.data(), verts.data(), &rep);
             const double seconds = bench::now() - t0;
             if (st != DFFD_OK || t.vertex_rms.size() != iterations) {
                 std::fprintf(stderr, "fit failed (%u controls, lambda %g): %s\n", c, lambda, dffd_status_str(st));

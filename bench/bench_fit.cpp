@@ -55,14 +55,18 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
     o.parallel = par;
     o.clock = [](void*) { return bench::now(); };
     dffd_fit_report rep;
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = pts;
+    data.n_points = n;
     const double t0 = bench::now();
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_fit f;
     dffd_status st = dffd_fit_init(&f, &a, &fl);
     if (st == DFFD_OK)
-        st = dffd_fit_run(&f, b, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3), pts, n, nullptr, 0,
-                          nullptr, 0, &o, disp.data(), verts.data(), &rep);
+        st = dffd_fit_run(&f, b, s.control_tri.data(), (uint32_t)(s.control_tri.size() / 3), &data, &o, disp.data(),
+                          verts.data(), &rep);
     out.seconds = bench::now() - t0;
     if (st != DFFD_OK) {
         std::fprintf(stderr, "fit failed: %s\n", dffd_status_str(st));

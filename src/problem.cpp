@@ -1,5 +1,5 @@
-// dffd: the whole problem in one arena (see dffd_problem_* in include/dffd/fit.h).
-#include "dffd/fit.h"
+// dffd: the whole problem in one arena (see include/dffd/problem.h).
+#include "dffd/problem.h"
 
 #include <string.h>
 

@@ -187,9 +187,15 @@ FitResult fit(const dffd_binding& b, const Mesh& control, const std::vector<doub
     FitResult r;
     r.fitted.assign(3 * (size_t)b.n_vertices, 0.0);
     r.dP.assign(3 * (size_t)b.n_controls, 0.0);
-    r.status = dffd_fit_run(&f, &b, control.tri.data(), control.nt(), points.data(), np, obs.data(),
-                            (uint32_t)obs.size(), cams.data(), (uint32_t)(cams.size() / 12), &o, r.dP.data(),
-                            r.fitted.data(), &r.rep);
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = points.data();
+    data.n_points = np;
+    data.obs2d = obs.data();
+    data.n_obs2d = (uint32_t)obs.size();
+    data.cameras = cams.data();
+    data.n_cameras = (uint32_t)(cams.size() / 12);
+    r.status = dffd_fit_run(&f, &b, control.tri.data(), control.nt(), &data, &o, r.dP.data(), r.fitted.data(), &r.rep);
     return r;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dffd/fit.h"
+#include "dffd/problem.h"
 #include "fit/fit_internal.h"
 #include "dffd/platform.h"
 #include "dffd/simplify.h"
@@ -122,13 +123,30 @@ void make_setup(Setup& S, uint32_t controls, uint32_t max_points, uint32_t max_o
     REQUIRE(dffd_fit_init(&S.f, &a, &fl) == DFFD_OK);
 }
 
+// The observations of a run: the attractors pts (3 each), and 2D observations with their cameras.
+dffd_fit_data fit_data(const double* pts, uint32_t n, const dffd_obs2d* obs = nullptr, uint32_t n_obs = 0,
+                       const double* cams = nullptr, uint32_t n_cams = 0) {
+    dffd_fit_data d;
+    dffd_fit_data_default(&d);
+    d.points = pts;
+    d.n_points = n;
+    d.obs2d = obs;
+    d.n_obs2d = n_obs;
+    d.cameras = cams;
+    d.n_cameras = n_cams;
+    return d;
+}
+
+dffd_fit_data fit_data(const std::vector<double>& pts) { return fit_data(pts.data(), (uint32_t)(pts.size() / 3)); }
+
 dffd_status run(Setup& S, const std::vector<double>& pts, const dffd_fit_options& o, std::vector<double>& fitted,
                 dffd_fit_report& rep, const std::vector<dffd_obs2d>& obs = {}, const std::vector<double>& cams = {}) {
     std::vector<double> dP(3 * (size_t)S.b.n_controls);
     fitted.assign(3 * (size_t)S.b.n_vertices, 0.0);
-    return dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
-                        (uint32_t)(pts.size() / 3), obs.data(), (uint32_t)obs.size(), cams.data(),
-                        (uint32_t)(cams.size() / 12), &o, dP.data(), fitted.data(), &rep);
+    const dffd_fit_data d = fit_data(pts.data(), (uint32_t)(pts.size() / 3), obs.data(), (uint32_t)obs.size(),
+                                     cams.data(), (uint32_t)(cams.size() / 12));
+    return dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(),
+                        fitted.data(), &rep);
 }
 
 }  // namespace
@@ -190,7 +208,8 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
         dffd_fit_options o;
         dffd_fit_options_default(&o);
         o.kernel = kernel;
-        REQUIRE(dffd_fit_linearise(&S.f, &S.b, pts.data(), np, state.data(), &o) == DFFD_OK);
+        const dffd_fit_data d = fit_data(pts);
+        REQUIRE(dffd_fit_linearise(&S.f, &S.b, &d, state.data(), &o) == DFFD_OK);
         const dffd_fit_work& f = *S.f.work;
         // The residual of attachment j (attractor f.order[j]) with its attachment fixed, as a
         // function of the state: along the facet's normal (face hits) or the distance (edge and
@@ -453,8 +472,9 @@ TEST_CASE("LM reaches a known minimum: exact 2D observations of a known DFFD") {
     std::vector<double> none;
     std::vector<double> dP2(3 * (size_t)S.b.n_controls);
     fitted.assign(3 * 1487, 0);
-    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), nullptr, 0, obs.data(),
-                         (uint32_t)obs.size(), cams.data(), 2, &o, dP2.data(), fitted.data(), &rep) == DFFD_OK);
+    const dffd_fit_data d = fit_data(nullptr, 0, obs.data(), (uint32_t)obs.size(), cams.data(), 2);
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP2.data(),
+                         fitted.data(), &rep) == DFFD_OK);
     CAPTURE(rep.it[0].cost_before);
     CAPTURE(rep.it[0].cost_after);
     CHECK(rep.it[0].cost_after < 1e-20 + 1e-12 * rep.it[0].cost_before);
@@ -471,15 +491,16 @@ TEST_CASE("no heap allocation inside freeze and fit; the same bits twice") {
     dffd_fit_options_default(&o);
     std::vector<double> fitted(3 * 1487), fitted2(3 * 1487), dP(3 * (size_t)S.b.n_controls);
     dffd_fit_report rep;
+    const dffd_fit_data d = fit_data(pts);
     const long before = allocations();
     REQUIRE(dffd_freeze(&S.b, &S.s, S.head.xyz.data(), 1487, S.head.tri.data(), (uint32_t)(S.head.tri.size() / 3),
                         S.ctrl.xyz.data(), (uint32_t)(S.ctrl.xyz.size() / 3), nullptr, nullptr) == DFFD_OK);
-    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
-                         (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted.data(), &rep) == DFFD_OK);
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(),
+                         fitted.data(), &rep) == DFFD_OK);
     const long during = allocations() - before;
     CHECK(during == 0);
-    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
-                         (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted2.data(), &rep) == DFFD_OK);
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(),
+                         fitted2.data(), &rep) == DFFD_OK);
     CHECK(std::memcmp(fitted.data(), fitted2.data(), fitted.size() * sizeof(double)) == 0);
     for (uint32_t i = 0; i < rep.iterations; ++i) {  // no clock: no phase times
         CHECK(rep.it[i].attach_seconds == 0.0);
@@ -490,8 +511,8 @@ TEST_CASE("no heap allocation inside freeze and fit; the same bits twice") {
     double ticks = 0.0;
     o.clock = [](void* u) { return ++*(double*)u; };
     o.clock_user = &ticks;
-    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
-                         (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), fitted2.data(), &rep) == DFFD_OK);
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(),
+                         fitted2.data(), &rep) == DFFD_OK);
     CHECK(std::memcmp(fitted.data(), fitted2.data(), fitted.size() * sizeof(double)) == 0);
     REQUIRE(rep.iterations == 3);
     for (uint32_t i = 0; i < rep.iterations; ++i) {
@@ -576,8 +597,9 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
         std::vector<double> dP(3 * (size_t)S.b.n_controls);
         got.assign(ref.size(), 0.0);
         const long before = allocations();
-        REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), pts.data(),
-                             (uint32_t)(pts.size() / 3), nullptr, 0, nullptr, 0, &o, dP.data(), got.data(), &rgot) == DFFD_OK);
+        const dffd_fit_data d = fit_data(pts);
+        REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(),
+                             got.data(), &rgot) == DFFD_OK);
         CHECK(allocations() == before);
         same(threads == 2 ? "2 threads" : "3 threads");
         dffd_platform_pool_destroy(pool);
@@ -649,7 +671,8 @@ TEST_CASE("bad input and limits") {
     dffd_fit_options_default(&o);
     const uint32_t nct = (uint32_t)(S.ctrl.tri.size() / 3);
     auto go = [&](const double* p, uint32_t n, const dffd_fit_options* oo) {
-        return dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, p, n, nullptr, 0, nullptr, 0, oo, dP.data(), fitted.data(), &rep);
+        const dffd_fit_data d = fit_data(p, n);
+        return dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, &d, oo, dP.data(), fitted.data(), &rep);
     };
     CHECK(go(pts.data(), 50, &o) == DFFD_OK);
     CHECK(go(pts.data(), 0, &o) == DFFD_ERR_INVALID_ARGUMENT);  // no data at all
@@ -676,11 +699,15 @@ TEST_CASE("bad input and limits") {
     // A 2D observation of a vertex out of range, or a camera behind the model.
     dffd_obs2d ob{5000, 0, 1, 1};
     const double cam[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, -1};
-    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, pts.data(), 50, &ob, 1, cam, 1, &o, dP.data(), fitted.data(),
-                       &rep) == DFFD_ERR_INVALID_ARGUMENT);
+    const dffd_fit_data d2 = fit_data(pts.data(), 50, &ob, 1, cam, 1);
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, &d2, &o, dP.data(), fitted.data(), &rep) ==
+          DFFD_ERR_INVALID_ARGUMENT);
     ob.vertex = 3;
-    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, pts.data(), 50, &ob, 1, cam, 1, &o, dP.data(), fitted.data(),
-                       &rep) == DFFD_ERR_DEGENERATE);
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, &d2, &o, dP.data(), fitted.data(), &rep) ==
+          DFFD_ERR_DEGENERATE);
+    // No data: NULL is refused like an empty set.
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), nct, nullptr, &o, dP.data(), fitted.data(), &rep) ==
+          DFFD_ERR_INVALID_ARGUMENT);
     // Arena: the size query is exact, smaller buffers fail at init.
     dffd_fit_limits fl = S.f.limits;
     const size_t need = dffd_fit_size(&fl);
@@ -717,12 +744,12 @@ TEST_CASE("problem: one buffer of dffd_problem_size holds the freeze and the fit
     MESSAGE("head, " << m << " controls, 5000 observations: " << bytes << " arena bytes");
     test_util::ArenaBuffer buf(bytes + DFFD_ARENA_ALIGN);
     std::vector<double> dP(3 * (size_t)(m + 8)), fitted(3 * (size_t)n);
+    const dffd_fit_data d = fit_data(pts.data(), np);
     auto freeze_and_fit = [&](dffd_problem& p) {
         dffd_status st = dffd_freeze(&p.binding, &p.sibson, S.head.xyz.data(), n, S.head.tri.data(), nt,
                                      S.ctrl.xyz.data(), m, nullptr, nullptr);
         if (st == DFFD_OK)
-            st = dffd_fit_run(&p.fit, &p.binding, S.ctrl.tri.data(), nct, pts.data(), np, nullptr, 0, nullptr, 0, &o,
-                              dP.data(), fitted.data(), &rep);
+            st = dffd_fit_run(&p.fit, &p.binding, S.ctrl.tri.data(), nct, &d, &o, dP.data(), fitted.data(), &rep);
         return st;
     };
     {  // exactly the size: it fits, carves all of it, and gives the same bits

@@ -305,8 +305,15 @@ int cmd_fit(int argc, char** argv) {
     opt.parallel = pool.hook();
     const double t0 = now_seconds();
     const uint64_t h0 = dffd_io::heap_allocations();
-    s = dffd_fit_run(&fit, &b, control.tri.data(), nct, points.xyz.data(), np, obs.data(), (uint32_t)obs.size(),
-                     cameras.data(), (uint32_t)(cameras.size() / 12), &opt, dP.data(), fitted.data(), &rep);
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = points.xyz.data();
+    data.n_points = np;
+    data.obs2d = obs.data();
+    data.n_obs2d = (uint32_t)obs.size();
+    data.cameras = cameras.data();
+    data.n_cameras = (uint32_t)(cameras.size() / 12);
+    s = dffd_fit_run(&fit, &b, control.tri.data(), nct, &data, &opt, dP.data(), fitted.data(), &rep);
     heap_after_init += dffd_io::heap_allocations() - h0;
     const double fit_s = now_seconds() - t0;
     if (s == DFFD_ERR_DEGENERATE && nct && rep.degenerate_control_facets == nct)

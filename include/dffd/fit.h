@@ -32,7 +32,8 @@
  * their lower envelopes in a reverse Cuthill-McKee order of the controls (from 128 controls on;
  * below, the whole lower triangle): 144 bytes per 3 x 3 block, and the factorisation costs the
  * sum over rows of (row width)^2 / 2 operations a step (see the README). The stiffness matrix is
- * kept by rows (the control mesh's edges).
+ * kept by rows (the control mesh's edges). The binding, the freeze's workspace and the fit in one
+ * buffer: dffd/problem.h.
  */
 #ifndef DFFD_FIT_H
 #define DFFD_FIT_H
@@ -41,7 +42,6 @@
 #include <stdint.h>
 
 #include "dffd/arena.h"
-#include "dffd/closest.h"
 #include "dffd/dffd.h"
 #include "dffd/parallel.h"
 #include "dffd/status.h"
@@ -73,6 +73,23 @@ typedef struct dffd_obs2d {
     uint32_t camera; /* index into the cameras */
     double u, v;     /* pixel where the vertex is seen */
 } dffd_obs2d;
+
+/* The observations a fit is run on: sets of observations of different kinds, each an array and
+ * its count (NULL and 0: none of that kind). Start from dffd_fit_data_default (every field zero;
+ * in C `dffd_fit_data d = {0};` is the same) and fill in the kinds you have. Kinds that later
+ * versions add come as new fields whose zero value means "none of them", so code written this way
+ * keeps compiling and means the same. A fit needs at least one observation, 3D or 2D. */
+typedef struct dffd_fit_data {
+    const double* points;      /* 3D attractors: 3 per point, input units */
+    uint32_t n_points;
+    const dffd_obs2d* obs2d;   /* 2D observations of model vertices */
+    uint32_t n_obs2d;
+    const double* cameras;     /* the cameras they refer to: 12 per camera, the 3x4 projection */
+    uint32_t n_cameras;        /* matrix row-major, acting on input units */
+} dffd_fit_data;
+
+/* No observations of any kind (every field zero). */
+void dffd_fit_data_default(dffd_fit_data* data);
 
 typedef enum dffd_fit_kernel {
     DFFD_FIT_KERNEL_NONE = 0, /* w = 1 */
@@ -155,26 +172,20 @@ typedef struct dffd_fit {
 size_t dffd_fit_size(const dffd_fit_limits* limits);
 dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits* limits);
 
-/* Fits the binding's model (its triangles are the model's facets) to the attractors (3 per
- * point, input units) and the 2D observations (cameras: 12 per camera, the 3x4 projection
- * matrix row-major, acting on input units). control_triangles index the control-mesh vertices
- * (0 .. b->n_mesh_controls - 1). On success displacements (3 per control point of the binding,
- * corners 0) and vertices (3 per model vertex: the fitted model) are written, and the report.
- * Errors: DFFD_ERR_INVALID_ARGUMENT (non-finite input, index out of range, bad option, no
- * attractors and no 2D observations, binding without triangles), DFFD_ERR_CAPACITY (a limit),
- * DFFD_ERR_DEGENERATE (every control facet degenerate, or a camera that cannot see the model),
- * DFFD_ERR_NUMERIC (the normal equations could not be factorised even with damping). */
+/* Fits the binding's model (its triangles are the model's facets) to the observations in data:
+ * its 3D attractors and its 2D observations, seen through its cameras. control_triangles index
+ * the control-mesh vertices (0 .. b->n_mesh_controls - 1): the regulariser's mesh. On success
+ * displacements (3 per control point of the binding, corners 0) and vertices (3 per model
+ * vertex: the fitted model) are written, and the report. Errors: DFFD_ERR_INVALID_ARGUMENT
+ * (non-finite input, index out of range, bad option, no observations at all, binding without
+ * triangles), DFFD_ERR_CAPACITY (a limit), DFFD_ERR_DEGENERATE (every control facet degenerate,
+ * or a camera that cannot see the model), DFFD_ERR_NUMERIC (the normal equations could not be
+ * factorised even with damping), DFFD_ERR_STATE (f not initialised). */
 dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* control_triangles,
-                         uint32_t n_control_triangles, const double* points, uint32_t n_points,
-                         const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras,
-                         uint32_t n_cameras, const dffd_fit_options* options,
-                         double* displacements, double* vertices, dffd_fit_report* report);
+                         uint32_t n_control_triangles, const dffd_fit_data* data,
+                         const dffd_fit_options* options, double* displacements, double* vertices,
+                         dffd_fit_report* report);
 
-/* For tests and diagnostics: the linearisation at the state S (normalised displacements, 3 per
- * control-mesh vertex; NULL: the rest pose). Attaches the attractors (f->hit_*: triangle,
- * barycentric coordinates, residual direction, residual, weight; entry q is attractor
- * f->order[q]), and assembles the 3D normal
- * equations into f->H (see dffd_fit_normal_matrix) and f->b, scaled as in the cost. */
 /* Scratch bytes dffd_fit_envelope_blocks needs for n_controls control-mesh vertices. */
 size_t dffd_fit_envelope_scratch(uint32_t n_controls);
 
@@ -189,7 +200,12 @@ dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* cont
  * the controls' order (m = b->n_mesh_controls of that run). */
 dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out);
 
-dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double* points, uint32_t n_points,
+/* For tests and diagnostics: the linearisation at the state S (normalised displacements, 3 per
+ * control-mesh vertex; NULL: the rest pose). Attaches data's 3D attractors (its other kinds are
+ * ignored) to the model deformed by S, with their weights, and assembles the 3D normal equations
+ * into H (dffd_fit_normal_matrix) and their right side, scaled as in the cost; the attachments
+ * and the right side are in the working memory (src/fit/fit_internal.h). */
+dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const dffd_fit_data* data,
                                const double* state, const dffd_fit_options* options);
 
 /* The cotangent stiffness matrix of a triangle mesh (m vertices, row-major m x m, symmetric,
@@ -197,48 +213,6 @@ dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double*
  * matrices; zero-area triangles (below 1e-12 of the mean area) are skipped and counted. */
 dffd_status dffd_stiffness(const double* xyz, uint32_t m, const uint32_t* triangles, uint32_t nt,
                            double* K, uint32_t* n_degenerate, uint32_t* first_degenerate);
-
-/* ---------------------------------------------------------------------------------------------
- * The whole problem in one buffer: the binding, the freeze's Sibson workspace and the fit, sized
- * from one set of limits and carved from one arena. dffd_problem_size tells the bytes before
- * anything is known but the limits; nothing is allocated afterwards. */
-typedef struct dffd_problem_limits {
-    uint32_t max_vertices;          /* model vertices */
-    uint32_t max_triangles;         /* model triangles */
-    uint32_t max_controls;          /* control-mesh vertices (the freeze adds the 8 corners) */
-    uint32_t max_control_triangles; /* control-mesh triangles */
-    uint32_t max_observations;      /* 3D attractors */
-    uint32_t max_observations2d;    /* 2D observations */
-    uint32_t max_cameras;
-    uint32_t max_workers;           /* parallel workers (0 or 1: one) */
-    /* Natural neighbours summed over the model's vertices (the binding's entries). 0: 32 per
-     * vertex (the bundled head averages 11.7, at most 19 with 10^4 control points); a freeze
-     * that needs more returns DFFD_ERR_CAPACITY. */
-    uint32_t max_entries;
-    /* As dffd_fit_limits.max_envelope_blocks (0: the whole lower triangle, enough for any
-     * control mesh; dffd_fit_envelope_blocks gives a binding's exact need). */
-    uint64_t max_envelope_blocks;
-} dffd_problem_limits;
-
-typedef struct dffd_problem {
-    dffd_binding binding;
-    dffd_sibson sibson; /* the freeze's workspace (and dffd_deform_point's) */
-    dffd_fit fit;
-} dffd_problem;
-
-/* The limits each part gets (max_entries resolved). */
-dffd_binding_limits dffd_problem_binding_limits(const dffd_problem_limits* limits);
-dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* limits);
-
-/* Exact arena bytes dffd_problem_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the
- * limits are invalid (a zero vertex, triangle or control count, or a part's limits invalid). */
-size_t dffd_problem_size(const dffd_problem_limits* limits);
-
-/* Initialises the binding, the Sibson workspace and the fit from the arena, in that order.
- * DFFD_ERR_CAPACITY if the arena is too small (what was carved stays carved: give a larger
- * buffer and start again), DFFD_ERR_INVALID_ARGUMENT for NULL pointers or invalid limits. Then:
- * dffd_freeze(&p->binding, &p->sibson, ...) and dffd_fit_run(&p->fit, &p->binding, ...). */
-dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* limits);
 
 #ifdef __cplusplus
 }

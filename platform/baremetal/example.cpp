@@ -12,7 +12,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "dffd/fit.h"
+#include "dffd/problem.h"
 #include "platform_baremetal.h"
 
 namespace {
@@ -64,9 +64,12 @@ int main() {
     dffd_fit_options_default(&o);
     o.iterations = 5;
     o.lambda = 1e-4;  // a stretch of 25% of the model's size: the regulariser must give way
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = g_points;
+    data.n_points = kObservations;
     if (st == DFFD_OK)
-        st = dffd_fit_run(&p.fit, &p.binding, kModelTri, 20, g_points, kObservations, nullptr, 0, nullptr, 0, &o,
-                          g_displacements, g_fitted, &g_report);
+        st = dffd_fit_run(&p.fit, &p.binding, kModelTri, 20, &data, &o, g_displacements, g_fitted, &g_report);
     if (st != DFFD_OK) {
         dffd_platform_log("failed: %s\n", dffd_status_str(st));
         return 1;

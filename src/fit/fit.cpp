@@ -107,14 +107,20 @@ bool finite_all(const double* x, size_t n) {
 
 // Validates the inputs and prepares the problem: normalisation, stiffness, cameras.
 dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32_t* control_triangles,
-                  uint32_t n_control_triangles, const double* points, uint32_t n_points,
-                  const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras, uint32_t n_cameras,
-                  const dffd_fit_options* o, dffd_fit_report* report) {
+                  uint32_t n_control_triangles, const dffd_fit_data* data, const dffd_fit_options* o,
+                  dffd_fit_report* report) {
     if (!(o->lambda >= 0.0) || !isfinite(o->lambda) || o->iterations > DFFD_FIT_MAX_ITERATIONS ||
         !(o->weight2d >= 0.0) || !isfinite(o->weight2d) || o->kernel > DFFD_FIT_KERNEL_EXP ||
         o->max_lm_steps == 0)
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!data) return DFFD_ERR_INVALID_ARGUMENT;
+    const double* points = data->points;
+    const uint32_t n_points = data->n_points;
+    const dffd_obs2d* obs2d = data->obs2d;
+    const uint32_t n_obs2d = data->n_obs2d;
+    const double* cameras = data->cameras;
+    const uint32_t n_cameras = data->n_cameras;
     if ((!points && n_points) || (!obs2d && n_obs2d) || (!cameras && n_cameras) ||
         (!control_triangles && n_control_triangles))
         return DFFD_ERR_INVALID_ARGUMENT;
@@ -249,12 +255,13 @@ dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits*
     return DFFD_OK;
 }
 
+void dffd_fit_data_default(dffd_fit_data* data) { memset(data, 0, sizeof *data); }
+
 dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* control_triangles,
-                         uint32_t n_control_triangles, const double* points, uint32_t n_points,
-                         const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras,
-                         uint32_t n_cameras, const dffd_fit_options* options,
-                         double* displacements, double* vertices, dffd_fit_report* report) {
-    if (!fit || !b || !displacements || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
+                         uint32_t n_control_triangles, const dffd_fit_data* data,
+                         const dffd_fit_options* options, double* displacements, double* vertices,
+                         dffd_fit_report* report) {
+    if (!fit || !b || !data || !displacements || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
     if (!fit->work) return DFFD_ERR_STATE;
     memset(report, 0, sizeof *report);
     dffd_fit_options defaults;
@@ -262,8 +269,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
     const dffd_fit_options* o = options ? options : &defaults;
     FitRun pr;
     {
-        const dffd_status st = setup(pr, fit, b, control_triangles, n_control_triangles, points, n_points, obs2d,
-                                     n_obs2d, cameras, n_cameras, o, report);
+        const dffd_status st = setup(pr, fit, b, control_triangles, n_control_triangles, data, o, report);
         if (st != DFFD_OK) return st;
     }
     dffd_fit_work* f = pr.w;
@@ -273,7 +279,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         const dffd_status st = order_controls(pr, control_triangles, n_control_triangles);
         if (st != DFFD_OK) return st;
     }
-    start_attachments(f, points, n_points);
+    const uint32_t n_points = pr.n_points, n_obs2d = pr.n_obs2d;
+    start_attachments(f, pr.points, n_points);
     const uint32_t n3 = pr.n3;
 
     // The options' clock, if any (0 without one).
@@ -439,9 +446,9 @@ dffd_status dffd_fit_normal_matrix(const dffd_fit* fit, double* out) {
     return DFFD_OK;
 }
 
-dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const double* points, uint32_t n_points,
+dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const dffd_fit_data* data,
                                const double* state, const dffd_fit_options* options) {
-    if (!fit || !b) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!fit || !b || !data) return DFFD_ERR_INVALID_ARGUMENT;
     if (!fit->work) return DFFD_ERR_STATE;
     dffd_fit_options defaults;
     dffd_fit_options_default(&defaults);
@@ -449,7 +456,11 @@ dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const doubl
     dffd_fit_report report;
     memset(&report, 0, sizeof report);
     FitRun pr;
-    dffd_status st = setup(pr, fit, b, nullptr, 0, points, n_points, nullptr, 0, nullptr, 0, o, &report);
+    dffd_fit_data attractors;  // the 3D attractors only
+    dffd_fit_data_default(&attractors);
+    attractors.points = data->points;
+    attractors.n_points = data->n_points;
+    dffd_status st = setup(pr, fit, b, nullptr, 0, &attractors, o, &report);
     if (st != DFFD_OK) return st;
     dffd_fit_work* f = pr.w;
     if (state) memcpy(f->state, state, sizeof(double) * pr.n3);
@@ -457,11 +468,11 @@ dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const doubl
     st = order_controls(pr, nullptr, 0);
     if (st != DFFD_OK) return st;
     deform(pr, f->state, f->verts);
-    start_attachments(f, points, n_points);
+    start_attachments(f, pr.points, pr.n_points);
     st = attach(pr, false);
     if (st != DFFD_OK) return st;
     double med = 0.0, rms = 0.0;
-    distance_figures(f, n_points, &med, &rms);
+    distance_figures(f, pr.n_points, &med, &rms);
     set_weights(pr, o->kernel, med);
     assemble(pr);
     return DFFD_OK;

@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "deform.h"
+#include "dffd/closest.h"
 #include "dffd/fit.h"
 #include "tasks.h"
 
