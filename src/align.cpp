@@ -15,6 +15,7 @@
 // Mjolsness (PAMI 2000): project every transformed point onto its line of sight, re-solve the
 // absolute orientation (here with the scale held).
 #include "align_internal.h"  // first: it configures Eigen
+#include "lm.h"
 
 namespace {
 
@@ -156,87 +157,116 @@ bool lm_converged(uint32_t t) {
            t == DFFD_ALIGN_CONVERGED_COST;
 }
 
-// Levenberg-Marquardt from p. Returns false if the start has a pick behind its camera.
-bool run_lm(const PickProblem& pb, const dffd_pick_options& o, const Pose& start, LmResult& res) {
-    Pose p = start;
+// The pose as the LM loop (lm.h) sees it: 6 parameters (7 with the scale), a rotation vector, a
+// translation and a log-scale, about the current pose; diagonal scaling by diag(J^T J).
+struct PoseProblem {
+    const PickProblem* pb;
+    int np;        // parameters: 7 with the scale, else 6 (the scale's row and column held)
+    Pose pose;     // the current pose, its cost, J^T J and J^T r
     double cost;
     Mat7 H;
     Vec7 g;
-    if (!evaluate(pb, p, &cost, &H, &g)) return false;
-    const int np = pb.with_scale ? 7 : 6;
-    double mu = 1e-3;
-    uint32_t it = 0;
-    uint32_t term = DFFD_ALIGN_MAX_ITERATIONS;
-    for (;;) {
-        if (sqrt(2 * cost / pb.n) <= kZeroResidual) {
-            term = DFFD_ALIGN_CONVERGED_GRADIENT;
-            break;
-        }
-        double gmax = 0, dmax = 0;
+    double dmax;   // the largest diagonal entry of H
+    Vec7 d;        // the step
+    Pose next;     // the trial pose, its cost, J^T J and J^T r
+    double next_cost;
+    Mat7 H2;
+    Vec7 g2;
+
+    bool start(double* c) {
+        if (!evaluate(*pb, pose, &cost, &H, &g)) return false;
+        *c = cost;
+        return true;
+    }
+
+    // The largest cosine between a Jacobian column and the residual vector, |J_k.r| / (|J_k| |r|);
+    // 0 when the rms residual is below kZeroResidual.
+    double gradient_norm() {
+        if (sqrt(2 * cost / pb->n) <= kZeroResidual) return 0.0;
+        double gmax = 0;
+        dmax = 0;
         for (int k = 0; k < np; ++k) {
             if (H(k, k) > 0) gmax = fmax(gmax, fabs(g(k)) / sqrt(H(k, k) * 2 * cost));
             dmax = fmax(dmax, H(k, k));
         }
-        if (gmax <= o.gradient_tolerance) {
-            term = DFFD_ALIGN_CONVERGED_GRADIENT;
-            break;
-        }
-        if (it >= o.max_iterations) break;
-        ++it;
+        return gmax;
+    }
+
+    bool solve(double mu) {
         Mat7 A = H;
         Vec7 b = -g;
         for (int k = 0; k < np; ++k) A(k, k) += mu * fmax(H(k, k), 1e-15 * dmax);
-        if (!pb.with_scale) {
+        if (!pb->with_scale) {
             A.row(6).setZero();
             A.col(6).setZero();
             A(6, 6) = 1;
             b(6) = 0;
         }
         const Eigen::LDLT<Mat7> ldlt(A);
-        const Vec7 d = ldlt.solve(b);
-        if (ldlt.info() != Eigen::Success || !d.allFinite()) {
-            mu *= 10;
-            if (mu > 1e16) {
-                term = DFFD_ALIGN_CONVERGED_COST;
-                break;
-            }
-            continue;
-        }
-        const double step = fmax(fmax(d.head<3>().norm(), d.segment<3>(3).norm() / (p.s * pb.size)),
-                                 fabs(d(6)));
-        if (step <= o.step_tolerance) {
-            term = DFFD_ALIGN_CONVERGED_STEP;
-            break;
-        }
-        const Pose trial = step_pose(p, d);
-        double c2;
-        Mat7 H2;
-        Vec7 g2;
-        if (evaluate(pb, trial, &c2, &H2, &g2) && c2 < cost) {
-            const double drop = cost - c2;
-            const double old = cost;
-            p = trial;
-            cost = c2;
-            H = H2;
-            g = g2;
-            mu = fmax(mu / 3, 1e-12);
-            if (drop <= o.cost_tolerance * old) {
-                term = DFFD_ALIGN_CONVERGED_COST;
-                break;
-            }
-        } else {
-            mu *= 4;
-            if (mu > 1e16) {  // no step lowers the cost: a minimum to rounding
-                term = DFFD_ALIGN_CONVERGED_COST;
-                break;
-            }
-        }
+        d = ldlt.solve(b);
+        return ldlt.info() == Eigen::Success && d.allFinite();
     }
-    res.pose = p;
-    res.cost = cost;
-    res.iterations = it;
-    res.termination = term;
-    res.H = H;
+
+    // Radians, log-scale, and the translation relative to the model's size.
+    double step_norm() const {
+        return fmax(fmax(d.head<3>().norm(), d.segment<3>(3).norm() / (pose.s * pb->size)), fabs(d(6)));
+    }
+
+    bool trial(double* c) {
+        next = step_pose(pose, d);
+        const bool ok = evaluate(*pb, next, &next_cost, &H2, &g2);
+        *c = next_cost;
+        return ok;
+    }
+
+    void accept() {
+        pose = next;
+        cost = next_cost;
+        H = H2;
+        g = g2;
+    }
+};
+
+uint32_t align_termination(dffd::lm::Termination t) {
+    switch (t) {
+        case dffd::lm::Termination::kGradient: return DFFD_ALIGN_CONVERGED_GRADIENT;
+        case dffd::lm::Termination::kStep: return DFFD_ALIGN_CONVERGED_STEP;
+        case dffd::lm::Termination::kCost: return DFFD_ALIGN_CONVERGED_COST;
+        case dffd::lm::Termination::kMaxIterations: return DFFD_ALIGN_MAX_ITERATIONS;
+        case dffd::lm::Termination::kNoDecrease: return DFFD_ALIGN_CONVERGED_COST;  // a minimum to rounding
+    }
+    return DFFD_ALIGN_FAILED;
+}
+
+// Levenberg-Marquardt from start (Marquardt's damping, mu from 1e-3: divided by 3 after a taken
+// step, times 4 after a rejected one, times 10 after a failed solve). Returns false if the start
+// has a pick behind its camera.
+bool run_lm(const PickProblem& pb, const dffd_pick_options& o, const Pose& start, LmResult& res) {
+    PoseProblem p;
+    p.pb = &pb;
+    p.np = pb.with_scale ? 7 : 6;
+    p.pose = start;
+    dffd::lm::Options lo;
+    lo.max_iterations = o.max_iterations;
+    lo.gradient_tolerance = o.gradient_tolerance;
+    lo.step_tolerance = o.step_tolerance;
+    lo.cost_tolerance = o.cost_tolerance;
+    lo.linear = false;
+    lo.mu_initial = 1e-3;
+    lo.mu_restart = 1e-3;  // (mu never reaches 0)
+    lo.mu_min = 1e-12;
+    lo.mu_max = 1e16;
+    lo.mu_up_rejected = 4.0;
+    lo.mu_up_singular = 10.0;
+    lo.mu_down_times = 1.0;
+    lo.mu_down_over = 3.0;
+    const dffd::lm::Summary sum = dffd::lm::solve(p, lo);
+    if (sum.status != DFFD_OK) return false;
+    res.pose = p.pose;
+    res.cost = p.cost;
+    res.iterations = sum.iterations;
+    res.termination = align_termination(sum.termination);
+    res.H = p.H;
     return true;
 }
 

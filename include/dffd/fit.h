@@ -107,8 +107,9 @@ typedef struct dffd_fit_options {
     uint32_t max_lm_steps;    /* LM steps tried per outer iteration; default 20 */
     uint32_t kernel;          /* dffd_fit_kernel; default EXP */
     double weight2d;          /* weight of the 2D term relative to the 3D term; default 1 */
-    double cost_tolerance;    /* LM stops when a step lowers the cost by less than this fraction; 1e-12 */
-    double step_tolerance;    /* ... or moves S by less than this (normalised units); 1e-12 */
+    double cost_tolerance;    /* LM stops when a step lowers the cost by at most this fraction; 1e-12 */
+    double step_tolerance;    /* ... or when a step is at most this (its largest component, in
+                                 normalised units; not taken); 1e-12 */
     dffd_fit_progress_fn progress; /* optional; NULL by default */
     void* progress_user;
     /* Optional workers for the closest-point passes and the assembly (NULL by default: the

@@ -449,7 +449,7 @@ double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout
         const double sc = 1.0 / f->cam_scale[o.camera];
         const double e[2] = {(u - o.u) * sc, (v - o.v) * sc};
         cost += 0.5 * pr.c2 * (e[0] * e[0] + e[1] * e[1]);
-        if (!Hout) continue;
+        if (!Hout && !gout) continue;
         // de/dX (2 x 3)
         double J[2][3];
         for (int a = 0; a < 3; ++a) {
@@ -466,7 +466,9 @@ double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout
             const uint32_t i = b->col[e1];
             if (i >= pr.m) continue;
             const double ui = b->weight[e1];
-            for (int a = 0; a < 3; ++a) gout[3 * i + a] += pr.c2 * ui * Jte[a];
+            if (gout)
+                for (int a = 0; a < 3; ++a) gout[3 * i + a] += pr.c2 * ui * Jte[a];
+            if (!Hout) continue;
             for (uint32_t e2 = b->row_start[k]; e2 < b->row_start[k + 1]; ++e2) {
                 const uint32_t c2i = b->col[e2];
                 if (c2i >= pr.m) continue;

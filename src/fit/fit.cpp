@@ -4,6 +4,7 @@
 #include "fit_internal.h"
 
 #include "closest_pass.h"
+#include "lm.h"
 
 #include <math.h>
 #include <string.h>
@@ -200,6 +201,109 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     return DFFD_OK;
 }
 
+// The linearised problem of an outer iteration as the LM loop (lm.h) sees it: the point S, the 3D
+// terms linearised at S0. Without 2D observations it is quadratic: an undamped step (mu = 0,
+// Gauss-Newton) reaches its minimum at once; the damping only comes in if the normal matrix is
+// singular, or with the nonlinear 2D term.
+struct InnerProblem {
+    const FitRun* pr;
+    const double* S0;
+    double* S;
+    double smax;  // the step's largest component
+
+    bool start(double* cost) {
+        *cost = cost_at(*pr, S0, S);
+        return true;
+    }
+
+    // The gradient at S: the 3D terms', the stiffness', the 2D terms'.
+    double gradient_norm() {
+        double* g = pr->w->gradient;
+        gradient_3d(*pr, S0, S, g);
+        regulariser(*pr, S, g);
+        if (pr->n_obs2d) obs2d_terms(*pr, S, nullptr, g);
+        double gmax = 0.0;
+        for (uint32_t r = 0; r < pr->n3; ++r) gmax = fmax(gmax, fabs(g[r]));
+        return gmax;
+    }
+
+    // factor = H + lambda K + the 2D term + mu D, rows and columns in the factorisation's order
+    // (f->perm), the lower envelope only, D its diagonal (floored at 1e-9 of its largest entry);
+    // factorised, then the step.
+    bool solve(double mu) {
+        dffd_fit_work* f = pr->w;
+        const uint32_t n3 = pr->n3;
+        double* A = f->factor;
+        copy_normal_matrix(*pr);
+        add_stiffness(*pr, A);
+        if (pr->n_obs2d) obs2d_terms(*pr, S, A, nullptr);
+        double dmax = 0.0;
+        // Not fmax(dmax, A[..]): GCC 12.2 for AArch64 (Debian 12's g++, native or cross) dies
+        // vectorising that reduction over the envelope's scattered diagonal (internal compiler
+        // error in vect_transform_reduction at -O3). The same value: a NaN is skipped, as by fmax.
+        for (uint32_t r = 0; r < n3; ++r) {
+            const double a = A[at(f, r, r)];
+            if (a > dmax) dmax = a;
+        }
+        for (uint32_t r = 0; r < n3; ++r) {
+            const double d = fmax(A[at(f, r, r)], 1e-9 * dmax + 1e-300);
+            f->damping[r] = d;
+            A[at(f, r, r)] += mu * d;
+        }
+        if (!cholesky_env(A, n3, f->fenv, f->row_off, pr->workers)) return false;
+        const double* g = f->gradient;
+        for (uint32_t I = 0; I < pr->m; ++I)
+            for (int a = 0; a < 3; ++a) f->perm_vec[3 * I + a] = -g[3 * (size_t)f->perm[I] + a];
+        cholesky_env_solve(A, n3, f->fenv, f->row_off, f->perm_vec);
+        for (uint32_t I = 0; I < pr->m; ++I)
+            for (int a = 0; a < 3; ++a) f->step[3 * (size_t)f->perm[I] + a] = f->perm_vec[3 * I + a];
+        smax = 0.0;
+        for (uint32_t r = 0; r < n3; ++r) smax = fmax(smax, fabs(f->step[r]));
+        return true;
+    }
+
+    double step_norm() const { return smax; }
+
+    bool trial(double* cost) {
+        dffd_fit_work* f = pr->w;
+        for (uint32_t r = 0; r < pr->n3; ++r) f->candidate[r] = S[r] + f->step[r];
+        *cost = cost_at(*pr, S0, f->candidate);
+        return true;
+    }
+
+    void accept() { memcpy(S, pr->w->candidate, sizeof(double) * pr->n3); }
+};
+
+// The LM loop's options for the fit's options (with or without 2D observations).
+dffd::lm::Options inner_options(const dffd_fit_options& o, bool nonlinear) {
+    dffd::lm::Options lo;
+    lo.max_iterations = o.max_lm_steps;
+    lo.gradient_tolerance = 1e-300;
+    lo.step_tolerance = o.step_tolerance;
+    lo.cost_tolerance = o.cost_tolerance;
+    lo.linear = !nonlinear;
+    lo.mu_initial = nonlinear ? 1e-6 : 0.0;
+    lo.mu_restart = 1e-6;
+    lo.mu_min = 1e-12;
+    lo.mu_max = 1e16;
+    lo.mu_up_rejected = 10.0;
+    lo.mu_up_singular = 10.0;
+    lo.mu_down_times = 0.1;
+    lo.mu_down_over = 1.0;
+    return lo;
+}
+
+uint32_t fit_termination(dffd::lm::Termination t) {
+    switch (t) {
+        case dffd::lm::Termination::kGradient: return DFFD_FIT_LM_OPTIMUM;
+        case dffd::lm::Termination::kStep: return DFFD_FIT_LM_STEP;
+        case dffd::lm::Termination::kCost: return DFFD_FIT_LM_COST;
+        case dffd::lm::Termination::kMaxIterations: return DFFD_FIT_LM_MAX_STEPS;
+        case dffd::lm::Termination::kNoDecrease: return DFFD_FIT_LM_NO_DECREASE;
+    }
+    return DFFD_FIT_LM_MAX_STEPS;
+}
+
 }  // namespace
 
 extern "C" {
@@ -320,104 +424,17 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         const double t_assembled = tick();
         rep.assemble_seconds = t_assembled - t_attached;
         // Levenberg-Marquardt on the linearised problem, from S0 = S.
-        double* S0 = f->lin_point;
-        memcpy(S0, S, sizeof(double) * n3);
-        double cost = cost_at(pr, S0, S);
-        rep.cost_before = cost;
-        // Without 2D observations the linearised problem is quadratic: an undamped step (mu = 0,
-        // Gauss-Newton) reaches its minimum at once; the damping only comes in if the normal
-        // matrix is singular, or with the nonlinear 2D term.
-        double mu = n_obs2d ? 1e-6 : 0.0;
-        uint32_t steps = 0, accepted = 0;
-        uint32_t why = DFFD_FIT_LM_MAX_STEPS;
-        double* A = f->factor;
-        double* g = f->gradient;
-        double* step = f->step;
-        double* C = f->candidate;
-        while (steps < o->max_lm_steps) {
-            // Gradient and matrix at S: A = H + lambda K (+ the 2D term), rows and columns in
-            // the factorisation's order (f->perm), the lower envelope only.
-            gradient_3d(pr, S0, S, g);
-            copy_normal_matrix(pr);
-            add_stiffness(pr, A);
-            regulariser(pr, S, g);
-            if (n_obs2d) obs2d_terms(pr, S, A, g);
-            double gmax = 0.0;
-            for (uint32_t r = 0; r < n3; ++r) gmax = fmax(gmax, fabs(g[r]));
-            if (!(gmax > 1e-300)) {
-                why = DFFD_FIT_LM_OPTIMUM;
-                break;
-            }
-            double dmax = 0.0;
-            // Not fmax(dmax, A[..]): GCC 12.2 for AArch64 (Debian 12's g++, native or cross) dies
-            // vectorising that reduction over the envelope's scattered diagonal (internal compiler
-            // error in vect_transform_reduction at -O3). The same value: a NaN is skipped, as by fmax.
-            for (uint32_t r = 0; r < n3; ++r) {
-                const double a = A[at(f, r, r)];
-                if (a > dmax) dmax = a;
-            }
-            for (uint32_t r = 0; r < n3; ++r) {
-                const double d = fmax(A[at(f, r, r)], 1e-9 * dmax + 1e-300);
-                f->damping[r] = d;
-                A[at(f, r, r)] += mu * d;
-            }
-            ++steps;
-            if (!cholesky_env(A, n3, f->fenv, f->row_off, pr.workers)) {
-                mu = mu == 0.0 ? 1e-6 : mu * 10.0;
-                if (mu > 1e16) {
-                    why = DFFD_FIT_LM_NO_DECREASE;
-                    break;
-                }
-                continue;
-            }
-            for (uint32_t I = 0; I < pr.m; ++I)
-                for (int a = 0; a < 3; ++a) f->perm_vec[3 * I + a] = -g[3 * (size_t)f->perm[I] + a];
-            cholesky_env_solve(A, n3, f->fenv, f->row_off, f->perm_vec);
-            for (uint32_t I = 0; I < pr.m; ++I)
-                for (int a = 0; a < 3; ++a) step[3 * (size_t)f->perm[I] + a] = f->perm_vec[3 * I + a];
-            double smax = 0.0;
-            for (uint32_t r = 0; r < n3; ++r) {
-                C[r] = S[r] + step[r];
-                smax = fmax(smax, fabs(step[r]));
-            }
-            const double c_new = cost_at(pr, S0, C);
-            if (c_new < cost) {
-                ++accepted;
-                const double rel = (cost - c_new) / (cost > 0.0 ? cost : 1.0);
-                memcpy(S, C, sizeof(double) * n3);
-                cost = c_new;
-                if (mu == 0.0) {  // the exact minimum of the quadratic
-                    why = DFFD_FIT_LM_OPTIMUM;
-                    break;
-                }
-                mu = fmax(mu * 0.1, 1e-12);
-                if (rel < o->cost_tolerance) {
-                    why = DFFD_FIT_LM_COST;
-                    break;
-                }
-                if (smax < o->step_tolerance) {
-                    why = DFFD_FIT_LM_STEP;
-                    break;
-                }
-            } else {
-                if (smax < o->step_tolerance) {
-                    why = DFFD_FIT_LM_STEP;
-                    break;
-                }
-                mu = mu == 0.0 ? 1e-6 : mu * 10.0;
-                if (mu > 1e16) {
-                    why = DFFD_FIT_LM_NO_DECREASE;
-                    break;
-                }
-            }
-        }
+        memcpy(f->lin_point, S, sizeof(double) * n3);
+        InnerProblem inner{&pr, f->lin_point, S, 0.0};
+        const dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
         rep.solve_seconds = tick() - t_assembled;
-        rep.cost_after = cost;
-        rep.lm_steps = steps;
-        rep.lm_accepted = accepted;
-        rep.termination = why;
+        rep.cost_before = sum.initial_cost;
+        rep.cost_after = sum.final_cost;
+        rep.lm_steps = sum.iterations;
+        rep.lm_accepted = sum.accepted;
+        rep.termination = fit_termination(sum.termination);
         report->iterations = it + 1;
-        report->cost_final = cost;
+        report->cost_final = sum.final_cost;
         if (o->progress) o->progress(o->progress_user, it, &rep);
     }
     // Outputs in input units: the state is normalised.

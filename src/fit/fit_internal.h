@@ -160,8 +160,8 @@ void set_weights(const FitRun& pr, uint32_t kernel, double median);
 uint32_t facet_union(const dffd_binding* b, uint32_t m, const uint32_t* tri, uint32_t* idx, double* U);
 // H, rhs and E0 from the attachments.
 void assemble(FitRun& pr);
-// The 2D observations at S: their cost, and when Hout is given their Gauss-Newton matrix added
-// into the lower envelope of the factorisation's matrix, and when gout is given their gradient.
+// The 2D observations at S: their cost; when Hout is given, their Gauss-Newton matrix added into
+// the lower envelope of the factorisation's matrix; when gout is given, their gradient added.
 double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout);
 // The cost at S of the problem linearised at S0: 3D terms, stiffness and 2D terms.
 double cost_at(const FitRun& pr, const double* S0, const double* S);
