@@ -38,7 +38,7 @@ struct Trace {
 
 void on_iteration(void* user, uint32_t, const dffd_fit_iteration*) {
     Trace* t = (Trace*)user;
-    bench::deform_state(*t->s, bench::fit_state(t->f), t->verts);  // S after this iteration's solve
+    bench::fit_vertices(t->f, &t->s->binding, t->verts);  // S after this iteration's solve
     t->vertex_rms.push_back(bench::vertex_rms_to_truth(*t->s, t->verts));
 }
 

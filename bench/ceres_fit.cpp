@@ -104,8 +104,8 @@ bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double la
         ftri.insert(ftri.end(), s.control_tri.begin() + (long)t, s.control_tri.begin() + (long)t + 3);
     }
     Attacher att;
-    if (!att.init(b->n_vertices, b->n_triangles)) {
-        err = "closest init";
+    if (!att.init(s, n)) {
+        err = "attacher init";
         return false;
     }
     Attachments at;

@@ -1,13 +1,13 @@
 // The fit benchmarks' scenario and attachment step (fit_problem.h).
 #include "fit_problem.h"
 
-#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include "dffd/fit.h"
-#include "fit/fit_internal.h"
 #include "dffd/simplify.h"
+#include "fit/fit_internal.h"
 #include "synth.h"
 
 namespace bench {
@@ -96,28 +96,10 @@ uint64_t envelope_blocks(const FitScenario& s) {
     return blocks;
 }
 
-void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts) {
-    const dffd_binding* b = &s.binding;
-    const uint32_t m = b->n_mesh_controls;
+void fit_vertices(const dffd_fit* f, const dffd_binding* b, std::vector<double>& verts) {
     verts.resize(3 * (size_t)b->n_vertices);
-    for (uint32_t k = 0; k < b->n_vertices; ++k) {  // as deform() in src/fit.cpp
-        double d[3] = {0.0, 0.0, 0.0};
-        for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e) {
-            const uint32_t c = b->col[e];
-            if (c >= m) continue;
-            const double w = b->weight[e];
-            d[0] += w * S[3 * c];
-            d[1] += w * S[3 * c + 1];
-            d[2] += w * S[3 * c + 2];
-        }
-        for (int a = 0; a < 3; ++a) {
-            const double r = b->rest[3 * (size_t)k + a];
-            verts[3 * (size_t)k + a] = d[a] == 0.0 ? r : r + s.L * d[a];
-        }
-    }
+    dffd::fit::deform(f->work, b, f->work->state, verts.data());
 }
-
-const double* fit_state(const dffd_fit* f) { return f->work->state; }
 
 double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts) {
     const size_t n = s.truth.xyz.size() / 3;
@@ -130,69 +112,45 @@ double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& vert
     return std::sqrt(ss / (double)n);
 }
 
-bool Attacher::init(uint32_t n_vertices, uint32_t n_triangles) {
-    dffd_closest_limits cl{n_vertices, n_triangles};
-    mem.resize(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
+bool Attacher::init(const FitScenario& s, uint32_t max_points) {
+    const dffd_binding* b = &s.binding;
+    const dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3),
+                             max_points, 0, 0, 1, 0};
+    mem.resize(dffd_fit_size(&fl) + DFFD_ARENA_ALIGN);
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
-    return dffd_closest_init(&closest, &a, &cl) == DFFD_OK;
+    return dffd_fit_init(&fit, &a, &fl) == DFFD_OK;
 }
 
 bool Attacher::attach(const FitScenario& s, const double* S, const double* points, uint32_t n, bool exp_weights,
                       Attachments& at) {
     const dffd_binding* b = &s.binding;
-    const double L = s.L;
-    deform_state(s, S, at.verts);
-    if (dffd_closest_build(&closest, at.verts.data(), b->n_vertices, b->triangles, b->n_triangles) != DFFD_OK)
-        return false;
-    if (at.tri.size() != n) at.tri.assign(n, DFFD_CLOSEST_NONE);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.kernel = exp_weights ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_NONE;
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = points;
+    data.n_points = n;
+    if (dffd::fit::attach_at(&fit, b, &data, S, &o, nullptr, &at.median, &at.rms) != DFFD_OK) return false;
+    // The fit's entries are in the points' Morton order (entry q is point order[q]): back to theirs.
+    const dffd_fit_work* f = fit.work;
+    at.verts.assign(f->verts, f->verts + 3 * (size_t)b->n_vertices);
+    at.tri.resize(n);
     at.bary.resize(3 * (size_t)n);
     at.normal.resize(3 * (size_t)n);
     at.r.resize(n);
     at.w.resize(n);
-    std::vector<double> dist(n);
-    const double inv = 1.0 / L;
-    for (uint32_t j = 0; j < n; ++j) {  // as attach() in src/fit.cpp
-        dffd_closest_hit hit;
-        if (dffd_closest_query(&closest, points + 3 * (size_t)j, at.tri[j], &hit) != DFFD_OK) return false;
-        at.tri[j] = hit.triangle;
-        for (int k = 0; k < 3; ++k) at.bary[3 * (size_t)j + k] = hit.bary[k];
-        const double* x = points + 3 * (size_t)j;
-        const double d[3] = {(x[0] - hit.point[0]) * inv, (x[1] - hit.point[1]) * inv, (x[2] - hit.point[2]) * inv};
-        dist[j] = std::sqrt(hit.dist2);
-        const uint32_t* tri = b->triangles + 3 * (size_t)hit.triangle;
-        const double* p0 = &at.verts[3 * (size_t)tri[0]];
-        const double* p1 = &at.verts[3 * (size_t)tri[1]];
-        const double* p2 = &at.verts[3 * (size_t)tri[2]];
-        const double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
-        const double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-        double nf[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        const double len = std::sqrt(nf[0] * nf[0] + nf[1] * nf[1] + nf[2] * nf[2]);
-        const bool has_normal = len > 0.0 && std::isfinite(len);
-        if (has_normal)
-            for (double& v : nf) v /= len;
-        double* nn = &at.normal[3 * (size_t)j];
-        if (hit.feature == DFFD_CLOSEST_FACE && has_normal) {
-            for (int k = 0; k < 3; ++k) nn[k] = nf[k];
-            at.r[j] = (d[0] * nf[0] + d[1] * nf[1]) + d[2] * nf[2];
-        } else {
-            const double dn = std::sqrt((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]);
-            if (dn > 0.0) {
-                for (int k = 0; k < 3; ++k) nn[k] = d[k] / dn;
-                at.r[j] = dn;
-            } else {
-                for (int k = 0; k < 3; ++k) nn[k] = has_normal ? nf[k] : 0.0;
-                at.r[j] = 0.0;
-            }
+    for (uint32_t q = 0; q < n; ++q) {
+        const uint32_t j = f->order[q];
+        at.tri[j] = f->hit_tri[q];
+        for (int k = 0; k < 3; ++k) {
+            at.bary[3 * (size_t)j + k] = f->hit_bary[3 * (size_t)q + k];
+            at.normal[3 * (size_t)j + k] = f->hit_n[3 * (size_t)q + k];
         }
+        at.r[j] = f->hit_r[q];
+        at.w[j] = f->hit_w[q];
     }
-    double ss = 0.0;
-    for (uint32_t j = 0; j < n; ++j) ss += dist[j] * dist[j];
-    at.rms = n ? std::sqrt(ss / n) : 0.0;
-    std::nth_element(dist.begin(), dist.begin() + (n - 1) / 2, dist.end());
-    at.median = n ? dist[(n - 1) / 2] : 0.0;
-    const double scale = at.median > 0.0 ? at.median / L : 0.0;
-    for (uint32_t j = 0; j < n; ++j) at.w[j] = exp_weights && scale > 0.0 ? std::exp(-std::fabs(at.r[j]) / scale) : 1.0;
     return true;
 }
 

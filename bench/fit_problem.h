@@ -1,8 +1,8 @@
 // The fit benchmarks' scenario and the pieces a peer solver needs to solve the very same problem:
 // the generic head, an automatic control mesh, its binding, a synthetic scan of the head warped
-// (no misalignment: the fit alone is timed), and the attachment step of src/fit.cpp redone from
-// the public API (closest facet, residual direction, residual, robust weight), so that a peer
-// sees the same residuals and Jacobians as dffd_fit_run.
+// (no misalignment: the fit alone is timed), and the fit's own attachment step (src/fit/: closest
+// facet, residual direction, residual, robust weight) and deform, so that a peer sees the same
+// residuals and Jacobians as dffd_fit_run.
 #ifndef DFFD_BENCH_FIT_PROBLEM_H
 #define DFFD_BENCH_FIT_PROBLEM_H
 
@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "dffd/closest.h"
 #include "dffd/dffd.h"
 #include "dffd/fit.h"
 #include "meshio.h"
@@ -39,17 +38,14 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
 // (dffd_fit_envelope_blocks); 0 if it cannot be planned.
 uint64_t envelope_blocks(const FitScenario& s);
 
-// The model deformed by S (normalised displacements of the m mesh controls), as src/fit.cpp's
-// deform: rest + L * sum_c u_c S_c; and the RMS over the vertices of its distance to the truth
-// (the scan's source: same vertices), input units.
-void deform_state(const FitScenario& s, const double* S, std::vector<double>& verts);
-// The state S of a fit (normalised displacements of the mesh controls): after a run, or in its
-// progress callback the state after that iteration's solve.
-const double* fit_state(const dffd_fit* f);
+// The model deformed by the fit's current state (after a run; in its progress callback, the state
+// after that iteration's solve), by the fit's own deform; and the RMS over the vertices of a model's
+// distance to the truth (the scan's source: same vertices), input units.
+void fit_vertices(const dffd_fit* f, const dffd_binding* b, std::vector<double>& verts);
 double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& verts);
 
 // Attachments of n points to the model deformed by S (normalised displacements of the m mesh
-// controls), exactly as src/fit.cpp makes them.
+// controls): the fit's own (dffd::fit::attach_at), in the points' order.
 struct Attachments {
     std::vector<uint32_t> tri;
     std::vector<double> bary, normal, r, w;  // 3, 3, 1, 1 per point; r normalised
@@ -58,8 +54,9 @@ struct Attachments {
 };
 struct Attacher {
     std::vector<unsigned char> mem;
-    dffd_closest closest;
-    bool init(uint32_t n_vertices, uint32_t n_triangles);
+    dffd_fit fit;  // the fit whose attachment step is run
+    // For the scenario's binding and up to max_points points.
+    bool init(const FitScenario& s, uint32_t max_points);
     // exp_weights: w = exp(-|r| / median); else 1.
     bool attach(const FitScenario& s, const double* S, const double* points, uint32_t n, bool exp_weights,
                 Attachments& a);

@@ -391,7 +391,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
     auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
     for (uint32_t it = 0; it <= o->iterations; ++it) {
         const double t_start = tick();
-        deform(pr, S, f->verts);
+        deform(f, b, S, f->verts);
         if (n_points) {
             const dffd_status st = attach(pr, it > 0);
             if (st != DFFD_OK) return st;
@@ -465,6 +465,17 @@ dffd_status dffd_fit_normal_matrix(const dffd_fit* fit, double* out) {
 
 dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const dffd_fit_data* data,
                                const double* state, const dffd_fit_options* options) {
+    FitRun pr;
+    const dffd_status st = attach_at(fit, b, data, state, options, &pr, nullptr, nullptr);
+    if (st != DFFD_OK) return st;
+    assemble(pr);
+    return DFFD_OK;
+}
+
+}  // extern "C"
+
+dffd_status dffd::fit::attach_at(dffd_fit* fit, const dffd_binding* b, const dffd_fit_data* data, const double* state,
+                                 const dffd_fit_options* options, FitRun* run, double* median, double* rms) {
     if (!fit || !b || !data) return DFFD_ERR_INVALID_ARGUMENT;
     if (!fit->work) return DFFD_ERR_STATE;
     dffd_fit_options defaults;
@@ -484,15 +495,15 @@ dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const dffd_
     else memset(f->state, 0, sizeof(double) * pr.n3);
     st = order_controls(pr, nullptr, 0);
     if (st != DFFD_OK) return st;
-    deform(pr, f->state, f->verts);
+    deform(f, b, f->state, f->verts);
     start_attachments(f, pr.points, pr.n_points);
     st = attach(pr, false);
     if (st != DFFD_OK) return st;
-    double med = 0.0, rms = 0.0;
-    distance_figures(f, pr.n_points, &med, &rms);
+    double med = 0.0, r = 0.0;
+    distance_figures(f, pr.n_points, &med, &r);
     set_weights(pr, o->kernel, med);
-    assemble(pr);
+    if (run) *run = pr;
+    if (median) *median = med;
+    if (rms) *rms = r;
     return DFFD_OK;
 }
-
-}  // extern "C"

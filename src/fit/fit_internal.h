@@ -142,8 +142,18 @@ inline size_t at(const dffd_fit_work* f, uint32_t R, uint32_t C) {
 // Row r of the controls' order in the factorisation's.
 inline uint32_t spos(const dffd_fit_work* f, uint32_t r) { return 3 * f->pos[r / 3] + r % 3; }
 
-// The deformed model in input units for the state S (normalised; the corners fixed).
-inline void deform(const FitRun& pr, const double* S, double* out) { deform_rows(pr.b, S, pr.m, pr.w->L, out); }
+// The model of binding b deformed by the state S (normalised displacements of the mesh controls;
+// the corners fixed), in input units, with the normalisation of f's last run or linearisation.
+inline void deform(const dffd_fit_work* f, const dffd_binding* b, const double* S, double* out) {
+    deform_rows(b, S, f->m, f->L, out);
+}
+
+// fit.cpp. The attachments of data's 3D attractors (its other kinds are ignored) to the model
+// deformed by the state S (NULL: the rest pose), with their weights: what an outer iteration of a
+// run starts from (dffd_fit_linearise is this and the assembly). pr (may be NULL) receives the run,
+// median and rms (may be NULL) the distances' (input units).
+dffd_status attach_at(dffd_fit* fit, const dffd_binding* b, const dffd_fit_data* data, const double* state,
+                      const dffd_fit_options* options, FitRun* pr, double* median, double* rms);
 
 // attach.cpp. The attractors in Morton order (w->order), every hint cleared.
 void start_attachments(dffd_fit_work* f, const double* points, uint32_t n);
