@@ -246,20 +246,8 @@ bool run_lm(const PickProblem& pb, const dffd_pick_options& o, const Pose& start
     p.pb = &pb;
     p.np = pb.with_scale ? 7 : 6;
     p.pose = start;
-    dffd::lm::Options lo;
-    lo.max_iterations = o.max_iterations;
-    lo.gradient_tolerance = o.gradient_tolerance;
-    lo.step_tolerance = o.step_tolerance;
-    lo.cost_tolerance = o.cost_tolerance;
-    lo.linear = false;
-    lo.mu_initial = 1e-3;
-    lo.mu_restart = 1e-3;  // (mu never reaches 0)
-    lo.mu_min = 1e-12;
-    lo.mu_max = 1e16;
-    lo.mu_up_rejected = 4.0;
-    lo.mu_up_singular = 10.0;
-    lo.mu_down_times = 1.0;
-    lo.mu_down_over = 3.0;
+    const dffd::lm::Damping mu{1e-3, 1e-3, 1e-12, 1e16, 4.0, 10.0, 1.0, 3.0};  // (mu never reaches 0)
+    const dffd::lm::Options lo{o.max_iterations, o.gradient_tolerance, o.step_tolerance, o.cost_tolerance, false, mu};
     const dffd::lm::Summary sum = dffd::lm::solve(p, lo);
     if (sum.status != DFFD_OK) return false;
     res.pose = p.pose;

@@ -4,7 +4,7 @@
 // loop stopped (Termination) kept apart from whether it could run at all (the status). The
 // problem supplies the algebra; the loop owns the damping and the stopping rules:
 //
-//   (H + mu D) dx = -g   (H, g, D: the problem's; mu: the damping)
+//   (H + mu D) dx = -g   (H, g, D: the problem's; mu: the damping, Options::mu)
 //
 // A step is taken only when it lowers the cost. ICP's point-to-plane rounds (align_icp.cpp) are
 // not this loop: each round is one Gauss-Newton step with new correspondences, and no cost is
@@ -31,21 +31,25 @@ enum class Termination : uint32_t {
     kNoDecrease,     // no step lowers the cost: the damping passed mu_max
 };
 
+// The damping mu's schedule.
+struct Damping {
+    double initial;      // at the start (0: the first step undamped, Gauss-Newton)
+    double restart;      // after a failed or rejected step at mu = 0
+    double min;          // the floor after a taken step
+    double max;          // beyond it: kNoDecrease
+    double up_rejected;  // mu times this after a step that does not lower the cost
+    double up_singular;  // mu times this after a solve that fails
+    double down_times;   // after a taken step: mu * down_times / down_over (two numbers, so that
+    double down_over;    // a factor like 1/3 is exact)
+};
+
 struct Options {
     uint32_t max_iterations;    // steps tried, failed solves included
     double gradient_tolerance;  // on the problem's gradient norm
     double step_tolerance;      // on the problem's step norm
     double cost_tolerance;      // on a taken step's decrease, relative to the cost before it
     bool linear;                // the residuals are linear: a taken undamped step is the minimum
-    // The damping mu:
-    double mu_initial;      // at the start (0: the first step undamped, Gauss-Newton)
-    double mu_restart;      // after a failed or rejected step at mu = 0
-    double mu_min;          // the floor after a taken step
-    double mu_max;          // beyond it: kNoDecrease
-    double mu_up_rejected;  // mu times this after a step that does not lower the cost
-    double mu_up_singular;  // mu times this after a solve that fails
-    double mu_down_times;   // after a taken step: mu * times / over (two numbers, so that a
-    double mu_down_over;    // factor like 1/3 is exact)
+    Damping mu;
 };
 
 struct Summary {
@@ -76,7 +80,7 @@ Summary solve(Problem& p, const Options& o) {
         return s;
     }
     s.initial_cost = cost;
-    double mu = o.mu_initial;
+    double mu = o.mu.initial;
     double gnorm = p.gradient_norm();
     for (;;) {
         if (gnorm <= o.gradient_tolerance) {
@@ -89,8 +93,8 @@ Summary solve(Problem& p, const Options& o) {
         }
         ++s.iterations;
         if (!p.solve(mu)) {
-            mu = mu == 0.0 ? o.mu_restart : mu * o.mu_up_singular;
-            if (mu > o.mu_max) {
+            mu = mu == 0.0 ? o.mu.restart : mu * o.mu.up_singular;
+            if (mu > o.mu.max) {
                 s.termination = Termination::kNoDecrease;
                 break;
             }
@@ -110,15 +114,15 @@ Summary solve(Problem& p, const Options& o) {
                 s.termination = Termination::kGradient;
                 break;
             }
-            mu = fmax(mu * o.mu_down_times / o.mu_down_over, o.mu_min);
+            mu = fmax(mu * o.mu.down_times / o.mu.down_over, o.mu.min);
             if (drop <= o.cost_tolerance * before) {
                 s.termination = Termination::kCost;
                 break;
             }
             gnorm = p.gradient_norm();
         } else {
-            mu = mu == 0.0 ? o.mu_restart : mu * o.mu_up_rejected;
-            if (mu > o.mu_max) {
+            mu = mu == 0.0 ? o.mu.restart : mu * o.mu.up_rejected;
+            if (mu > o.mu.max) {
                 s.termination = Termination::kNoDecrease;
                 break;
             }

@@ -275,22 +275,11 @@ struct InnerProblem {
 };
 
 // The LM loop's options for the fit's options (with or without 2D observations).
+// The gradient test only stops at an exact zero; mu from 1e-6 with the 2D term (else undamped),
+// times 10 after a rejected step or a failed factorisation, times 0.1 after a taken one.
 dffd::lm::Options inner_options(const dffd_fit_options& o, bool nonlinear) {
-    dffd::lm::Options lo;
-    lo.max_iterations = o.max_lm_steps;
-    lo.gradient_tolerance = 1e-300;
-    lo.step_tolerance = o.step_tolerance;
-    lo.cost_tolerance = o.cost_tolerance;
-    lo.linear = !nonlinear;
-    lo.mu_initial = nonlinear ? 1e-6 : 0.0;
-    lo.mu_restart = 1e-6;
-    lo.mu_min = 1e-12;
-    lo.mu_max = 1e16;
-    lo.mu_up_rejected = 10.0;
-    lo.mu_up_singular = 10.0;
-    lo.mu_down_times = 0.1;
-    lo.mu_down_over = 1.0;
-    return lo;
+    const dffd::lm::Damping mu{nonlinear ? 1e-6 : 0.0, 1e-6, 1e-12, 1e16, 10.0, 10.0, 0.1, 1.0};
+    return dffd::lm::Options{o.max_lm_steps, 1e-300, o.step_tolerance, o.cost_tolerance, !nonlinear, mu};
 }
 
 uint32_t fit_termination(dffd::lm::Termination t) {
