@@ -141,7 +141,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     if (m == 0) return DFFD_ERR_DEGENERATE;
     out.count = m;
     out.sum2 = sum2;
-    out.median = dffd::select_kth(icp->scratch, m, m / 2);
+    out.median = dffd::median_lower(icp->scratch, m);
     // An exact fit has median 0: keep the kernel finite.
     const double floor_d = 1e-12 * pr.diagonal * T.scale;
     if (!(out.median > floor_d)) out.median = floor_d;
