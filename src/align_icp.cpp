@@ -75,7 +75,7 @@ inline double icp_weight(const IcpProblem& pr, double d, double median) {
 // The data points as a closest-point pass (closest_pass.h): position p is data point order[p],
 // queried when j = order[p] is a multiple of stride, mapped to the model's frame by T^-1 and hinted
 // by its last triangle; its answer gives its hint, matched point, normal and distance (in data
-// units: the pose's scale times the model's).
+// units: the pose's scale times the model's). The residuals are in units of the model's diagonal.
 struct DataPoints {
     const IcpProblem* pr;
     const dffd_similarity* inv;  // data -> model frame
@@ -92,25 +92,20 @@ struct DataPoints {
         return true;
     }
 
-    void store(uint32_t p, const double* x, const dffd_closest_hit& h, const dffd::Residual&) const {
+    // The normal is the pass's residual direction (the fit's rule, closest_pass.h): the distance's
+    // gradient at the query (model frame), the facet's normal on a face (either side: the
+    // residual's sign follows), the direction from the closest point on an edge or a vertex;
+    // the facet's normal for a query on the surface, or a zero vector there for a zero-area facet
+    // (that pair then pulls nothing).
+    void store(uint32_t p, const double*, const dffd_closest_hit& h, const dffd::Residual& res) const {
         dffd_icp* icp = pr->icp;
         const uint32_t j = icp->order[p];
         icp->hint[j] = h.triangle;
-        for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = h.point[k];
+        for (int k = 0; k < 3; ++k) {
+            icp->matched[3 * (size_t)j + k] = h.point[k];
+            icp->normal[3 * (size_t)j + k] = res.n[k];
+        }
         icp->dist[j] = scale * sqrt(h.dist2);
-        // The gradient of the distance to the model at the query (model frame): the facet's
-        // normal on a face (either side: the residual's sign follows), the direction from
-        // the closest point on an edge or a vertex; the facet's normal for a query on the
-        // surface, or a zero vector for a zero-area facet (that pair then pulls nothing).
-        const uint32_t* tv = pr->triangles + 3 * (size_t)h.triangle;
-        const Vec3 a = load3(pr->model + 3 * (size_t)tv[0]);
-        Vec3 nv = (load3(pr->model + 3 * (size_t)tv[1]) - a).cross(load3(pr->model + 3 * (size_t)tv[2]) - a);
-        const double ln = nv.norm();
-        nv = ln > 0 ? Vec3(nv / ln) : Vec3::Zero();
-        const Vec3 dq(x[0] - h.point[0], x[1] - h.point[1], x[2] - h.point[2]);
-        const double ld = dq.norm();
-        if (h.feature != DFFD_CLOSEST_FACE && ld > 1e-12 * pr->diagonal) nv = dq / ld;
-        for (int k = 0; k < 3; ++k) icp->normal[3 * (size_t)j + k] = nv(k);
     }
 };
 
