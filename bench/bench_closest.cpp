@@ -113,8 +113,8 @@ typedef nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double,
     CentroidTree;
 #endif
 
-// The fit's order of the attractors (src/fit.cpp, morton_order): Morton code of the position, 10
-// bits an axis over their bounding box, ties by index.
+// The fit's order of the attractors (src/fit/attach.cpp, start_attachments): Morton code of the
+// position, 10 bits an axis over their bounding box, ties by index.
 std::vector<uint32_t> morton_order(const std::vector<double>& p) {
     const uint32_t n = (uint32_t)(p.size() / 3);
     double lo[3] = {p[0], p[1], p[2]}, hi[3] = {p[0], p[1], p[2]};
@@ -142,7 +142,7 @@ std::vector<uint32_t> morton_order(const std::vector<double>& p) {
     return order;
 }
 
-// The fit's attachment pass (src/fit.cpp, attach): build on the first model, refit on the later
+// The fit's attachment pass (src/fit/attach.cpp, attach): build on the first model, refit on the later
 // ones, then the attractors in Morton order, in batches of 64 hinted by the previous pass's
 // answers.
 void fit_pass(dffd_closest* c, const std::vector<double>& verts, const dffd_io::Mesh& m, const std::vector<double>& q,

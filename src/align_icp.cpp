@@ -109,6 +109,8 @@ struct DataPoints {
     }
 };
 
+void match_task(void* ctx, uint32_t t, uint32_t w) { dffd::pass_task<DataPoints>(ctx, t, w); }
+
 // Matches the data points 0, stride, 2 stride, ... at pose T: closest model points, distances.
 dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t stride, Matched& out) {
     dffd_similarity inv;
@@ -124,7 +126,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
                                       dffd::PassBuffers{icp->batch_q, icp->batch_hint, icp->batch_idx, icp->batch_hit,
                                                         icp->worker_status, icp->workers},
                                       pr.n, (uint64_t)dffd::kPassBatch * stride};
-    const dffd_status st = dffd::run_pass(pr.workers, pass);
+    const dffd_status st = dffd::run_pass(pr.workers, pass, match_task);
     if (st != DFFD_OK) return st;
     for (uint32_t p = 0; p < pr.n; ++p) {
         const uint32_t j = icp->order[p];

@@ -122,12 +122,14 @@ void pass_task(void* ctx, uint32_t t, uint32_t w) {
     }
 }
 
-// Runs the pass on the workers (or inline); the first failing worker's status.
+// Runs the pass on the workers (or inline); the first failing worker's status. task: the caller's
+// named task that calls pass_task<Source> (a plain function, so that tools/stack_report.sh, which
+// charges every indirect call with the deepest task, counts it as one).
 template <class Source>
-dffd_status run_pass(const Workers& workers, const Pass<Source>& ps) {
+dffd_status run_pass(const Workers& workers, const Pass<Source>& ps, dffd_task_fn task) {
     for (uint32_t k = 0; k < ps.buf.workers; ++k) ps.buf.status[k] = DFFD_OK;
     const uint32_t tasks = (uint32_t)(((uint64_t)ps.n + ps.span - 1) / ps.span);
-    run_tasks(workers, tasks, pass_task<Source>, (void*)&ps);
+    run_tasks(workers, tasks, task, (void*)&ps);
     for (uint32_t k = 0; k < ps.buf.workers; ++k)
         if (ps.buf.status[k] != DFFD_OK) return ps.buf.status[k];
     return DFFD_OK;

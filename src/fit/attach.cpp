@@ -42,6 +42,8 @@ struct Attractors {
     }
 };
 
+void attach_task(void* ctx, uint32_t t, uint32_t w) { pass_task<Attractors>(ctx, t, w); }
+
 // The robust weights w = exp(-|r| / (median / L)) (or 1), in tasks of 1024 attractors.
 struct WeightCtx {
     const FitRun* pr;
@@ -73,7 +75,7 @@ dffd_status attach(FitRun& pr, bool refit) {
                                 PassBuffers{f->batch_q, f->batch_hint, f->batch_slot, f->batch_hit, f->worker_status,
                                             f->workers},
                                 pr.n_points, kPassBatch};
-    return run_pass(pr.workers, pass);
+    return run_pass(pr.workers, pass, attach_task);
 }
 
 // f->order: the attractors in Morton order (spatial_sort.h), so that consecutive queries are
