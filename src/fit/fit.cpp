@@ -23,7 +23,7 @@ bool limits_valid(const dffd_fit_limits* l) {
            l->max_cameras < (1u << 20) && l->max_control_triangles < (1u << 30) && l->max_workers <= kMaxWorkers;
 }
 
-inline uint32_t workers_of(const dffd_fit_limits* l) { return l->max_workers > 1 ? l->max_workers : 1; }
+inline uint32_t worker_copies(const dffd_fit_limits* l) { return l->max_workers > 1 ? l->max_workers : 1; }
 
 // The arrays of the working memory f (fit_internal.h), carved in this order.
 dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
@@ -33,7 +33,7 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     const size_t mc = l->max_controls;
     const size_t n3 = 3 * mc;
     const size_t no = l->max_observations;
-    const size_t nw = workers_of(l);
+    const size_t nw = worker_copies(l);
     f->max_controls = l->max_controls;
     f->workers = (uint32_t)nw;
     void* p = nullptr;
