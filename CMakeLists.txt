@@ -61,8 +61,14 @@ add_library(dffd_core STATIC
   src/dffd.cpp
   src/binding.cpp
   src/simplify.cpp
-  src/closest.cpp
-  src/fit.cpp
+  src/closest/triangle.cpp
+  src/closest/build.cpp
+  src/closest/query.cpp
+  src/fit/fit.cpp
+  src/fit/attach.cpp
+  src/fit/assemble.cpp
+  src/fit/stiffness.cpp
+  src/fit/order.cpp
   src/problem.cpp
   src/patches.cpp
   src/align.cpp

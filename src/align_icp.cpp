@@ -7,14 +7,16 @@
 // (point-to-point) with Besl & McKay's acceleration (section IV.C); near the answer the
 // iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
 #include "align_internal.h"  // first: it configures Eigen
+#include "closest_pass.h"
+#include "sort_internal.h"
 #include "spatial_sort.h"
+#include "tasks.h"
 
 namespace {
 
 using namespace dffd_align_internal;
 
 constexpr uint32_t kMaxIcpPoints = 1u << 28;
-constexpr uint32_t kIcpBatch = 64;  // closest-point queries per batch
 
 bool icp_limits_valid(const dffd_icp_limits* l) {
     return l && l->max_points >= 1 && l->max_points <= kMaxIcpPoints && l->max_vertices >= 1 &&
@@ -35,47 +37,14 @@ dffd_status icp_layout_own(dffd_icp* icp, dffd_arena* a, uint32_t n, uint32_t wo
     DFFD_CARVE(hint, uint32_t, n);
     DFFD_CARVE(order, uint32_t, n);
     DFFD_CARVE(sort_tmp, uint32_t, 2 * (size_t)n);
-    DFFD_CARVE(batch_q, double, 3 * (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_hint, uint32_t, (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_idx, uint32_t, (size_t)kIcpBatch * workers);
-    DFFD_CARVE(batch_hit, dffd_closest_hit, (size_t)kIcpBatch * workers);
+    DFFD_CARVE(batch_q, double, 3 * (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_hint, uint32_t, (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_idx, uint32_t, (size_t)dffd::kPassBatch * workers);
+    DFFD_CARVE(batch_hit, dffd_closest_hit, (size_t)dffd::kPassBatch * workers);
     DFFD_CARVE(worker_status, dffd_status, workers);
     icp->workers = workers;
 #undef DFFD_CARVE
     return DFFD_OK;
-}
-
-// k-th smallest of a[0..m) (m >= 1), reordering a: Hoare's selection with a median-of-three
-// pivot, iterative.
-double select_kth(double* a, uint32_t m, uint32_t k) {
-    int64_t lo = 0, hi = (int64_t)m - 1;
-    const int64_t kk = k;
-    while (lo < hi) {
-        const int64_t mid = lo + (hi - lo) / 2;
-        if (a[mid] < a[lo]) { const double t = a[mid]; a[mid] = a[lo]; a[lo] = t; }
-        if (a[hi] < a[lo]) { const double t = a[hi]; a[hi] = a[lo]; a[lo] = t; }
-        if (a[hi] < a[mid]) { const double t = a[hi]; a[hi] = a[mid]; a[mid] = t; }
-        const double pivot = a[mid];
-        int64_t i = lo, j = hi;
-        while (i <= j) {
-            while (a[i] < pivot) ++i;
-            while (a[j] > pivot) --j;
-            if (i <= j) {
-                const double t = a[i];
-                a[i] = a[j];
-                a[j] = t;
-                ++i;
-                --j;
-            }
-        }
-        if (kk <= j)
-            hi = j;
-        else if (kk >= i)
-            lo = i;
-        else
-            return a[kk];
-    }
-    return a[kk];
 }
 
 struct IcpProblem {
@@ -84,8 +53,7 @@ struct IcpProblem {
     const uint32_t* triangles;
     const double* points;
     uint32_t n;
-    const dffd_parallel* par;  // the caller's workers (NULL: none)
-    uint32_t workers;          // used: min(icp->workers, par->workers), at least 1
+    dffd::Workers workers;     // the caller's, at most icp->workers
     int with_scale;
     double trim;
     double diagonal;  // of the model's bounding box
@@ -104,67 +72,44 @@ inline double icp_weight(const IcpProblem& pr, double d, double median) {
     return dffd_exp(-d / median);
 }
 
-struct MatchCtx {
+// The data points as a closest-point pass (closest_pass.h): position p is data point order[p],
+// queried when j = order[p] is a multiple of stride, mapped to the model's frame by T^-1 and hinted
+// by its last triangle; its answer gives its hint, matched point, normal and distance (in data
+// units: the pose's scale times the model's). The residuals are in units of the model's diagonal.
+struct DataPoints {
     const IcpProblem* pr;
     const dffd_similarity* inv;  // data -> model frame
     uint32_t stride;
-    double scale;                // the pose's: model distances to data distances
+    double scale;
+
+    bool query(uint32_t p, double* x, uint32_t* hint) const {
+        const dffd_icp* icp = pr->icp;
+        const uint32_t j = icp->order[p];
+        if (j % stride != 0) return false;
+        const Vec3 y = apply(*inv, load3(pr->points + 3 * (size_t)j));
+        for (int k = 0; k < 3; ++k) x[k] = y(k);
+        *hint = icp->hint[j];
+        return true;
+    }
+
+    // The normal is the pass's residual direction (the fit's rule, closest_pass.h): the distance's
+    // gradient at the query (model frame), the facet's normal on a face (either side: the
+    // residual's sign follows), the direction from the closest point on an edge or a vertex;
+    // the facet's normal for a query on the surface, or a zero vector there for a zero-area facet
+    // (that pair then pulls nothing).
+    void store(uint32_t p, const double*, const dffd_closest_hit& h, const dffd::Residual& res) const {
+        dffd_icp* icp = pr->icp;
+        const uint32_t j = icp->order[p];
+        icp->hint[j] = h.triangle;
+        for (int k = 0; k < 3; ++k) {
+            icp->matched[3 * (size_t)j + k] = h.point[k];
+            icp->normal[3 * (size_t)j + k] = res.n[k];
+        }
+        icp->dist[j] = scale * sqrt(h.dist2);
+    }
 };
 
-// Task t: the points j = 0 mod stride at Morton positions [t 64 stride, (t + 1) 64 stride),
-// in batches of at most 64 (worker w's buffers): hints, matched points, distances.
-void match_task(void* ctx, uint32_t t, uint32_t w) {
-    const MatchCtx& mc = *(const MatchCtx*)ctx;
-    const IcpProblem& pr = *mc.pr;
-    dffd_icp* icp = pr.icp;
-    const dffd_similarity& T_inv = *mc.inv;
-    double* bq = icp->batch_q + 3 * (size_t)kIcpBatch * w;
-    uint32_t* bh = icp->batch_hint + (size_t)kIcpBatch * w;
-    uint32_t* bi = icp->batch_idx + (size_t)kIcpBatch * w;
-    dffd_closest_hit* hits = icp->batch_hit + (size_t)kIcpBatch * w;
-    const uint64_t p0 = (uint64_t)t * kIcpBatch * mc.stride;
-    const uint64_t p1 = p0 + (uint64_t)kIcpBatch * mc.stride < pr.n ? p0 + (uint64_t)kIcpBatch * mc.stride : pr.n;
-    const double scale = mc.scale;
-    uint32_t nb = 0;
-    for (uint64_t p = p0; p <= p1; ++p) {
-        if (p < p1) {
-            const uint32_t j = icp->order[p];
-            if (j % mc.stride != 0) continue;
-            const Vec3 y = apply(T_inv, load3(pr.points + 3 * (size_t)j));
-            for (int k = 0; k < 3; ++k) bq[3 * nb + k] = y(k);
-            bh[nb] = icp->hint[j];
-            bi[nb++] = j;
-            if (nb < kIcpBatch) continue;
-        }
-        if (nb == 0) break;
-        const dffd_status st = dffd_closest_query_batch(&icp->closest, nb, bq, bh, hits, nullptr);
-        if (st != DFFD_OK) {
-            icp->worker_status[w] = st;
-            return;
-        }
-        for (uint32_t b = 0; b < nb; ++b) {
-            const uint32_t j = bi[b];
-            const dffd_closest_hit& h = hits[b];
-            icp->hint[j] = h.triangle;
-            for (int k = 0; k < 3; ++k) icp->matched[3 * (size_t)j + k] = h.point[k];
-            icp->dist[j] = scale * sqrt(h.dist2);
-            // The gradient of the distance to the model at the query (model frame): the facet's
-            // normal on a face (either side: the residual's sign follows), the direction from
-            // the closest point on an edge or a vertex; the facet's normal for a query on the
-            // surface, or a zero vector for a zero-area facet (that pair then pulls nothing).
-            const uint32_t* tv = pr.triangles + 3 * (size_t)h.triangle;
-            const Vec3 a = load3(pr.model + 3 * (size_t)tv[0]);
-            Vec3 nv = (load3(pr.model + 3 * (size_t)tv[1]) - a).cross(load3(pr.model + 3 * (size_t)tv[2]) - a);
-            const double ln = nv.norm();
-            nv = ln > 0 ? Vec3(nv / ln) : Vec3::Zero();
-            const Vec3 dq(bq[3 * b] - h.point[0], bq[3 * b + 1] - h.point[1], bq[3 * b + 2] - h.point[2]);
-            const double ld = dq.norm();
-            if (h.feature != DFFD_CLOSEST_FACE && ld > 1e-12 * pr.diagonal) nv = dq / ld;
-            for (int k = 0; k < 3; ++k) icp->normal[3 * (size_t)j + k] = nv(k);
-        }
-        nb = 0;
-    }
-}
+void match_task(void* ctx, uint32_t t, uint32_t w) { dffd::pass_task<DataPoints>(ctx, t, w); }
 
 // Matches the data points 0, stride, 2 stride, ... at pose T: closest model points, distances.
 dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t stride, Matched& out) {
@@ -176,16 +121,13 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     // The points j = 0 mod stride, in the data's Morton order (icp->order: a similarity keeps
     // them coherent), queried in batches, a task per 64 stride positions; then the figures in
     // that order (the same bits with any number of workers).
-    MatchCtx mc{&pr, &inv, stride, T.scale};
-    const uint64_t span = (uint64_t)kIcpBatch * stride;
-    const uint32_t tasks = (uint32_t)(((uint64_t)pr.n + span - 1) / span);
-    for (uint32_t w = 0; w < icp->workers; ++w) icp->worker_status[w] = DFFD_OK;
-    if (pr.par && pr.workers > 1 && tasks > 1)
-        pr.par->run(pr.par->user, tasks, pr.workers, match_task, &mc);
-    else
-        for (uint32_t t = 0; t < tasks; ++t) match_task(&mc, t, 0);
-    for (uint32_t w = 0; w < icp->workers; ++w)
-        if (icp->worker_status[w] != DFFD_OK) return icp->worker_status[w];
+    const DataPoints source{&pr, &inv, stride, T.scale};
+    const dffd::Pass<DataPoints> pass{&icp->closest, pr.model, pr.triangles, 1.0 / pr.diagonal, &source,
+                                      dffd::PassBuffers{icp->batch_q, icp->batch_hint, icp->batch_idx, icp->batch_hit,
+                                                        icp->worker_status, icp->workers},
+                                      pr.n, (uint64_t)dffd::kPassBatch * stride};
+    const dffd_status st = dffd::run_pass(pr.workers, pass, match_task);
+    if (st != DFFD_OK) return st;
     for (uint32_t p = 0; p < pr.n; ++p) {
         const uint32_t j = icp->order[p];
         if (j % stride != 0) continue;
@@ -196,7 +138,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
     if (m == 0) return DFFD_ERR_DEGENERATE;
     out.count = m;
     out.sum2 = sum2;
-    out.median = select_kth(icp->scratch, m, m / 2);
+    out.median = dffd::median_lower(icp->scratch, m);
     // An exact fit has median 0: keep the kernel finite.
     const double floor_d = 1e-12 * pr.diagonal * T.scale;
     if (!(out.median > floor_d)) out.median = floor_d;
@@ -553,10 +495,9 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     pr.triangles = triangles;
     pr.points = points;
     pr.n = n;
-    pr.par = options->parallel && options->parallel->run && options->parallel->workers > 1 ? options->parallel : nullptr;
-    pr.workers = pr.par ? (pr.par->workers < icp->workers ? pr.par->workers : icp->workers) : 1;
-    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles, pr.par,
-                                                 pr.workers);
+    pr.workers = dffd::workers_of(options->parallel, icp->workers);
+    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles,
+                                                 pr.workers.par, pr.workers.count);
     if (st != DFFD_OK) return st;
     pr.with_scale = options->with_scale ? 1 : 0;
     pr.trim = options->trim;

@@ -32,7 +32,8 @@
  * their lower envelopes in a reverse Cuthill-McKee order of the controls (from 128 controls on;
  * below, the whole lower triangle): 144 bytes per 3 x 3 block, and the factorisation costs the
  * sum over rows of (row width)^2 / 2 operations a step (see the README). The stiffness matrix is
- * kept by rows (the control mesh's edges).
+ * kept by rows (the control mesh's edges). The binding, the freeze's workspace and the fit in one
+ * buffer: dffd/problem.h.
  */
 #ifndef DFFD_FIT_H
 #define DFFD_FIT_H
@@ -41,7 +42,6 @@
 #include <stdint.h>
 
 #include "dffd/arena.h"
-#include "dffd/closest.h"
 #include "dffd/dffd.h"
 #include "dffd/parallel.h"
 #include "dffd/status.h"
@@ -74,6 +74,23 @@ typedef struct dffd_obs2d {
     double u, v;     /* pixel where the vertex is seen */
 } dffd_obs2d;
 
+/* The observations a fit is run on: sets of observations of different kinds, each an array and
+ * its count (NULL and 0: none of that kind). Start from dffd_fit_data_default (every field zero;
+ * in C `dffd_fit_data d = {0};` is the same) and fill in the kinds you have. Kinds that later
+ * versions add come as new fields whose zero value means "none of them", so code written this way
+ * keeps compiling and means the same. A fit needs at least one observation, 3D or 2D. */
+typedef struct dffd_fit_data {
+    const double* points;      /* 3D attractors: 3 per point, input units */
+    uint32_t n_points;
+    const dffd_obs2d* obs2d;   /* 2D observations of model vertices */
+    uint32_t n_obs2d;
+    const double* cameras;     /* the cameras they refer to: 12 per camera, the 3x4 projection */
+    uint32_t n_cameras;        /* matrix row-major, acting on input units */
+} dffd_fit_data;
+
+/* No observations of any kind (every field zero). */
+void dffd_fit_data_default(dffd_fit_data* data);
+
 typedef enum dffd_fit_kernel {
     DFFD_FIT_KERNEL_NONE = 0, /* w = 1 */
     DFFD_FIT_KERNEL_EXP = 1   /* w = exp(-d / median d) (the paper's, sign fixed) */
@@ -90,8 +107,9 @@ typedef struct dffd_fit_options {
     uint32_t max_lm_steps;    /* LM steps tried per outer iteration; default 20 */
     uint32_t kernel;          /* dffd_fit_kernel; default EXP */
     double weight2d;          /* weight of the 2D term relative to the 3D term; default 1 */
-    double cost_tolerance;    /* LM stops when a step lowers the cost by less than this fraction; 1e-12 */
-    double step_tolerance;    /* ... or moves S by less than this (normalised units); 1e-12 */
+    double cost_tolerance;    /* LM stops when a step lowers the cost by at most this fraction; 1e-12 */
+    double step_tolerance;    /* ... or when a step is at most this (its largest component, in
+                                 normalised units; not taken); 1e-12 */
     dffd_fit_progress_fn progress; /* optional; NULL by default */
     void* progress_user;
     /* Optional workers for the closest-point passes and the assembly (NULL by default: the
@@ -142,93 +160,33 @@ typedef struct dffd_fit_report {
     uint32_t first_degenerate_facet;
 } dffd_fit_report;
 
+/* The fit's working memory (the attachments, the normal matrices, the state: src/fit/fit_internal.h),
+ * carved from the arena by dffd_fit_init; the last run's normalisation length is its report's
+ * scale. */
+struct dffd_fit_work;
+
 typedef struct dffd_fit {
-    dffd_fit_limits limits;
-    dffd_closest closest;
-    /* state and scratch (src/fit.cpp) */
-    double* verts;        /* deformed model, input units, 3 per vertex */
-    double* state;        /* S: 3 per control-mesh vertex, normalised */
-    double* trial;        /* a trial S */
-    /* The normal matrices, symmetric, stored as their lower envelopes in the factorisation's
-     * order (rows and columns by pos), packed by rows: row R holds columns fenv[R] .. R, from
-     * row_off[R] (dffd_fit_normal_matrix expands H). */
-    double* H;            /* A^T W A of the current attachments */
-    double* A;            /* the matrix factorised in a step (the assembly's scratch before) */
-    uint64_t* row_off;    /* 3m + 1: where each row of H and A starts */
-    uint64_t* block_off;  /* m + 1: the assembly's 3 x 3 blocks, packed by block rows the same way */
-    uint32_t* bfirst;     /* m: first block column of each block row (fenv / 3) */
-    uint32_t* cover_end;  /* 3m: the last row whose envelope reaches each column */
-    uint32_t* gpos;       /* per worker scratch (1 per control): positions of a facet's controls */
-    uint64_t* gbase;      /* per worker scratch (1 per control): their block rows' offsets */
-    double* dperm;        /* 3m: S - S0 in the factorisation's order */
-    uint64_t cap_blocks;  /* blocks the matrices can hold (the limits') */
-    double* b;            /* 3m: A^T W r0 */
-    double* g;            /* 3m: the gradient */
-    double* step;         /* 3m */
-    uint32_t* k_start;    /* m + 1: the stiffness matrix K by rows: row i is entries */
-    uint32_t* k_col;      /*   k_start[i] .. k_start[i + 1] - 1, columns increasing (the control */
-    double* k_val;        /*   mesh's edges and diagonal: m + 6 per control triangle at most) */
-    double* diag;         /* 3m: the damping scale D */
-    double* facet_m;      /* 6 per model triangle: sum w beta beta^T (face hits) */
-    uint32_t* facet_list; /* model triangles with face hits */
-    uint8_t* facet_used;
-    /* The per-attractor arrays below (hit_*, dist) are in the attractors' Morton order: entry q
-     * is attractor order[q]. */
-    uint32_t* hit_tri;    /* per attractor: attached triangle */
-    uint32_t* order;      /* the attractors in Morton order (queried in that order) */
-    uint32_t* sort_tmp;   /* 2 per attractor: the sort's scratch */
-    double* batch_q;      /* per worker: a batch of closest-point queries (64) */
-    uint32_t* batch_hint;
-    dffd_closest_hit* batch_hit;
-    dffd_status* worker_status; /* per worker */
-    double* bpart;        /* per assembly half (2): its part of b (3m) */
-    uint8_t* hit_face;    /* per attractor: 1 for a face hit (normal = facet normal) */
-    double* hit_bary;     /* 3 per attractor */
-    double* hit_n;        /* 3 per attractor: residual direction (unit) */
-    double* hit_r;        /* per attractor: residual at the linearisation point (normalised) */
-    double* hit_w;        /* per attractor: robust weight */
-    double* dist;         /* per attractor: distance (scratch for the median) */
-    double* cam;          /* 12 per camera, acting on normalised coordinates */
-    double* cam_scale;    /* per camera: pixels per normalised unit at the model's centre */
-    double* gsum;         /* per worker scratch (3 per control): a combined Sibson row, or M U */
-    uint32_t* gidx;       /* per worker scratch (1 per control): the controls of a facet's rows */
-    double* gmat;         /* per worker scratch (3 per control): a facet's U */
-    uint32_t* perm;       /* the factorisation's order: position -> control (reverse Cuthill-McKee) */
-    uint32_t* pos;        /* control -> position */
-    uint32_t* degree;     /* scratch: couplings per control */
-    uint32_t* fenv;       /* 3m: first column of each row of the reordered matrix (its envelope) */
-    double* ptmp;         /* 3m: a vector in the factorisation's order */
-    double* rowdot;       /* 3m: the cost's row products H_r . d */
-    uint64_t* coupling;   /* m x ceil(m / 64) bits: which controls share a facet's rows */
-    uint32_t workers;     /* per-worker scratch copies (max_workers, at least 1) */
-    uint32_t m;           /* control-mesh vertices in the state */
-    double L;             /* normalisation length */
-    double centre[3];     /* normalisation origin */
+    dffd_fit_limits limits;     /* as given to dffd_fit_init */
+    struct dffd_fit_work* work; /* NULL before a successful dffd_fit_init */
 } dffd_fit;
 
 size_t dffd_fit_size(const dffd_fit_limits* limits);
 dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits* limits);
 
-/* Fits the binding's model (its triangles are the model's facets) to the attractors (3 per
- * point, input units) and the 2D observations (cameras: 12 per camera, the 3x4 projection
- * matrix row-major, acting on input units). control_triangles index the control-mesh vertices
- * (0 .. b->n_mesh_controls - 1). On success displacements (3 per control point of the binding,
- * corners 0) and vertices (3 per model vertex: the fitted model) are written, and the report.
- * Errors: DFFD_ERR_INVALID_ARGUMENT (non-finite input, index out of range, bad option, no
- * attractors and no 2D observations, binding without triangles), DFFD_ERR_CAPACITY (a limit),
- * DFFD_ERR_DEGENERATE (every control facet degenerate, or a camera that cannot see the model),
- * DFFD_ERR_NUMERIC (the normal equations could not be factorised even with damping). */
+/* Fits the binding's model (its triangles are the model's facets) to the observations in data:
+ * its 3D attractors and its 2D observations, seen through its cameras. control_triangles index
+ * the control-mesh vertices (0 .. b->n_mesh_controls - 1): the regulariser's mesh. On success
+ * displacements (3 per control point of the binding, corners 0) and vertices (3 per model
+ * vertex: the fitted model) are written, and the report. Errors: DFFD_ERR_INVALID_ARGUMENT
+ * (non-finite input, index out of range, bad option, no observations at all, binding without
+ * triangles), DFFD_ERR_CAPACITY (a limit), DFFD_ERR_DEGENERATE (every control facet degenerate,
+ * or a camera that cannot see the model), DFFD_ERR_NUMERIC (the normal equations could not be
+ * factorised even with damping), DFFD_ERR_STATE (f not initialised). */
 dffd_status dffd_fit_run(dffd_fit* f, const dffd_binding* b, const uint32_t* control_triangles,
-                         uint32_t n_control_triangles, const double* points, uint32_t n_points,
-                         const dffd_obs2d* obs2d, uint32_t n_obs2d, const double* cameras,
-                         uint32_t n_cameras, const dffd_fit_options* options,
-                         double* displacements, double* vertices, dffd_fit_report* report);
+                         uint32_t n_control_triangles, const dffd_fit_data* data,
+                         const dffd_fit_options* options, double* displacements, double* vertices,
+                         dffd_fit_report* report);
 
-/* For tests and diagnostics: the linearisation at the state S (normalised displacements, 3 per
- * control-mesh vertex; NULL: the rest pose). Attaches the attractors (f->hit_*: triangle,
- * barycentric coordinates, residual direction, residual, weight; entry q is attractor
- * f->order[q]), and assembles the 3D normal
- * equations into f->H (see dffd_fit_normal_matrix) and f->b, scaled as in the cost. */
 /* Scratch bytes dffd_fit_envelope_blocks needs for n_controls control-mesh vertices. */
 size_t dffd_fit_envelope_scratch(uint32_t n_controls);
 
@@ -243,7 +201,12 @@ dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* cont
  * the controls' order (m = b->n_mesh_controls of that run). */
 dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out);
 
-dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double* points, uint32_t n_points,
+/* For tests and diagnostics: the linearisation at the state S (normalised displacements, 3 per
+ * control-mesh vertex; NULL: the rest pose). Attaches data's 3D attractors (its other kinds are
+ * ignored) to the model deformed by S, with their weights, and assembles the 3D normal equations
+ * into H (dffd_fit_normal_matrix) and their right side, scaled as in the cost; the attachments
+ * and the right side are in the working memory (src/fit/fit_internal.h). */
+dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const dffd_fit_data* data,
                                const double* state, const dffd_fit_options* options);
 
 /* The cotangent stiffness matrix of a triangle mesh (m vertices, row-major m x m, symmetric,
@@ -251,48 +214,6 @@ dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const double*
  * matrices; zero-area triangles (below 1e-12 of the mean area) are skipped and counted. */
 dffd_status dffd_stiffness(const double* xyz, uint32_t m, const uint32_t* triangles, uint32_t nt,
                            double* K, uint32_t* n_degenerate, uint32_t* first_degenerate);
-
-/* ---------------------------------------------------------------------------------------------
- * The whole problem in one buffer: the binding, the freeze's Sibson workspace and the fit, sized
- * from one set of limits and carved from one arena. dffd_problem_size tells the bytes before
- * anything is known but the limits; nothing is allocated afterwards. */
-typedef struct dffd_problem_limits {
-    uint32_t max_vertices;          /* model vertices */
-    uint32_t max_triangles;         /* model triangles */
-    uint32_t max_controls;          /* control-mesh vertices (the freeze adds the 8 corners) */
-    uint32_t max_control_triangles; /* control-mesh triangles */
-    uint32_t max_observations;      /* 3D attractors */
-    uint32_t max_observations2d;    /* 2D observations */
-    uint32_t max_cameras;
-    uint32_t max_workers;           /* parallel workers (0 or 1: one) */
-    /* Natural neighbours summed over the model's vertices (the binding's entries). 0: 32 per
-     * vertex (the bundled head averages 11.7, at most 19 with 10^4 control points); a freeze
-     * that needs more returns DFFD_ERR_CAPACITY. */
-    uint32_t max_entries;
-    /* As dffd_fit_limits.max_envelope_blocks (0: the whole lower triangle, enough for any
-     * control mesh; dffd_fit_envelope_blocks gives a binding's exact need). */
-    uint64_t max_envelope_blocks;
-} dffd_problem_limits;
-
-typedef struct dffd_problem {
-    dffd_binding binding;
-    dffd_sibson sibson; /* the freeze's workspace (and dffd_deform_point's) */
-    dffd_fit fit;
-} dffd_problem;
-
-/* The limits each part gets (max_entries resolved). */
-dffd_binding_limits dffd_problem_binding_limits(const dffd_problem_limits* limits);
-dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* limits);
-
-/* Exact arena bytes dffd_problem_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the
- * limits are invalid (a zero vertex, triangle or control count, or a part's limits invalid). */
-size_t dffd_problem_size(const dffd_problem_limits* limits);
-
-/* Initialises the binding, the Sibson workspace and the fit from the arena, in that order.
- * DFFD_ERR_CAPACITY if the arena is too small (what was carved stays carved: give a larger
- * buffer and start again), DFFD_ERR_INVALID_ARGUMENT for NULL pointers or invalid limits. Then:
- * dffd_freeze(&p->binding, &p->sibson, ...) and dffd_fit_run(&p->fit, &p->binding, ...). */
-dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* limits);
 
 #ifdef __cplusplus
 }
