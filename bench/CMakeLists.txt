@@ -92,6 +92,6 @@ endif()
 # The accuracy suite (issue: fits better than the paper's on held-out shapes): the generic head
 # fitted to warps of itself and to other real heads, judged by the symmetric surface distance.
 add_executable(bench_suite bench_suite.cpp surface_metrics.cpp)
-target_link_libraries(bench_suite PRIVATE dffd_bench_common)
+target_link_libraries(bench_suite PRIVATE dffd_bench_fit)
 target_compile_options(bench_suite PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(bench_suite PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

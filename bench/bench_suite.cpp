@@ -44,6 +44,8 @@
 #include "bench_common.h"
 #include "dffd/align.h"
 #include "dffd/fit.h"
+#include "dffd/problem.h"
+#include "fit_problem.h"
 #include "surface_metrics.h"
 #include "synth.h"
 
@@ -226,10 +228,8 @@ struct Fit {
 void on_iteration(void* user, uint32_t, const dffd_fit_iteration*) {
     Fit* f = (Fit*)user;
     if (!f->tracing) return;
-    const dffd_binding* b = &f->p.binding;
-    std::vector<double> d(3 * (size_t)b->n_controls, 0.0), v(3 * (size_t)b->n_vertices);
-    for (uint32_t i = 0; i < 3 * b->n_mesh_controls; ++i) d[i] = f->p.fit.L * f->p.fit.state[i];
-    dffd_deform(b, d.data(), v.data());
+    std::vector<double> v;
+    bench::fit_vertices(&f->p.fit, &f->p.binding, v);  // the state after this iteration's solve
     f->trace.push_back(v);
 }
 
@@ -265,9 +265,13 @@ bool run_fit(Fit& f, const dffd_io::Mesh& model, const std::vector<double>& cxyz
     o.progress_user = &f;
     f.disp.assign(3 * (size_t)f.p.binding.n_controls + 24, 0.0);
     f.verts.assign(model.xyz.size(), 0.0);
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = scan.data();
+    data.n_points = n;
     if (st == DFFD_OK)
-        st = dffd_fit_run(&f.p.fit, &f.p.binding, ctri.data(), pl.max_control_triangles, scan.data(), n, nullptr, 0,
-                          nullptr, 0, &o, f.disp.data(), f.verts.data(), &rep);
+        st = dffd_fit_run(&f.p.fit, &f.p.binding, ctri.data(), pl.max_control_triangles, &data, &o, f.disp.data(),
+                          f.verts.data(), &rep);
     seconds = bench::now() - t0;
     if (st != DFFD_OK) {
         err = std::string("fit (") + m.name + "): " + dffd_status_str(st);
