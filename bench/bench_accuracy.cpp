@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
         }
         const dffd_binding* b = &s.binding;
         const uint32_t nct = (uint32_t)(s.control_tri.size() / 3);
-        dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, nct, n, 0, 0, 1, bench::envelope_blocks(s)};
+        dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, nct, n, 0, 0, 1, bench::envelope_blocks(s), 0};
         mem.assign(dffd_fit_size(&fl) + DFFD_ARENA_ALIGN, 0);
         std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
         for (double lambda : lambdas) {

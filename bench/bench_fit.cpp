@@ -44,7 +44,7 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
               OurRun& out) {
     const dffd_binding* b = &s.binding;
     dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                       par ? par->workers : 1, blocks};
+                       par ? par->workers : 1, blocks, 0};
     const size_t bytes = dffd_fit_size(&fl);
     if (mem.size() < bytes + DFFD_ARENA_ALIGN) mem.resize(bytes + DFFD_ARENA_ALIGN);
     std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
         }
         dffd_platform_pool_destroy(pool);
         dffd_fit_limits l1{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3), n, 0, 0,
-                           threads, blocks};
+                           threads, blocks, 0};
         dffd_fit_limits l2 = l1;
         l2.max_observations += 1000;
         const double per_obs = (double)(dffd_fit_size(&l2) - dffd_fit_size(&l1)) / 1000.0;

@@ -427,10 +427,10 @@ int main(int argc, char** argv) {
             } else if (mname != "paper") {  // KERNEL:LAMBDA, e.g. none:0.1
                 const size_t colon = mname.find(':');
                 const std::string k = mname.substr(0, colon);
-                m.kernel = k == "none" ? DFFD_FIT_KERNEL_NONE : DFFD_FIT_KERNEL_EXP;
+                m.kernel = k == "none" ? DFFD_FIT_KERNEL_NONE : k == "robust" ? DFFD_FIT_KERNEL_ROBUST : DFFD_FIT_KERNEL_EXP;
                 const std::vector<double> l =
                     bench::parse_doubles(colon == std::string::npos ? "" : mname.c_str() + colon + 1);
-                if (l.size() != 1 || (k != "none" && k != "exp")) {
+                if (l.size() != 1 || (k != "none" && k != "exp" && k != "robust")) {
                     std::fprintf(stderr, "bench_suite: unknown method '%s'\n", mname.c_str());
                     return 2;
                 }

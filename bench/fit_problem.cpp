@@ -115,7 +115,7 @@ double vertex_rms_to_truth(const FitScenario& s, const std::vector<double>& vert
 bool Attacher::init(const FitScenario& s, uint32_t max_points) {
     const dffd_binding* b = &s.binding;
     const dffd_fit_limits fl{b->n_vertices, b->n_triangles, b->n_controls, (uint32_t)(s.control_tri.size() / 3),
-                             max_points, 0, 0, 1, 0};
+                             max_points, 0, 0, 1, 0, 0};
     mem.resize(dffd_fit_size(&fl) + DFFD_ARENA_ALIGN);
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());

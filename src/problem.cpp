@@ -38,7 +38,7 @@ dffd_binding_limits dffd_problem_binding_limits(const dffd_problem_limits* l) {
 }
 
 dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* l) {
-    dffd_fit_limits f{0, 0, 0, 0, 0, 0, 0, 0, 0};
+    dffd_fit_limits f{0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     if (!valid(l)) return f;
     f.max_vertices = l->max_vertices;
     f.max_triangles = l->max_triangles;
@@ -49,6 +49,7 @@ dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* l) {
     f.max_cameras = l->max_cameras;
     f.max_workers = l->max_workers;
     f.max_envelope_blocks = l->max_envelope_blocks;
+    f.max_landmarks = l->max_landmarks;
     return f;
 }
 

@@ -23,6 +23,9 @@ dffd_add_suite(io test_io.cpp)
 dffd_add_suite(delaunay test_delaunay.cpp ref_delaunay.cpp)
 dffd_add_suite(dffd test_dffd.cpp)
 dffd_add_suite(fit test_fit.cpp)
+# The fit's terms beyond the paper's: robust kernel, per-point weights, mask, normals, landmarks.
+dffd_add_suite(fit_terms test_fit_terms.cpp)
+target_link_libraries(test_fit_terms PRIVATE Eigen3::Eigen)
 # The heap accounting of test_fit (tools/heap_count.h): every allocation of the program.
 target_link_libraries(test_fit PRIVATE dffd_heap_count)
 # Every module's init and run without a heap allocation (the same accounting).

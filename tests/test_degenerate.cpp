@@ -177,7 +177,7 @@ FitResult fit(const dffd_binding& b, const Mesh& control, const std::vector<doub
               const std::vector<dffd_obs2d>& obs = {}, const std::vector<double>& cams = {}) {
     const uint32_t np = (uint32_t)(points.size() / 3);
     dffd_fit_limits fl{b.n_vertices, b.n_triangles, b.n_controls, control.nt(), np, (uint32_t)obs.size(),
-                       (uint32_t)(cams.size() / 12), 1, 0};
+                       (uint32_t)(cams.size() / 12), 1, 0, 0};
     test_util::ArenaBuffer mem(dffd_fit_size(&fl));
     REQUIRE(!mem.empty());
     dffd_arena a;

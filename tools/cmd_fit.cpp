@@ -282,7 +282,7 @@ int cmd_fit(int argc, char** argv) {
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("envelope: ") + dffd_status_str(s));
     }
     dffd_fit_limits fl{n, nt, b.n_controls, nct, np, (uint32_t)obs.size(), (uint32_t)(cameras.size() / 12), threads,
-                       blocks};
+                       blocks, 0};
     const size_t fbytes = dffd_fit_size(&fl);
     Buffer fmem(fbytes);
     if (!fmem.data) return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(fbytes) + " bytes");

@@ -7,11 +7,15 @@
  *
  *   C(S) = 1/2 sum_j w_j r_j^2                                3D attractors
  *        + weight2d * 1/2 sum_k |e_k|^2                       2D observations
+ *        + landmark_weight * 1/2 sum_l v_l |p_l(S) - t_l|^2   landmark pairs
  *        + lambda / 2 * sum over x, y, z of S_axis^T K S_axis  stiffness of the control mesh
  *
  * the paper's chi^2 (Eq. 9 and 11: sums over the observations) plus its regulariser: r_j the
  * orthogonal distance of attractor j to its closest facet of the current model (normalised),
- * w_j = exp(-d_j / median d) its robust weight, e_k the reprojection error of a model vertex in
+ * w_j its weight (the robust kernel's, times the caller's per-point weight, zero where the
+ * attractor's normal disagrees with its facet's), p_l(S) a landmark's model point, t_l its
+ * target and v_l its weight (all lengths normalised), w_j = exp(-d_j / median d) for the
+ * paper's kernel, e_k the reprojection error of a model vertex in
  * its camera, converted from pixels to normalised length at the model (divided by the camera's
  * pixels per unit length at the model's centre, times L), and K the cotangent stiffness matrix
  * of the control mesh at rest (C0 linear triangle elements). Being sums, the data terms weigh
@@ -66,6 +70,7 @@ typedef struct dffd_fit_limits {
      * the lower triangle, m (m + 1) / 2 for m = max_controls, enough for any binding. The two
      * matrices of the fit cost 144 bytes a block. */
     uint64_t max_envelope_blocks;
+    uint32_t max_landmarks;         /* landmark pairs (dffd_fit_data.landmarks) */
 } dffd_fit_limits;
 
 typedef struct dffd_obs2d {
@@ -79,6 +84,16 @@ typedef struct dffd_obs2d {
  * in C `dffd_fit_data d = {0};` is the same) and fill in the kinds you have. Kinds that later
  * versions add come as new fields whose zero value means "none of them", so code written this way
  * keeps compiling and means the same. A fit needs at least one observation, 3D or 2D. */
+/* A landmark pair: a point of the model, the barycentric combination of up to three of its
+ * vertices (a vertex: vertex = {k, k, k}, bary = {1, 0, 0}; a point of triangle t: its three
+ * vertices and the point's barycentric coordinates), that belongs at a target point. */
+typedef struct dffd_fit_landmark {
+    uint32_t vertex[3];
+    double bary[3];   /* finite, summing to 1 (to 1e-9) */
+    double target[3]; /* input units */
+    double weight;    /* >= 0: this pair's weight (times the options' landmark_weight) */
+} dffd_fit_landmark;
+
 typedef struct dffd_fit_data {
     const double* points;      /* 3D attractors: 3 per point, input units */
     uint32_t n_points;
@@ -86,14 +101,34 @@ typedef struct dffd_fit_data {
     uint32_t n_obs2d;
     const double* cameras;     /* the cameras they refer to: 12 per camera, the 3x4 projection */
     uint32_t n_cameras;        /* matrix row-major, acting on input units */
+    /* Optional, per attractor (n_points each; NULL: none): */
+    const double* point_weights; /* a weight >= 0 multiplying the robust weight (0: ignored) */
+    const double* point_normals; /* 3 each: the surface normal the attractor was seen with
+                                    (dffd patches --normals), or zeros for none: an attachment
+                                    to a facet whose normal is further than the options'
+                                    normal_max_angle from it gets weight 0 */
+    /* Optional, per model triangle (NULL: every triangle): nonzero where the triangle may
+     * attract attractors (masks out, say, the inside of the eyes and the mouth). Attractors
+     * attach to the closest allowed triangle, exactly. At least one must be allowed. */
+    const uint8_t* triangle_mask;
+    /* Landmark pairs, a weighted term of their own (at most the limits' max_landmarks). */
+    const dffd_fit_landmark* landmarks;
+    uint32_t n_landmarks;
 } dffd_fit_data;
 
 /* No observations of any kind (every field zero). */
 void dffd_fit_data_default(dffd_fit_data* data);
 
 typedef enum dffd_fit_kernel {
-    DFFD_FIT_KERNEL_NONE = 0, /* w = 1 */
-    DFFD_FIT_KERNEL_EXP = 1   /* w = exp(-d / median d) (the paper's, sign fixed) */
+    DFFD_FIT_KERNEL_NONE = 0,  /* w = 1 */
+    DFFD_FIT_KERNEL_EXP = 1,   /* w = exp(-d / median d) (the paper's, sign fixed): the scale
+                                  follows the median down as the fit converges */
+    DFFD_FIT_KERNEL_ROBUST = 2 /* w = exp(-d / s), s = max(robust_mad_factor * sigma, d0): sigma
+                                  the residuals' robust spread (1.4826 times the median absolute
+                                  deviation of the signed residuals), d0 the median distance at
+                                  the run's first iteration. The scale cannot fall below the
+                                  noise nor below the start's misfit, so regions not fitted yet
+                                  keep pulling (see the README) */
 } dffd_fit_kernel;
 
 struct dffd_fit_iteration;
@@ -120,6 +155,12 @@ typedef struct dffd_fit_options {
      * carry the time of each phase. Read a few times per outer iteration. */
     double (*clock)(void* user);
     void* clock_user;
+    double robust_mad_factor; /* the ROBUST kernel's multiple of sigma; default 3 */
+    double lambda_final;      /* > 0: lambda goes geometrically from lambda at the first
+                                 iteration to this at the last (a stiffness schedule); 0
+                                 (default): lambda throughout */
+    double landmark_weight;   /* weight of the landmark term; default 1 */
+    double normal_max_angle;  /* degrees, for dffd_fit_data.point_normals; default 60 */
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -146,6 +187,11 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
     double attach_seconds;
     double assemble_seconds;
     double solve_seconds;
+    double mean_weight;        /* the attractors' mean weight (robust, per point, normals) */
+    double landmark_rms;       /* RMS distance of the landmarks to their targets (input units) */
+    double lambda;             /* the stiffness weight used (lambda_final: the schedule's) */
+    uint32_t inverted;         /* model triangles whose normal turned by more than 90 degrees
+                                  from the rest pose (or lost its area), at the attachment */
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {
@@ -158,6 +204,15 @@ typedef struct dffd_fit_report {
     double scale;           /* L, the normalisation length */
     uint32_t degenerate_control_facets; /* zero-area control facets, skipped by the regulariser */
     uint32_t first_degenerate_facet;
+    /* The final model against the data: the attractors' distances to it (input units; the
+     * triangles allowed by the mask), their mean, 90th and 95th percentiles and largest; the
+     * landmarks' RMS distance to their targets; the inverted triangles. */
+    double mean_final;
+    double p90_final;
+    double p95_final;
+    double max_final;
+    double landmark_rms_final;
+    uint32_t inverted_final;
 } dffd_fit_report;
 
 /* The fit's working memory (the attachments, the normal matrices, the state: src/fit/fit_internal.h),

@@ -34,6 +34,7 @@ typedef struct dffd_problem_limits {
     /* As dffd_fit_limits.max_envelope_blocks (0: the whole lower triangle, enough for any
      * control mesh; dffd_fit_envelope_blocks gives a binding's exact need). */
     uint64_t max_envelope_blocks;
+    uint32_t max_landmarks;         /* landmark pairs (dffd_fit_data.landmarks) */
 } dffd_problem_limits;
 
 typedef struct dffd_problem {

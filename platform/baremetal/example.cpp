@@ -51,7 +51,7 @@ int main() {
             for (int i = 0; i < 3; ++i) c += kModel[3 * kModelTri[3 * t + i] + k];
             g_points[3 * (12 + t) + k] = kStretch[k] * c / 3.0;
         }
-    const dffd_problem_limits limits{12, 20, 12, 20, kObservations, 0, 0, 1, 0, 0};
+    const dffd_problem_limits limits{12, 20, 12, 20, kObservations, 0, 0, 1, 0, 0, 0};
     const size_t need = dffd_problem_size(&limits);
     if (need == 0 || need > sizeof g_arena) {
         dffd_platform_log("arena: %lu bytes needed, %lu given\n", (unsigned long)need, (unsigned long)sizeof g_arena);

@@ -485,6 +485,73 @@ double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout
     return cost;
 }
 
+// Landmark pairs at state S: cost, and (if Hout / gout not NULL) their matrix, added into the
+// lower envelope of the factorisation's matrix, and their gradient (control order). The model
+// point of pair l is sum_v beta_v p_v(S), linear in S: e_l = (sum_v beta_v p_v - t_l) / L, and
+// de_l / dS_i = g_i I with g_i = sum_v beta_v u_vi (the union of the three vertices' Sibson rows,
+// facet_union's). Worker 0's row scratch holds the union (the LM loop runs on the caller's thread).
+double landmark_terms(const FitRun& pr, const double* S, double* Hout, double* gout) {
+    const dffd_fit_work* f = pr.w;
+    const dffd_binding* b = pr.b;
+    uint32_t* idx = f->rows_ctrl;
+    double* U = f->rows_U;
+    double* g = f->rows_val;
+    double cost = 0.0;
+    for (uint32_t l = 0; l < pr.n_landmarks; ++l) {
+        const dffd_fit_landmark& lm = pr.landmarks[l];
+        const double v = pr.landmark_w * lm.weight;
+        if (v == 0.0) continue;
+        double e[3], t[3];
+        normalise(f, lm.target, t);
+        for (int a = 0; a < 3; ++a) e[a] = -t[a];
+        for (int k = 0; k < 3; ++k) {
+            if (lm.bary[k] == 0.0) continue;
+            double X[3];
+            vertex_at(pr, lm.vertex[k], S, X);
+            for (int a = 0; a < 3; ++a) e[a] += lm.bary[k] * X[a];
+        }
+        cost += 0.5 * v * ((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]);
+        if (!Hout && !gout) continue;
+        const uint32_t n = facet_union(b, pr.m, lm.vertex, idx, U);
+        for (uint32_t s = 0; s < n; ++s)
+            g[s] = (lm.bary[0] * U[3 * (size_t)s] + lm.bary[1] * U[3 * (size_t)s + 1]) + lm.bary[2] * U[3 * (size_t)s + 2];
+        for (uint32_t s = 0; s < n; ++s) {
+            const uint32_t i = idx[s];
+            if (gout)
+                for (int a = 0; a < 3; ++a) gout[3 * i + a] += v * g[s] * e[a];
+            if (!Hout) continue;
+            const uint32_t I = f->pos[i];
+            for (uint32_t u = 0; u < n; ++u) {
+                const uint32_t C = f->pos[idx[u]];
+                if (C > I) continue;  // the lower triangle, what the factorisation reads
+                const double gg = v * g[s] * g[u];
+                for (int a = 0; a < 3; ++a) Hout[at(f, 3 * I + a, 3 * C + a)] += gg;
+            }
+        }
+    }
+    return cost;
+}
+
+// The landmarks' RMS distance to their targets at S, input units (0 without landmarks).
+double landmark_rms(const FitRun& pr, const double* S) {
+    if (pr.n_landmarks == 0) return 0.0;
+    double ss = 0.0;
+    for (uint32_t l = 0; l < pr.n_landmarks; ++l) {
+        const dffd_fit_landmark& lm = pr.landmarks[l];
+        double e[3], t[3];
+        normalise(pr.w, lm.target, t);
+        for (int a = 0; a < 3; ++a) e[a] = -t[a];
+        for (int k = 0; k < 3; ++k) {
+            if (lm.bary[k] == 0.0) continue;
+            double X[3];
+            vertex_at(pr, lm.vertex[k], S, X);
+            for (int a = 0; a < 3; ++a) e[a] += lm.bary[k] * X[a];
+        }
+        ss += (e[0] * e[0] + e[1] * e[1]) + e[2] * e[2];
+    }
+    return sqrt(ss / pr.n_landmarks) * pr.w->L;
+}
+
 double cost_at(const FitRun& pr, const double* S0, const double* S) {
     const dffd_fit_work* f = pr.w;
     const uint32_t n3 = pr.n3;
@@ -506,6 +573,7 @@ double cost_at(const FitRun& pr, const double* S0, const double* S) {
     double c = 0.5 * (pr.E0 - 2.0 * bd + dHd);
     c += regulariser(pr, S, nullptr);
     if (pr.n_obs2d) c += obs2d_terms(pr, S, nullptr, nullptr);
+    if (pr.n_landmarks) c += landmark_terms(pr, S, nullptr, nullptr);
     return c;
 }
 

@@ -25,13 +25,14 @@ struct Attractors {
     bool query(uint32_t q, double* x, uint32_t* hint) const {
         const dffd_fit_work* f = pr->w;
         memcpy(x, pr->points + 3 * (size_t)f->order[q], 3 * sizeof(double));
-        *hint = f->hit_tri[q];
+        const uint32_t t = f->hit_tri[q];
+        *hint = !pr->masked || t == kNone ? t : f->mask_compact[t];
         return true;
     }
 
     void store(uint32_t q, const double*, const dffd_closest_hit& hit, const Residual& res) const {
         dffd_fit_work* f = pr->w;
-        f->hit_tri[q] = hit.triangle;
+        f->hit_tri[q] = pr->masked ? f->mask_model[hit.triangle] : hit.triangle;
         for (int a = 0; a < 3; ++a) {
             f->hit_bary[3 * (size_t)q + a] = hit.bary[a];
             f->hit_n[3 * (size_t)q + a] = res.n[a];
@@ -44,19 +45,41 @@ struct Attractors {
 
 void attach_task(void* ctx, uint32_t t, uint32_t w) { pass_task<Attractors>(ctx, t, w); }
 
-// The robust weights w = exp(-|r| / (median / L)) (or 1), in tasks of 1024 attractors.
+// The weights, in tasks of 1024 attractors: the kernel's of |r| / scale, times the attractor's
+// own weight, zero where its normal is further than cos_max from its facet's. Each task's sum of
+// weights goes to its slot of sums (added in task order: the same mean with any workers).
 struct WeightCtx {
     const FitRun* pr;
-    double scale;  // median distance, normalised
+    double scale;  // the kernel's scale, normalised
     bool exp_kernel;
+    double* sums;  // one per task
 };
 
 void weight_range(void* ctx, uint32_t t, uint32_t) {
     const WeightCtx& wc = *(const WeightCtx*)ctx;
-    dffd_fit_work* f = wc.pr->w;
-    const uint32_t end = (t + 1) * 1024 < wc.pr->n_points ? (t + 1) * 1024 : wc.pr->n_points;
-    for (uint32_t j = t * 1024; j < end; ++j)
-        f->hit_w[j] = wc.exp_kernel ? dffd_exp(-fabs(f->hit_r[j]) / wc.scale) : 1.0;
+    const FitRun& pr = *wc.pr;
+    dffd_fit_work* f = pr.w;
+    const uint32_t end = (t + 1) * 1024 < pr.n_points ? (t + 1) * 1024 : pr.n_points;
+    double sum = 0.0;
+    for (uint32_t j = t * 1024; j < end; ++j) {
+        double w = wc.exp_kernel ? dffd_exp(-fabs(f->hit_r[j]) / wc.scale) : 1.0;
+        const uint32_t p = f->order[j];
+        if (pr.point_weights) w *= pr.point_weights[p];
+        if (pr.point_normals && w != 0.0) {
+            const double* np = pr.point_normals + 3 * (size_t)p;
+            const double nn = (np[0] * np[0] + np[1] * np[1]) + np[2] * np[2];
+            if (nn > 0.0) {
+                double nf[3];
+                const double len = facet_cross(f->verts, pr.b->triangles + 3 * (size_t)f->hit_tri[j], nf);
+                const double c = (nf[0] * np[0] + nf[1] * np[1]) + nf[2] * np[2];
+                // cos(angle) < cos_max, without dividing: c < cos_max |nf| |np|.
+                if (!(len > 0.0) || c < pr.cos_max * len * sqrt(nn)) w = 0.0;
+            }
+        }
+        f->hit_w[j] = w;
+        sum += w;
+    }
+    wc.sums[t] = sum;
 }
 
 }  // namespace
@@ -65,13 +88,13 @@ dffd_status attach(FitRun& pr, bool refit) {
     dffd_fit_work* f = pr.w;
     const dffd_binding* b = pr.b;
     // The first pass builds the hierarchy; later passes (the same facets, moved) refit it.
-    dffd_status st = refit ? dffd_closest_refit_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
-                                                         b->n_triangles, pr.workers.par, pr.workers.count)
-                           : dffd_closest_build_parallel(&f->closest, f->verts, b->n_vertices, b->triangles,
-                                                         b->n_triangles, pr.workers.par, pr.workers.count);
+    dffd_status st = refit ? dffd_closest_refit_parallel(&f->closest, f->verts, b->n_vertices, pr.attach_tri,
+                                                         pr.n_attach_tri, pr.workers.par, pr.workers.count)
+                           : dffd_closest_build_parallel(&f->closest, f->verts, b->n_vertices, pr.attach_tri,
+                                                         pr.n_attach_tri, pr.workers.par, pr.workers.count);
     if (st != DFFD_OK) return st;
     const Attractors source{&pr};
-    const Pass<Attractors> pass{&f->closest, f->verts, b->triangles, 1.0 / f->L, &source,
+    const Pass<Attractors> pass{&f->closest, f->verts, pr.attach_tri, 1.0 / f->L, &source,
                                 PassBuffers{f->batch_q, f->batch_hint, f->batch_slot, f->batch_hit, f->worker_status,
                                             f->workers},
                                 pr.n_points, kPassBatch};
@@ -96,10 +119,55 @@ void distance_figures(dffd_fit_work* f, uint32_t n, double* median, double* rms)
     *median = median_lower(f->dist, n);
 }
 
-void set_weights(const FitRun& pr, uint32_t kernel, double median) {
-    const double scale = median > 0.0 ? median / pr.w->L : 0.0;
-    WeightCtx wc{&pr, scale, kernel == DFFD_FIT_KERNEL_EXP && scale > 0.0};
-    run_tasks(pr.workers, (pr.n_points + 1023) / 1024, weight_range, &wc);
+double set_weights(FitRun& pr, double median, bool first) {
+    dffd_fit_work* f = pr.w;
+    const uint32_t n = pr.n_points;
+    double scale = median > 0.0 ? median / f->L : 0.0;
+    if (pr.kernel == DFFD_FIT_KERNEL_ROBUST) {
+        if (first) pr.scale_floor = scale;
+        // sigma = 1.4826 MAD of the signed residuals (hit_w is the scratch until the weights).
+        double sigma = 0.0;
+        if (n) {
+            for (uint32_t j = 0; j < n; ++j) f->hit_w[j] = f->hit_r[j];
+            const double mid = median_lower(f->hit_w, n);
+            for (uint32_t j = 0; j < n; ++j) f->hit_w[j] = fabs(f->hit_r[j] - mid);
+            sigma = 1.4826 * median_lower(f->hit_w, n);
+        }
+        scale = fmax(pr.mad_factor * sigma, pr.scale_floor);
+    }
+    const uint32_t tasks = (n + 1023) / 1024;
+    WeightCtx wc{&pr, scale, pr.kernel != DFFD_FIT_KERNEL_NONE && scale > 0.0, f->weight_sums};
+    run_tasks(pr.workers, tasks, weight_range, &wc);
+    double sum = 0.0;
+    for (uint32_t t = 0; t < tasks; ++t) sum += f->weight_sums[t];
+    return n ? sum / n : 0.0;
+}
+
+uint32_t inverted_triangles(const FitRun& pr) {
+    const dffd_binding* b = pr.b;
+    uint32_t bad = 0;
+    for (uint32_t t = 0; t < b->n_triangles; ++t) {
+        const uint32_t* tri = b->triangles + 3 * (size_t)t;
+        double n0[3], n1[3];
+        if (!(facet_cross(b->rest, tri, n0) > 0.0)) continue;  // no normal at rest either
+        facet_cross(pr.w->verts, tri, n1);
+        if (!((n0[0] * n1[0] + n0[1] * n1[1]) + n0[2] * n1[2] > 0.0)) ++bad;
+    }
+    return bad;
+}
+
+void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max) {
+    *mean = *p90 = *p95 = *max = 0.0;
+    if (n == 0) return;
+    double s = 0.0, mx = 0.0;
+    for (uint32_t j = 0; j < n; ++j) {
+        s += f->dist[j];
+        mx = fmax(mx, f->dist[j]);
+    }
+    *mean = s / n;
+    *max = mx;
+    *p95 = select_kth(f->dist, n, (uint32_t)(((uint64_t)(n - 1) * 95) / 100));
+    *p90 = select_kth(f->dist, n, (uint32_t)(((uint64_t)(n - 1) * 90) / 100));
 }
 
 }  // namespace fit

@@ -4,6 +4,7 @@
 #include "fit_internal.h"
 
 #include "closest_pass.h"
+#include "dffd/detmath.h"
 #include "lm.h"
 
 #include <math.h>
@@ -20,7 +21,8 @@ bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
            l->max_controls <= 4096 && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
            l->max_observations < (1u << 30) && l->max_observations2d < (1u << 30) &&
-           l->max_cameras < (1u << 20) && l->max_control_triangles < (1u << 30) && l->max_workers <= kMaxWorkers;
+           l->max_cameras < (1u << 20) && l->max_control_triangles < (1u << 30) && l->max_workers <= kMaxWorkers &&
+           l->max_landmarks < (1u << 24);
 }
 
 inline uint32_t worker_copies(const dffd_fit_limits* l) { return l->max_workers > 1 ? l->max_workers : 1; }
@@ -96,6 +98,10 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(worker_status, dffd_status, nw);
     DFFD_CARVE(cam, double, 12 * (size_t)l->max_cameras);
     DFFD_CARVE(cam_scale, double, l->max_cameras);
+    DFFD_CARVE(mask_tri, uint32_t, 3 * (size_t)l->max_triangles);
+    DFFD_CARVE(mask_model, uint32_t, l->max_triangles);
+    DFFD_CARVE(mask_compact, uint32_t, l->max_triangles);
+    DFFD_CARVE(weight_sums, double, (no + 1023) / 1024 + 1);
 #undef DFFD_CARVE
     return DFFD_OK;
 }
@@ -111,8 +117,11 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
                   uint32_t n_control_triangles, const dffd_fit_data* data, const dffd_fit_options* o,
                   dffd_fit_report* report) {
     if (!(o->lambda >= 0.0) || !isfinite(o->lambda) || o->iterations > DFFD_FIT_MAX_ITERATIONS ||
-        !(o->weight2d >= 0.0) || !isfinite(o->weight2d) || o->kernel > DFFD_FIT_KERNEL_EXP ||
-        o->max_lm_steps == 0)
+        !(o->weight2d >= 0.0) || !isfinite(o->weight2d) || o->kernel > DFFD_FIT_KERNEL_ROBUST ||
+        o->max_lm_steps == 0 || !(o->robust_mad_factor > 0.0) || !isfinite(o->robust_mad_factor) ||
+        !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
+        !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
+        !(o->normal_max_angle <= 180.0))
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (!data) return DFFD_ERR_INVALID_ARGUMENT;
@@ -125,14 +134,31 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     if ((!points && n_points) || (!obs2d && n_obs2d) || (!cameras && n_cameras) ||
         (!control_triangles && n_control_triangles))
         return DFFD_ERR_INVALID_ARGUMENT;
-    if (n_points == 0 && n_obs2d == 0) return DFFD_ERR_INVALID_ARGUMENT;
+    const uint32_t n_landmarks = data->n_landmarks;
+    if ((!data->landmarks && n_landmarks) || (n_points == 0 && n_obs2d == 0 && n_landmarks == 0))
+        return DFFD_ERR_INVALID_ARGUMENT;
     const dffd_fit_limits& l = fit->limits;
     if (b->n_vertices > l.max_vertices || b->n_triangles > l.max_triangles || b->n_controls > l.max_controls ||
         n_points > l.max_observations || n_obs2d > l.max_observations2d || n_cameras > l.max_cameras ||
-        n_control_triangles > l.max_control_triangles)
+        n_control_triangles > l.max_control_triangles || n_landmarks > l.max_landmarks)
         return DFFD_ERR_CAPACITY;
     if (!finite_all(points, 3 * (size_t)n_points) || !finite_all(cameras, 12 * (size_t)n_cameras))
         return DFFD_ERR_INVALID_ARGUMENT;
+    if (data->point_weights)
+        for (uint32_t j = 0; j < n_points; ++j)
+            if (!(data->point_weights[j] >= 0.0) || !isfinite(data->point_weights[j])) return DFFD_ERR_INVALID_ARGUMENT;
+    if (data->point_normals && !finite_all(data->point_normals, 3 * (size_t)n_points)) return DFFD_ERR_INVALID_ARGUMENT;
+    for (uint32_t q = 0; q < n_landmarks; ++q) {
+        const dffd_fit_landmark& lm = data->landmarks[q];
+        double sum = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            if (lm.vertex[k] >= b->n_vertices || !isfinite(lm.bary[k]) || lm.bary[k] < 0.0)
+                return DFFD_ERR_INVALID_ARGUMENT;
+            sum += lm.bary[k];
+        }
+        if (!(fabs(sum - 1.0) <= 1e-9) || !finite_all(lm.target, 3) || !(lm.weight >= 0.0) || !isfinite(lm.weight))
+            return DFFD_ERR_INVALID_ARGUMENT;
+    }
     for (uint32_t q = 0; q < n_obs2d; ++q)
         if (obs2d[q].vertex >= b->n_vertices || obs2d[q].camera >= n_cameras || !isfinite(obs2d[q].u) ||
             !isfinite(obs2d[q].v))
@@ -151,7 +177,32 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     pr.lambda = o->lambda;
     pr.workers = dffd::workers_of(o->parallel, f->workers);
     pr.c2 = o->weight2d;
+    pr.point_weights = data->point_weights;
+    pr.point_normals = o->normal_max_angle < 180.0 ? data->point_normals : nullptr;  // 180: no test
+    pr.cos_max = dffd_cos(o->normal_max_angle * (3.14159265358979323846 / 180.0));
+    pr.kernel = o->kernel;
+    pr.mad_factor = o->robust_mad_factor;
+    pr.landmarks = data->landmarks;
+    pr.n_landmarks = n_landmarks;
+    pr.landmark_w = o->landmark_weight;
     f->m = pr.m;
+    // The triangles attractors attach to: every one, or the mask's, compacted.
+    pr.attach_tri = b->triangles;
+    pr.n_attach_tri = b->n_triangles;
+    if (data->triangle_mask) {
+        uint32_t k = 0;
+        for (uint32_t t = 0; t < b->n_triangles; ++t) {
+            f->mask_compact[t] = kNone;
+            if (!data->triangle_mask[t]) continue;
+            memcpy(f->mask_tri + 3 * (size_t)k, b->triangles + 3 * (size_t)t, 3 * sizeof(uint32_t));
+            f->mask_model[k] = t;
+            f->mask_compact[t] = k++;
+        }
+        if (k == 0) return DFFD_ERR_INVALID_ARGUMENT;  // no triangle may attract
+        pr.attach_tri = f->mask_tri;
+        pr.n_attach_tri = k;
+        pr.masked = true;
+    }
 
     // Normalisation: the model's bounding box.
     double lo[3], hi[3];
@@ -222,6 +273,7 @@ struct InnerProblem {
         gradient_3d(*pr, S0, S, g);
         regulariser(*pr, S, g);
         if (pr->n_obs2d) obs2d_terms(*pr, S, nullptr, g);
+        if (pr->n_landmarks) landmark_terms(*pr, S, nullptr, g);
         double gmax = 0.0;
         for (uint32_t r = 0; r < pr->n3; ++r) gmax = fmax(gmax, fabs(g[r]));
         return gmax;
@@ -237,6 +289,7 @@ struct InnerProblem {
         copy_normal_matrix(*pr);
         add_stiffness(*pr, A);
         if (pr->n_obs2d) obs2d_terms(*pr, S, A, nullptr);
+        if (pr->n_landmarks) landmark_terms(*pr, S, A, nullptr);
         double dmax = 0.0;
         // Not fmax(dmax, A[..]): GCC 12.2 for AArch64 (Debian 12's g++, native or cross) dies
         // vectorising that reduction over the envelope's scattered diagonal (internal compiler
@@ -310,6 +363,10 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->progress_user = nullptr;
     o->clock = nullptr;
     o->clock_user = nullptr;
+    o->robust_mad_factor = 3.0;
+    o->lambda_final = 0.0;
+    o->landmark_weight = 1.0;
+    o->normal_max_angle = 60.0;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) {
@@ -385,25 +442,36 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
             const dffd_status st = attach(pr, it > 0);
             if (st != DFFD_OK) return st;
         }
-        double med = 0.0, rms = 0.0;
+        double med = 0.0, rms = 0.0, mean_w = 0.0;
         // Weights from the distances (the median of the same distances the report shows).
         if (n_points) {
             distance_figures(f, n_points, &med, &rms);
             // distance_figures reordered f->dist: the weights come from r (not after the last
             // attachment, which only gives the final figures).
-            if (it < o->iterations) set_weights(pr, o->kernel, med);
+            if (it < o->iterations) mean_w = set_weights(pr, med, it == 0);
         }
         const double t_attached = tick();
         if (it == o->iterations) {
             report->median_final = med;
             report->rms_final = rms;
             report->final_attach_seconds = t_attached - t_start;
+            final_distances(f, n_points, &report->mean_final, &report->p90_final, &report->p95_final,
+                            &report->max_final);
+            report->landmark_rms_final = landmark_rms(pr, S);
+            report->inverted_final = inverted_triangles(pr);
             break;
         }
         dffd_fit_iteration& rep = report->it[it];
         rep.median_distance = med;
         rep.rms_distance = rms;
         rep.attach_seconds = t_attached - t_start;
+        rep.mean_weight = mean_w;
+        rep.landmark_rms = landmark_rms(pr, S);
+        rep.inverted = inverted_triangles(pr);
+        // The stiffness schedule: lambda to lambda_final geometrically over the iterations.
+        if (o->lambda_final > 0.0 && o->iterations > 1)
+            pr.lambda = o->lambda * dffd_exp((double)it / (o->iterations - 1) * dffd_log(o->lambda_final / o->lambda));
+        rep.lambda = pr.lambda;
         if (n_points) assemble(pr);
         else {
             memset(f->H, 0, sizeof(double) * (size_t)f->row_off[n3]);
@@ -490,7 +558,7 @@ dffd_status dffd::fit::attach_at(dffd_fit* fit, const dffd_binding* b, const dff
     if (st != DFFD_OK) return st;
     double med = 0.0, r = 0.0;
     distance_figures(f, pr.n_points, &med, &r);
-    set_weights(pr, o->kernel, med);
+    set_weights(pr, med, true);
     if (run) *run = pr;
     if (median) *median = med;
     if (rms) *rms = r;

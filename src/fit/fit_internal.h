@@ -106,6 +106,14 @@ struct dffd_fit_work {
     // unit at the model's centre.
     double* cam;
     double* cam_scale;
+
+    // A run with a triangle mask: the closest-point hierarchy holds only the allowed triangles,
+    // compacted (mask_tri, 3 each); mask_model maps a compacted triangle to the model's, and
+    // mask_compact a model triangle to its compacted one (kNone where masked out).
+    uint32_t* mask_tri;
+    uint32_t* mask_model;
+    uint32_t* mask_compact;
+    double* weight_sums;  // one per 1024 attractors: the weights' partial sums (set_weights)
 };
 
 namespace dffd {
@@ -128,7 +136,21 @@ struct FitRun {
     const dffd_obs2d* obs2d;
     uint32_t n_obs2d;
     double c2;      // weight of the 2D term (the options' weight2d)
-    double lambda;
+    double lambda;  // this outer iteration's (the options', or the schedule's)
+    // The attractors' optional per-point weights and normals (NULL: none), indexed by attractor.
+    const double* point_weights;
+    const double* point_normals;
+    double cos_max;       // cosine of the options' normal_max_angle
+    uint32_t kernel;      // dffd_fit_kernel
+    double mad_factor;    // the ROBUST kernel's multiple of sigma
+    double scale_floor;   // the ROBUST kernel's floor: the first iteration's median distance / L
+    // The triangles the attractors attach to: the model's, or the mask's compacted ones.
+    const uint32_t* attach_tri;
+    uint32_t n_attach_tri;
+    bool masked;
+    const dffd_fit_landmark* landmarks;
+    uint32_t n_landmarks;
+    double landmark_w;    // the options' landmark_weight
     double E0;      // sum w r0^2 at the linearisation point
     Workers workers;  // the caller's, at most w->workers
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in w->edge_hits)
@@ -162,8 +184,16 @@ void start_attachments(dffd_fit_work* f, const double* points, uint32_t n);
 dffd_status attach(FitRun& pr, bool refit);
 // Median and RMS of w->dist (reordering it).
 void distance_figures(dffd_fit_work* f, uint32_t n, double* median, double* rms);
-// hit_w from hit_r: exp(-|r| / (median / L)) for the exponential kernel, else 1.
-void set_weights(const FitRun& pr, uint32_t kernel, double median);
+// hit_w from hit_r by the run's kernel (median: of the distances, input units; the first
+// iteration's also sets the ROBUST kernel's floor), times the per-point weights, zero where an
+// attractor's normal disagrees with its facet's. Returns the mean weight.
+double set_weights(FitRun& pr, double median, bool first);
+// Model triangles of w->verts whose normal turned by more than 90 degrees from the rest pose
+// (or whose area vanished while the rest had some).
+uint32_t inverted_triangles(const FitRun& pr);
+// The final figures of the attractors' distances (w->dist, reordered): mean, 90th and 95th
+// percentiles (lower), largest.
+void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max);
 
 // assemble.cpp. The union of the Sibson rows of a triangle's three vertices over the mesh
 // controls: the controls into idx (increasing), each vertex's weight into U[3 s + v]; the count.
@@ -173,7 +203,12 @@ void assemble(FitRun& pr);
 // The 2D observations at S: their cost; when Hout is given, their Gauss-Newton matrix added into
 // the lower envelope of the factorisation's matrix; when gout is given, their gradient added.
 double obs2d_terms(const FitRun& pr, const double* S, double* Hout, double* gout);
-// The cost at S of the problem linearised at S0: 3D terms, stiffness and 2D terms.
+// The landmark pairs at S: their cost; their matrix added into the factorisation's matrix when
+// Hout is given, their gradient when gout is.
+double landmark_terms(const FitRun& pr, const double* S, double* Hout, double* gout);
+// The landmarks' RMS distance to their targets at S (input units).
+double landmark_rms(const FitRun& pr, const double* S);
+// The cost at S of the problem linearised at S0: 3D terms, stiffness, 2D terms, landmarks.
 double cost_at(const FitRun& pr, const double* S0, const double* S);
 // g = H (S - S0) - rhs: the 3D terms' gradient.
 void gradient_3d(const FitRun& pr, const double* S0, const double* S, double* g);

@@ -1,0 +1,421 @@
+// The fit's terms beyond the paper's: the robust kernel (its scale against a brute-force MAD, and
+// no stall with more iterations), per-point weights, the triangle mask, attractor normals,
+// landmark pairs, the stiffness schedule, and the report's new figures, each against an
+// independent reference.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "dffd/closest.h"
+#include "dffd/detmath.h"
+#include "dffd/fit.h"
+#include "fit/fit_internal.h"
+#include "fit_fixture.h"
+#include "test_util.h"
+
+using namespace fit_fixture;
+using test_util::Rng;
+
+namespace {
+
+// The head warped by a smooth field that no coarse DFFD reproduces (as the demo's synth does).
+std::vector<double> warped(const Model& m, double L, double amp) {
+    std::vector<double> out = m.xyz;
+    for (size_t i = 0; i < out.size(); i += 3) {
+        const double x = m.xyz[i] / L, y = m.xyz[i + 1] / L, z = m.xyz[i + 2] / L;
+        out[i] += amp * L * std::sin(4.0 * y + 0.3);
+        out[i + 1] += amp * L * 0.6 * std::sin(5.0 * z + 1.1);
+        out[i + 2] += amp * L * 0.5 * std::cos(3.0 * x);
+    }
+    return out;
+}
+
+// Brute force: the closest point of q on the allowed triangles of (xyz, tri); its squared
+// distance and triangle (the lowest index among equals).
+double closest_brute(const std::vector<double>& xyz, const std::vector<uint32_t>& tri, const uint8_t* allowed,
+                     const double* q, uint32_t* which) {
+    double best = INFINITY;
+    for (size_t t = 0; t < tri.size() / 3; ++t) {
+        if (allowed && !allowed[t]) continue;
+        dffd_closest_hit h;
+        dffd_closest_point_triangle(q, &xyz[3 * (size_t)tri[3 * t]], &xyz[3 * (size_t)tri[3 * t + 1]],
+                                    &xyz[3 * (size_t)tri[3 * t + 2]], &h);
+        if (h.dist2 < best) {
+            best = h.dist2;
+            *which = (uint32_t)t;
+        }
+    }
+    return best;
+}
+
+double lower_kth(std::vector<double> v, size_t k) {
+    std::sort(v.begin(), v.end());
+    return v[k];
+}
+
+}  // namespace
+
+TEST_CASE("robust kernel: w = exp(-|r| / max(3 sigma_MAD, median d0)), against a brute-force MAD") {
+    Setup S;
+    make_setup(S, 30, 4000);
+    Rng r{11};
+    std::vector<double> pts = sample(warped(S.head, S.L, 0.02), S.head.tri, 1500, r);
+    for (int k = 0; k < 300; ++k)  // outliers in the box
+        for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * S.L);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    const dffd_fit_data d = fit_data(pts);
+    for (double factor : {3.0, 1.0, 10.0}) {
+        CAPTURE(factor);
+        dffd_fit_options o;
+        dffd_fit_options_default(&o);
+        o.kernel = DFFD_FIT_KERNEL_ROBUST;
+        o.robust_mad_factor = factor;
+        REQUIRE(dffd_fit_linearise(&S.f, &S.b, &d, nullptr, &o) == DFFD_OK);
+        const dffd_fit_work* w = S.f.work;
+        std::vector<double> res(w->hit_r, w->hit_r + n), dist(n);
+        for (uint32_t q = 0; q < n; ++q) dist[q] = std::fabs(res[q]) * w->L;  // |r| is the distance here
+        const double mid = lower_kth(res, (n - 1) / 2);
+        std::vector<double> dev(n);
+        for (uint32_t q = 0; q < n; ++q) dev[q] = std::fabs(res[q] - mid);
+        const double sigma = 1.4826 * lower_kth(dev, (n - 1) / 2);
+        const double med0 = lower_kth(dist, (n - 1) / 2) / w->L;
+        const double s = std::max(factor * sigma, med0);
+        double worst = 0;
+        for (uint32_t q = 0; q < n; ++q) worst = std::max(worst, std::fabs(w->hit_w[q] - dffd_exp(-std::fabs(res[q]) / s)));
+        CHECK(worst <= 1e-15);
+        // The floor acts where the noise is small: the start's misfit is several sigmas here.
+        MESSAGE("factor " << factor << ": sigma " << sigma << ", median d0 " << med0 << " (normalised)");
+    }
+}
+
+TEST_CASE("robust kernel: on clean data more iterations keep improving (the paper's kernel stalls)") {
+    Setup S;
+    make_setup(S, 60, 12000);
+    Rng r{5};
+    const std::vector<double> truth = warped(S.head, S.L, 0.03);
+    auto in_front = [](const double* p) { return p[0] < 0.5; };  // the back of the head missing
+    const std::vector<double> pts = sample(truth, S.head.tri, 10000, r, in_front);
+    std::vector<double> errs;
+    for (uint32_t its : {3u, 6u, 10u}) {
+        dffd_fit_options o;
+        dffd_fit_options_default(&o);
+        o.kernel = DFFD_FIT_KERNEL_ROBUST;
+        o.iterations = its;
+        std::vector<double> fitted;
+        dffd_fit_report rep;
+        REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
+        errs.push_back(rms(fitted, truth) / S.L);
+    }
+    MESSAGE("robust, vertex RMS / L after 3, 6, 10 iterations: " << errs[0] << ", " << errs[1] << ", " << errs[2]);
+    CHECK(errs[1] <= errs[0] * 1.001);
+    CHECK(errs[2] <= errs[1] * 1.001);
+}
+
+TEST_CASE("per-point weights: weight 0 is the same fit as leaving the point out") {
+    Setup S;
+    make_setup(S, 30, 6000);
+    Rng r{21};
+    const std::vector<double> pts = sample(warped(S.head, S.L, 0.02), S.head.tri, 4000, r);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    std::vector<double> weights(n, 1.0), kept;
+    for (uint32_t j = 0; j < n; ++j) {
+        if (j % 3 == 1) weights[j] = 0.0;
+        else kept.insert(kept.end(), pts.begin() + 3 * (long)j, pts.begin() + 3 * (long)j + 3);
+    }
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_NONE;  // no kernel: the weighted sum is the whole story
+    std::vector<double> dP(3 * (size_t)S.b.n_controls), a(3 * 1487), b;
+    dffd_fit_data d = fit_data(pts);
+    d.point_weights = weights.data();
+    dffd_fit_report ra, rb;
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), a.data(),
+                         &ra) == DFFD_OK);
+    REQUIRE(run(S, kept, o, b, rb) == DFFD_OK);
+    const double diff = rms(a, b) / S.L;
+    CAPTURE(diff);
+    CHECK(diff < 1e-12);  // the same minimum, summed in another order
+    CHECK(ra.it[0].mean_weight == doctest::Approx(2.0 / 3.0).epsilon(1e-3));
+    // A negative or non-finite weight is refused.
+    weights[5] = -1.0;
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), a.data(),
+                       &ra) == DFFD_ERR_INVALID_ARGUMENT);
+    weights[5] = NAN;
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), a.data(),
+                       &ra) == DFFD_ERR_INVALID_ARGUMENT);
+}
+
+TEST_CASE("triangle mask: attractors attach to the closest allowed triangle, exactly (brute force)") {
+    Setup S;
+    make_setup(S, 30, 4000);
+    Rng r{31};
+    std::vector<double> pts = sample(warped(S.head, S.L, 0.01), S.head.tri, 2000, r);
+    for (size_t i = 0; i < pts.size(); ++i) pts[i] += 0.01 * S.L * (r.uniform() - 0.5);
+    const uint32_t n = (uint32_t)(pts.size() / 3), nt = (uint32_t)(S.head.tri.size() / 3);
+    // Mask out the triangles of the face's front (x < -4: eyes, nose, mouth) and a random tenth.
+    std::vector<uint8_t> mask(nt, 1);
+    uint32_t masked = 0;
+    for (uint32_t t = 0; t < nt; ++t) {
+        const double x = S.head.xyz[3 * (size_t)S.head.tri[3 * t]];
+        if (x < -4.0 || r.below(10) == 0) {
+            mask[t] = 0;
+            ++masked;
+        }
+    }
+    REQUIRE(masked > 100);
+    dffd_fit_data d = fit_data(pts);
+    d.triangle_mask = mask.data();
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.iterations = 2;
+    std::vector<double> dP(3 * (size_t)S.b.n_controls), out(3 * 1487);
+    dffd_fit_report rep;
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                         &rep) == DFFD_OK);
+    // The last pass's attachments are to the final model (out): each the brute-force closest
+    // allowed triangle, at the same distance.
+    const dffd_fit_work* w = S.f.work;
+    uint32_t wrong = 0, on_masked = 0;
+    double worst = 0;
+    for (uint32_t q = 0; q < n; ++q) {
+        const uint32_t t = w->hit_tri[q];
+        on_masked += mask[t] == 0;
+        uint32_t bt = 0;
+        const double* x = &pts[3 * (size_t)w->order[q]];
+        const double d2 = closest_brute(out, S.head.tri, mask.data(), x, &bt);
+        // The attachment's point (w->dist is reordered by the figures): its barycentric point.
+        double p[3] = {0, 0, 0}, e2 = 0;
+        for (int v = 0; v < 3; ++v)
+            for (int a = 0; a < 3; ++a) p[a] += w->hit_bary[3 * (size_t)q + v] * out[3 * (size_t)S.head.tri[3 * t + v] + a];
+        for (int a = 0; a < 3; ++a) e2 += (x[a] - p[a]) * (x[a] - p[a]);
+        worst = std::max(worst, std::fabs(std::sqrt(d2) - std::sqrt(e2)));
+        wrong += bt != t && std::fabs(std::sqrt(d2) - std::sqrt(e2)) > 1e-12 * S.L;
+    }
+    CHECK(on_masked == 0);
+    CHECK(wrong == 0);
+    CHECK(worst <= 1e-12 * S.L);
+    // Every triangle masked out is refused.
+    std::fill(mask.begin(), mask.end(), 0);
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                       &rep) == DFFD_ERR_INVALID_ARGUMENT);
+}
+
+TEST_CASE("attractor normals: an attachment whose facet normal is too far from the point's gets weight 0") {
+    Setup S;
+    make_setup(S, 30, 4000);
+    Rng r{41};
+    const std::vector<double> pts = sample(S.head.xyz, S.head.tri, 2000, r);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    // Each point's normal: its closest facet's (brute force), flipped for every fourth point,
+    // turned by 45 degrees for every fourth + 1, zero (no normal) for every fourth + 2.
+    std::vector<double> normals(3 * (size_t)n, 0.0);
+    std::vector<int> kind(n);
+    for (uint32_t j = 0; j < n; ++j) {
+        uint32_t t = 0;
+        closest_brute(S.head.xyz, S.head.tri, nullptr, &pts[3 * (size_t)j], &t);
+        double c[3];
+        const uint32_t tri[3] = {S.head.tri[3 * t], S.head.tri[3 * t + 1], S.head.tri[3 * t + 2]};
+        const double* p0 = &S.head.xyz[3 * (size_t)tri[0]];
+        const double* p1 = &S.head.xyz[3 * (size_t)tri[1]];
+        const double* p2 = &S.head.xyz[3 * (size_t)tri[2]];
+        const double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        c[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        c[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        const double len = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+        kind[j] = (int)(j % 4);
+        for (int a = 0; a < 3; ++a) c[a] /= len;
+        double* nj = &normals[3 * (size_t)j];
+        if (kind[j] == 0) for (int a = 0; a < 3; ++a) nj[a] = -2.0 * c[a];  // opposite (any length)
+        if (kind[j] == 1) {  // 45 degrees off: c cos 45 + (a unit vector orthogonal to c) sin 45
+            double u[3] = {c[1], -c[0], 0.0};
+            if (std::fabs(c[2]) > 0.9) u[0] = 0, u[1] = c[2], u[2] = -c[1];
+            const double lu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+            for (int a = 0; a < 3; ++a) nj[a] = std::sqrt(0.5) * (c[a] + u[a] / lu);
+        }
+        if (kind[j] == 3) for (int a = 0; a < 3; ++a) nj[a] = c[a];
+    }
+    dffd_fit_data d = fit_data(pts);
+    d.point_normals = normals.data();
+    for (double angle : {60.0, 30.0, 180.0}) {
+        CAPTURE(angle);
+        dffd_fit_options o;
+        dffd_fit_options_default(&o);
+        o.kernel = DFFD_FIT_KERNEL_NONE;
+        o.normal_max_angle = angle;
+        // Not a run: the rest pose's attachments (the points are on the model: the facet found is
+        // the brute-force one up to ties between neighbours, whose normals are close).
+        dffd::fit::FitRun pr;
+        REQUIRE(dffd::fit::attach_at(&S.f, &S.b, &d, nullptr, &o, &pr, nullptr, nullptr) == DFFD_OK);
+        const dffd_fit_work* w = S.f.work;
+        // attach_at passes the attractors only: weights must be set again with the normals.
+        pr.point_normals = angle < 180.0 ? normals.data() : nullptr;  // as the run sets it
+        pr.cos_max = dffd_cos(angle * 3.14159265358979323846 / 180.0);
+        dffd::fit::set_weights(pr, 0.0, true);
+        uint32_t bad = 0;
+        for (uint32_t q = 0; q < n; ++q) {
+            const int k = kind[w->order[q]];
+            const double want = k == 2 || k == 3 ? 1.0 : k == 0 ? (angle >= 180.0 ? 1.0 : 0.0)
+                                                              : (angle > 45.0 ? 1.0 : 0.0);
+            bad += w->hit_w[q] != want;
+        }
+        CHECK(bad <= n / 200);  // ties on shared edges may pick a neighbour: at most 0.5%
+        MESSAGE("normal_max_angle " << angle << ": " << bad << " of " << n << " weights differ from the brute force");
+    }
+}
+
+TEST_CASE("landmarks: alone they move their points onto the targets; the term's gradient and matrix are exact") {
+    Setup S;
+    make_setup(S, 60, 100, 0, 0, 1, 8);
+    // Five vertices and one barycentric point of a triangle, each moved by 2% of L.
+    std::vector<dffd_fit_landmark> lm;
+    const uint32_t verts[5] = {444, 533, 800, 611, 703};
+    for (int k = 0; k < 5; ++k) {
+        dffd_fit_landmark l{};
+        l.vertex[0] = l.vertex[1] = l.vertex[2] = verts[k];
+        l.bary[0] = 1.0;
+        for (int a = 0; a < 3; ++a) l.target[a] = S.head.xyz[3 * (size_t)verts[k] + a] + 0.02 * S.L * (a == k % 3 ? 1 : 0);
+        l.weight = 1.0;
+        lm.push_back(l);
+    }
+    {
+        dffd_fit_landmark l{};
+        const uint32_t t = 1000;
+        for (int v = 0; v < 3; ++v) l.vertex[v] = S.head.tri[3 * t + v];
+        l.bary[0] = 0.2, l.bary[1] = 0.3, l.bary[2] = 0.5;
+        for (int a = 0; a < 3; ++a) {
+            double p = 0;
+            for (int v = 0; v < 3; ++v) p += l.bary[v] * S.head.xyz[3 * (size_t)l.vertex[v] + a];
+            l.target[a] = p - 0.015 * S.L;
+        }
+        l.weight = 2.0;
+        lm.push_back(l);
+    }
+    dffd_fit_data d;
+    dffd_fit_data_default(&d);
+    d.landmarks = lm.data();
+    d.n_landmarks = (uint32_t)lm.size();
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.lambda = 1e-4;
+    o.iterations = 1;
+    std::vector<double> dP(3 * (size_t)S.b.n_controls), out(3 * 1487);
+    dffd_fit_report rep;
+    REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                         &rep) == DFFD_OK);
+    // The residual against the targets, recomputed from the output vertices.
+    double ss = 0;
+    for (const dffd_fit_landmark& l : lm)
+        for (int a = 0; a < 3; ++a) {
+            double p = 0;
+            for (int v = 0; v < 3; ++v) p += l.bary[v] * out[3 * (size_t)l.vertex[v] + a];
+            ss += (p - l.target[a]) * (p - l.target[a]);
+        }
+    const double after = std::sqrt(ss / (double)lm.size());
+    MESSAGE("landmark RMS: before " << rep.it[0].landmark_rms / S.L << " L, after " << after / S.L << " L");
+    CHECK(rep.landmark_rms_final == doctest::Approx(after).epsilon(1e-9));
+    CHECK(rep.it[0].landmark_rms > 0.015 * S.L);
+    CHECK(after < 0.05 * rep.it[0].landmark_rms);
+    // The gradient at a random state against central differences of the cost.
+    dffd::fit::FitRun pr;
+    Rng r{3};
+    const uint32_t n3 = 3 * S.b.n_mesh_controls;
+    std::vector<double> st(n3);
+    for (double& v : st) v = 0.01 * (r.uniform() - 0.5);
+    // The term itself, through the run's own evaluation (fit_internal.h) on a prepared run.
+    {
+        dffd_fit_data d2 = d;
+        std::vector<double> one_point = {0, 8, 0};
+        d2.points = one_point.data();
+        d2.n_points = 1;
+        REQUIRE(dffd::fit::attach_at(&S.f, &S.b, &d2, nullptr, &o, &pr, nullptr, nullptr) == DFFD_OK);
+        pr.landmarks = lm.data();
+        pr.n_landmarks = (uint32_t)lm.size();
+        pr.landmark_w = 1.5;
+        std::vector<double> g(n3, 0.0);
+        dffd::fit::landmark_terms(pr, st.data(), nullptr, g.data());
+        double worst = 0, gmax = 0;
+        const double h = 1e-6;
+        for (uint32_t i = 0; i < n3; ++i) {
+            std::vector<double> sp = st, sm = st;
+            sp[i] += h;
+            sm[i] -= h;
+            const double fd = (dffd::fit::landmark_terms(pr, sp.data(), nullptr, nullptr) -
+                               dffd::fit::landmark_terms(pr, sm.data(), nullptr, nullptr)) / (2 * h);
+            worst = std::max(worst, std::fabs(fd - g[i]));
+            gmax = std::max(gmax, std::fabs(g[i]));
+        }
+        CAPTURE(worst);
+        CHECK(worst <= 1e-7 * gmax);
+    }
+    // Bad landmarks are refused, too many is the capacity status.
+    lm[2].bary[1] = 0.5;  // sums to 1.5
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                       &rep) == DFFD_ERR_INVALID_ARGUMENT);
+    lm[2].bary[1] = 0.0;
+    lm[2].vertex[1] = 1487;
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                       &rep) == DFFD_ERR_INVALID_ARGUMENT);
+    lm[2].vertex[1] = lm[2].vertex[0];
+    std::vector<dffd_fit_landmark> many(9, lm[0]);
+    d.landmarks = many.data();
+    d.n_landmarks = 9;
+    CHECK(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
+                       &rep) == DFFD_ERR_CAPACITY);
+}
+
+TEST_CASE("report: inverted triangles, final distance figures and the stiffness schedule against brute force") {
+    Setup S;
+    make_setup(S, 60, 5000);
+    Rng r{51};
+    std::vector<double> pts = sample(warped(S.head, S.L, 0.04), S.head.tri, 3000, r);
+    for (int k = 0; k < 400; ++k)
+        for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * S.L);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_ROBUST;
+    o.lambda = 2.0;
+    o.lambda_final = 0.02;  // low enough that some triangles may fold
+    o.iterations = 5;
+    std::vector<double> fitted;
+    dffd_fit_report rep;
+    REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
+    for (uint32_t k = 0; k < 5; ++k)
+        CHECK(rep.it[k].lambda == doctest::Approx(2.0 * std::pow(0.01, k / 4.0)).epsilon(1e-12));
+    uint32_t inverted = 0;
+    for (size_t t = 0; t < S.head.tri.size(); t += 3) {
+        double n0[3], n1[3];
+        for (int pass = 0; pass < 2; ++pass) {
+            const std::vector<double>& x = pass ? fitted : S.head.xyz;
+            const double* a = &x[3 * (size_t)S.head.tri[t]];
+            const double* b = &x[3 * (size_t)S.head.tri[t + 1]];
+            const double* c = &x[3 * (size_t)S.head.tri[t + 2]];
+            const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+            double* nn = pass ? n1 : n0;
+            nn[0] = u[1] * v[2] - u[2] * v[1];
+            nn[1] = u[2] * v[0] - u[0] * v[2];
+            nn[2] = u[0] * v[1] - u[1] * v[0];
+        }
+        if (n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2] == 0) continue;
+        inverted += !(n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] > 0);
+    }
+    CHECK(rep.inverted_final == inverted);
+    MESSAGE("inverted triangles after a fit down to lambda 0.02: " << inverted);
+    std::vector<double> d(n);
+    for (uint32_t j = 0; j < n; ++j) {
+        uint32_t t;
+        d[j] = std::sqrt(closest_brute(fitted, S.head.tri, nullptr, &pts[3 * (size_t)j], &t));
+    }
+    double mean = 0, mx = 0;
+    for (double v : d) mean += v, mx = std::max(mx, v);
+    mean /= n;
+    CHECK(rep.mean_final == doctest::Approx(mean).epsilon(1e-12));
+    CHECK(rep.max_final == doctest::Approx(mx).epsilon(1e-12));
+    CHECK(rep.p95_final == doctest::Approx(lower_kth(d, (size_t)((uint64_t)(n - 1) * 95 / 100))).epsilon(1e-12));
+    CHECK(rep.p90_final == doctest::Approx(lower_kth(d, (size_t)((uint64_t)(n - 1) * 90 / 100))).epsilon(1e-12));
+    CHECK(rep.median_final == doctest::Approx(lower_kth(d, (n - 1) / 2)).epsilon(1e-12));
+}
