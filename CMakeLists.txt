@@ -107,19 +107,43 @@ target_link_options(dffd_heap_count INTERFACE
   -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=memalign)
 
 # ---------------------------------------------------------------------------------------------
-# File formats (OBJ, OFF, PLY, xyz): outside the core, used by the CLI, tests and benchmarks.
-add_library(dffd_io STATIC tools/meshio.cpp tools/landmarks.cpp tools/synth.cpp
-  tools/png.cpp tools/pnm.cpp tools/render.cpp tools/ply_color.cpp tools/texture.cpp)
-target_include_directories(dffd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-# dffd_core for its deterministic elementary functions (synth.cpp and rng.h: the same data everywhere).
-target_link_libraries(dffd_io PUBLIC dffd_platform dffd_core)
+# dffd::io, the file formats (src/io, include/dffd/io): meshes and point sets (xyz, OBJ, OFF,
+# PLY), landmarks, observations, cameras, picked points, displacements, PNM and PNG. Outside the
+# core; it needs only the platform layer.
+add_library(dffd_io STATIC
+  src/io/text.cpp
+  src/io/file.cpp
+  src/io/mesh.cpp
+  src/io/xyz.cpp
+  src/io/obj.cpp
+  src/io/off.cpp
+  src/io/ply.cpp
+  src/io/landmarks.cpp
+  src/io/pp.cpp
+  src/io/displacements.cpp
+  src/io/image_list.cpp
+  src/io/pnm.cpp
+  src/io/png.cpp
+)
+add_library(dffd::io ALIAS dffd_io)
+set_target_properties(dffd_io PROPERTIES OUTPUT_NAME dffd_io EXPORT_NAME io)
+target_include_directories(dffd_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(dffd_io PUBLIC dffd_platform)
 target_compile_options(dffd_io PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+
+# Rendering, texturing and synthetic data (still in tools/ for now).
+add_library(dffd_tools_misc STATIC tools/synth.cpp tools/render.cpp tools/texture.cpp)
+target_include_directories(dffd_tools_misc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(dffd_tools_misc PUBLIC dffd_io dffd_core)
+target_compile_options(dffd_tools_misc PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
   add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp
     tools/cmd_patches.cpp tools/cmd_render.cpp tools/cmd_texture.cpp)
   target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_platform dffd_heap_count)
+  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_tools_misc dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
     target_link_options(dffd PRIVATE -static)

@@ -23,7 +23,7 @@
 
 #include "bench_common.h"
 #include "dffd/closest.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 #include "rng.h"
 #include "synth.h"
 

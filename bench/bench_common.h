@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace bench {
 

@@ -31,7 +31,7 @@
 
 #include "bench_common.h"
 #include "dffd/dffd.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 #ifdef DFFD_WITH_CGAL
 namespace bench {

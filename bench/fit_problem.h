@@ -12,7 +12,7 @@
 
 #include "dffd/closest.h"
 #include "dffd/dffd.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace bench {
 

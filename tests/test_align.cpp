@@ -12,7 +12,8 @@
 
 #include "dffd/align.h"
 #include "dffd/platform.h"
-#include "landmarks.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/pp.h"
 #include "test_util.h"
 
 namespace {
@@ -998,7 +999,9 @@ TEST_CASE("readers: landmarks, observations, cameras") {
                          Bad{"1 1e999 0 0\n", "f.txt:1: '1e999' is not a finite number"},
                          Bad{"1 1.0abc 0 0\n", "f.txt:1: '1.0abc' is not a finite number"},
                          Bad{"1 2 3 4 5\n", "f.txt:1: expected 'k x y z' (4 values), got 5"},
-                         Bad{"1 2\x01 3 4\n", "f.txt:1: unexpected control byte"}}) {
+                         Bad{"1 2\x01 3 4\n", "f.txt:1: binary data (control byte 0x01)"},
+                         Bad{"1 2 3 4 # \x01 in a comment is fine\n2 \x7f 1 1\n",
+                             "f.txt:2: binary data (control byte 0x7f)"}}) {
         CAPTURE(b.text);
         CHECK_FALSE(dffd_io::parse_landmarks3d(b.text, std::strlen(b.text), "f.txt", l, err));
         CHECK(err == b.message);

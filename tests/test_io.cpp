@@ -1,4 +1,4 @@
-// File formats (tools/meshio): readers on valid input, the broken corpus, writers and round trips,
+// Mesh formats (dffd/io/mesh.h, src/io): readers on valid input, the broken corpus, writers and round trips,
 // bounded allocation for absurd header counts, the bundled real meshes.
 #include <doctest/doctest.h>
 
@@ -23,7 +23,8 @@
 #include <unistd.h>
 
 #include "dffd/platform.h"
-#include "meshio.h"
+#include "dffd/io/file.h"
+#include "dffd/io/mesh.h"
 
 // ---------------------------------------------------------------------------------------------
 // Allocation watch: the largest single operator-new request while g_watch is on. Used to prove
@@ -63,7 +64,6 @@ void operator delete(void* p, std::size_t) noexcept { watched_free(p); }
 void operator delete[](void* p, std::size_t) noexcept { watched_free(p); }
 
 namespace fs = std::filesystem;
-using dffd_io::Format;
 using dffd_io::Mesh;
 
 namespace {
@@ -84,14 +84,20 @@ std::string slurp(const std::string& path) {
 
 using ParseFn = bool (*)(const char*, size_t, const std::string&, Mesh&, std::string&);
 
-ParseFn parser_for(Format f) {
-    switch (f) {
-        case Format::Xyz: return dffd_io::parse_xyz;
-        case Format::Obj: return dffd_io::parse_obj;
-        case Format::Off: return dffd_io::parse_off;
-        case Format::Ply: return dffd_io::parse_ply;
-        default: return nullptr;
-    }
+// The format's name for a file name ("" when the extension names none).
+std::string format_of(const std::string& path) {
+    const dffd_io::MeshFormat* f = dffd_io::mesh_format_for(path);
+    return f ? f->name : "";
+}
+
+// The public parser of the format a file name names.
+ParseFn parser_for(const std::string& path) {
+    const std::string f = format_of(path);
+    if (f == "xyz") return dffd_io::parse_xyz;
+    if (f == "OBJ") return dffd_io::parse_obj;
+    if (f == "OFF") return dffd_io::parse_off;
+    if (f == "PLY") return dffd_io::parse_ply;
+    return nullptr;
 }
 
 // Parses `text` with `fn`; on failure prints the message (so a failing CHECK shows why).
@@ -327,17 +333,59 @@ Mesh tricky_mesh(size_t nv) {
 }  // namespace
 
 // =============================================================================================
-TEST_CASE("format_from_name") {
-    CHECK(dffd_io::format_from_name("a/b/head.OBJ") == Format::Obj);
-    CHECK(dffd_io::format_from_name("m.Ply") == Format::Ply);
-    CHECK(dffd_io::format_from_name("m.off") == Format::Off);
-    CHECK(dffd_io::format_from_name("p.xyz") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.txt") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.PTS") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.stl") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("noext") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("dir.obj/file") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("") == Format::Unknown);
+TEST_CASE("mesh_format_for: the format by the file name's extension") {
+    CHECK(format_of("a/b/head.OBJ") == "OBJ");
+    CHECK(format_of("m.Ply") == "PLY");
+    CHECK(format_of("m.off") == "OFF");
+    CHECK(format_of("p.xyz") == "xyz");
+    CHECK(format_of("p.txt") == "xyz");
+    CHECK(format_of("p.PTS") == "xyz");
+    CHECK(format_of("p.stl").empty());
+    CHECK(format_of("noext").empty());
+    CHECK(format_of("dir.obj/file").empty());
+    CHECK(format_of(".obj").empty());  // a hidden file
+    CHECK(format_of("").empty());
+    CHECK(dffd_io::can_write_mesh("a.obj"));
+    CHECK(dffd_io::can_write_mesh("a.PLY"));
+    CHECK_FALSE(dffd_io::can_write_mesh("a.off"));
+    CHECK_FALSE(dffd_io::can_write_mesh("a.xyz"));
+}
+
+TEST_CASE("the format table: each entry's sniffer, parser and writer") {
+    size_t n = 0;
+    const dffd_io::MeshFormat* const* table = dffd_io::mesh_formats(n);
+    REQUIRE(n == 4);
+    const std::string samples[] = {"0 0 0\n1 0 0\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                                   "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                                   "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                   "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                   "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"};
+    for (size_t i = 0; i < n; ++i) {
+        const dffd_io::MeshFormat& f = *table[i];
+        INFO(f.name);
+        REQUIRE(f.extensions[0] != nullptr);
+        CHECK(dffd_io::mesh_format_for(std::string("a.") + f.extensions[0]) == &f);
+        for (size_t k = 0; k < n; ++k)  // each sample is sniffed as its own format only
+            CHECK(f.sniff(samples[k].data(), samples[k].size()) == (k == i));
+        CHECK(dffd_io::sniff_mesh_format(samples[i].data(), samples[i].size()) == &f);
+        Mesh m;
+        std::string err;
+        REQUIRE_MESSAGE(dffd_io::parse_mesh(f, samples[i].data(), samples[i].size(), "s", dffd_io::ReadOptions(), m,
+                                            err),
+                        err);
+        CHECK(m.vertex_count() == (i == 0 ? 2u : 3u));
+        CHECK(m.triangle_count() == (f.faces ? 1u : 0u));
+        if (f.write) {
+            TempDir tmp;
+            const std::string p = tmp.path(std::string("w.") + f.extensions[0]);
+            REQUIRE_MESSAGE(f.write(p, m, err), err);
+            Mesh back;
+            REQUIRE_MESSAGE(dffd_io::read_mesh(p, back, err), err);
+            CHECK(back.xyz == m.xyz);
+            CHECK(back.tri == m.tri);
+        }
+    }
+    CHECK(dffd_io::sniff_mesh_format("hello", 5) == nullptr);
 }
 
 // =============================================================================================
@@ -862,14 +910,14 @@ TEST_CASE("broken corpus: every file fails with file, location and cause") {
         CHECK(m.tri.empty());
         std::string err2;
         CHECK_FALSE(dffd_io::read_mesh(path, m, err2));
-        if (dffd_io::format_from_name(b.file) == Format::Xyz)
+        if (format_of(b.file) == "xyz")
             CHECK(err2 ==
                   path + ": a point file (xyz) has no faces; a mesh must be OBJ, OFF or PLY");
         else
             CHECK(err2 == err);
         // in memory, named by the bare file name
         std::string text = slurp(path);
-        ParseFn fn = parser_for(dffd_io::format_from_name(b.file));
+        ParseFn fn = parser_for(b.file);
         REQUIRE((fn != nullptr));
         std::string err3 = parse_fail(fn, text, b.file);
         INFO("parse: " << err3);
@@ -889,7 +937,7 @@ TEST_CASE("the example messages, verbatim") {
         Mesh m;
         std::string err;
         std::string text = slurp(dir + f);
-        parser_for(dffd_io::format_from_name(f))(text.data(), text.size(), f, m, err);
+        parser_for(f)(text.data(), text.size(), f, m, err);
         return err;
     };
     CHECK(msg("obj_index_range.obj") == "obj_index_range.obj:12: face index 9 out of range (1..8)");
@@ -1061,7 +1109,7 @@ TEST_CASE("round trip: write then read gives identical bits and faces") {
         CHECK(back.tri == m.tri);
         // and via the in-memory parser of that format
         const std::string text = slurp(p);
-        Mesh again = parse_ok(parser_for(dffd_io::format_from_name(p)), text);
+        Mesh again = parse_ok(parser_for(p), text);
         CHECK(same_bits(again.xyz, m.xyz));
         if (kind == 0) {
             CHECK(contains(text, "\nv 0 -0 0.1\n"));  // shortest form; the sign of zero is kept

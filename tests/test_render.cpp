@@ -23,10 +23,9 @@
 #include <string>
 #include <vector>
 
-#include "meshio.h"
-#include "ply_color.h"
-#include "png.h"
-#include "pnm.h"
+#include "dffd/io/mesh.h"
+#include "dffd/io/png.h"
+#include "dffd/io/pnm.h"
 #include "render.h"
 #include "test_util.h"
 #include "texture.h"
@@ -848,16 +847,28 @@ TEST_CASE("PLY vertex colours: written, read back with the geometry, other types
     for (bool ascii : {false, true}) {
         const std::string path = dir + (ascii ? "/c_ascii.ply" : "/c_bin.ply");
         std::string err;
-        REQUIRE(dffd_io::write_ply_colored(path, m, rgb, ascii, err));
+        dffd_io::Mesh coloured = m;
+        coloured.attributes.rgb = rgb;
+        REQUIRE(dffd_io::write_ply(path, coloured, ascii, err));
         dffd_io::Mesh back;
         REQUIRE_MESSAGE(dffd_io::read_mesh(path, back, err), err);
         CHECK(back.xyz == m.xyz);
         CHECK(back.tri == m.tri);
-        std::vector<uint8_t> col;
-        bool has = false;
-        REQUIRE_MESSAGE(dffd_io::read_ply_colors(path, col, has, err), err);
-        CHECK(has);
-        CHECK(col == rgb);
+        CHECK(back.attributes.rgb.empty());  // not asked for
+        dffd_io::ReadOptions with_colours;
+        with_colours.vertex_colors = true;
+        REQUIRE_MESSAGE(dffd_io::read_mesh(path, back, err, with_colours), err);
+        CHECK(back.xyz == m.xyz);
+        CHECK(back.attributes.rgb == rgb);
+    }
+    {
+        // One colour short: refused before anything is written.
+        dffd_io::Mesh bad = m;
+        bad.attributes.rgb.assign(rgb.begin(), rgb.end() - 3);
+        std::string err;
+        CHECK_FALSE(dffd_io::write_ply(dir + "/short.ply", bad, false, err));
+        CHECK(err == dir + "/short.ply: refusing to write: 9 colour bytes for 4 vertices (3 per vertex)");
+        CHECK_FALSE(std::filesystem::exists(dir + "/short.ply"));
     }
     // Faces first, big-endian, float and ushort colours, an alpha property, an extra element.
     std::string f =
@@ -882,24 +893,34 @@ TEST_CASE("PLY vertex colours: written, read back with the geometry, other types
         be(255, 1);
     }
     be(0, 8);
-    std::vector<uint8_t> col;
-    bool has = false;
+    dffd_io::ReadOptions with_colours;
+    with_colours.vertex_colors = true;
+    size_t n_formats = 0;
+    const dffd_io::MeshFormat& ply = *dffd_io::mesh_formats(n_formats)[n_formats - 1];
+    REQUIRE(std::string(ply.name) == "PLY");
+    auto colours = [&](const std::string& text, const char* name, dffd_io::Mesh& out, std::string& e) {
+        return dffd_io::parse_mesh(ply, text.data(), text.size(), name, with_colours, out, e);
+    };
+    dffd_io::Mesh got;
     std::string err;
-    REQUIRE_MESSAGE(dffd_io::parse_ply_colors(f.data(), f.size(), "f.ply", col, has, err), err);
-    CHECK(has);
-    CHECK(col == std::vector<uint8_t>{0, 0, 10, 128, 127, 11, 255, 255, 12});
+    REQUIRE_MESSAGE(colours(f, "f.ply", got, err), err);
+    CHECK(got.attributes.rgb == std::vector<uint8_t>{0, 0, 10, 128, 127, 11, 255, 255, 12});
     // No colours: has = false. A colour out of range: named.
     const std::string plain =
         "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
         "property float z\nend_header\n0 0 0\n";
-    REQUIRE(dffd_io::parse_ply_colors(plain.data(), plain.size(), "g.ply", col, has, err));
-    CHECK(!has);
+    REQUIRE(colours(plain, "g.ply", got, err));
+    CHECK(got.attributes.rgb.empty());
     const std::string over =
         "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
         "property float z\nproperty int red\nproperty int green\nproperty int blue\nend_header\n"
         "0 0 0 1 2 3\n0 0 0 1 256 3\n";
-    CHECK(!dffd_io::parse_ply_colors(over.data(), over.size(), "h.ply", col, has, err));
-    CHECK(err.find("h.ply: vertex 1: colour 'green'") != std::string::npos);
+    CHECK(!colours(over, "h.ply", got, err));
+    CHECK(err == "h.ply: vertex 1: colour 'green' value 256 out of range (0..255 expected)");
+    CHECK(got.xyz.empty());
+    // Without the option the same file reads (its colours are not looked at).
+    REQUIRE(dffd_io::parse_mesh(ply, over.data(), over.size(), "h.ply", dffd_io::ReadOptions(), got, err));
+    CHECK(got.vertex_count() == 2);
 }
 
 namespace {

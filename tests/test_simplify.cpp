@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "dffd/simplify.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 #include "test_util.h"
 
 namespace {

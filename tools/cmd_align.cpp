@@ -9,8 +9,10 @@
 #include "cli.h"
 #include "dffd/align.h"
 #include "dffd/platform.h"
-#include "landmarks.h"
-#include "meshio.h"
+#include "dffd/io/file.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/pp.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 
@@ -141,8 +143,7 @@ int cmd_align(int argc, char** argv) {
         return fail(cmd, kExitUsage, std::string("expected one MODEL\n") + kAlignHelp);
     if (!args.has("-o")) return fail(cmd, kExitUsage, "missing -o MOVED");
     const std::string out_path = args.get("-o");
-    if (dffd_io::format_from_name(out_path) != dffd_io::Format::Obj &&
-        dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
+    if (!dffd_io::can_write_mesh(out_path))
         return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
     const int modes = (args.has("--points") ? 1 : 0) + (args.has("--landmarks3d") ? 1 : 0) +
                       (args.has("--landmarks2d") || args.has("--cameras") ? 1 : 0) +

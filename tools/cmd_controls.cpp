@@ -4,7 +4,7 @@
 
 #include "cli.h"
 #include "dffd/simplify.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 
@@ -73,8 +73,7 @@ int cmd_controls(int argc, char** argv) {
             return fail(cmd, kExitUsage, "--min-angle: '" + args.get("--min-angle") + "' is not in 0..50");
         opt.min_angle_deg = deg;
     }
-    if (dffd_io::format_from_name(out_path) != dffd_io::Format::Obj &&
-        dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
+    if (!dffd_io::can_write_mesh(out_path))
         return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
     if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
 

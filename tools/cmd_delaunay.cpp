@@ -6,7 +6,8 @@
 #include "cli.h"
 #include "dffd/delaunay.h"
 #include "dffd/platform.h"
-#include "meshio.h"
+#include "dffd/io/file.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 
@@ -122,10 +123,9 @@ int cmd_delaunay(int argc, char** argv) {
         }
     }
     if (args.has("-o")) {
-        char e[256];
-        if (dffd_platform_write_file(args.get("-o").c_str(), text.data(), text.size(), e, sizeof e) != 0) {
+        if (!dffd_io::write_text(args.get("-o"), text, err)) {
             delete buf;
-            return fail(cmd, kExitOutput, args.get("-o") + ": " + e);
+            return fail(cmd, kExitOutput, err);
         }
     } else {
         std::fwrite(text.data(), 1, text.size(), stdout);

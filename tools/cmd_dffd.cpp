@@ -15,7 +15,9 @@
 #include "cli.h"
 #include "dffd/dffd.h"
 #include "dffd/platform.h"
-#include "meshio.h"
+#include "dffd/io/displacements.h"
+#include "dffd/io/file.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 
@@ -53,112 +55,31 @@ struct Loaded {
 
 // Reads a binding file into `out`; on failure returns an exit code with the message printed.
 int load_binding(const char* cmd, const std::string& path, Loaded& out) {
-    unsigned char* data = nullptr;
-    size_t size = 0;
-    char e[256];
-    if (dffd_platform_read_file(path.c_str(), &data, &size, e, sizeof e) != 0)
-        return fail(cmd, kExitInput, path + ": " + e);
+    dffd_io::FileBytes file;
+    std::string err;
+    if (!dffd_io::read_file(path, file, err)) return fail(cmd, kExitInput, err);
+    const unsigned char* data = file.bytes();
+    const size_t size = file.size();
     dffd_binding_limits need;
     const char* why = nullptr;
     dffd_status s = dffd_binding_peek(data, size, &need, &why);
-    if (s != DFFD_OK) {
-        dffd_platform_free(data);
-        return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
-    }
+    if (s != DFFD_OK) return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
     if (need.max_entries == 0) need.max_entries = 1;
     // The header's counts agree with the file's size; they may still be ones no binding has
     // (fewer than 4 control points, ...): no size for them.
     const size_t bytes = dffd_binding_size(&need);
-    if (bytes == 0) {
-        dffd_platform_free(data);
-        return fail(cmd, kExitInput, path + ": corrupt binding: inconsistent counts in the header");
-    }
+    if (bytes == 0) return fail(cmd, kExitInput, path + ": corrupt binding: inconsistent counts in the header");
     out.mem = new Buffer(bytes);
-    if (!out.mem->data) {
-        dffd_platform_free(data);
+    if (!out.mem->data)
         return fail(cmd, kExitCapacity, path + ": cannot allocate " + std::to_string(bytes) + " bytes for the binding");
-    }
     dffd_arena a;
     dffd_arena_init(&a, out.mem->data, out.mem->size);
     why = nullptr;
     s = dffd_binding_init(&out.b, &a, &need);
     if (s == DFFD_OK) s = dffd_binding_load(&out.b, data, size, &why);
-    dffd_platform_free(data);
     if (s != DFFD_OK)
         return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + (why ? why : dffd_status_str(s)));
     return kExitOk;
-}
-
-// The displacements file: lines "i dx dy dz" ('#' comments, blank lines, a UTF-8 BOM and CRLF
-// line ends accepted, as in the other text formats). dP gets 3 per control point, 0 where none
-// is given. false with a message naming the file, the line and the token.
-bool read_displacements(const std::string& path, uint32_t n_controls, std::vector<double>& dP, std::string& err) {
-    unsigned char* data = nullptr;
-    size_t size = 0;
-    char e[256];
-    if (dffd_platform_read_file(path.c_str(), &data, &size, e, sizeof e) != 0) {
-        err = path + ": " + e;
-        return false;
-    }
-    std::string text((const char*)data, size);
-    dffd_platform_free(data);
-    dP.assign(3 * (size_t)n_controls, 0.0);
-    std::vector<size_t> first_line(n_controls, 0);
-    size_t p = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-    for (size_t line = 1; p < text.size(); ++line) {
-        size_t eol = text.find('\n', p);
-        if (eol == std::string::npos) eol = text.size();
-        const std::string where = path + ":" + std::to_string(line) + ": ";
-        std::vector<std::string> tok;
-        for (size_t i = p; i < eol && text[i] != '#';) {
-            const unsigned char c = (unsigned char)text[i];
-            if (c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f') {
-                ++i;
-                continue;
-            }
-            if (c < 0x20 || c == 0x7f) {
-                char hex[8];
-                std::snprintf(hex, sizeof hex, "0x%02x", c);
-                err = where + "control byte " + hex + " (not a text file?)";
-                return false;
-            }
-            size_t j = i;
-            while (j < eol && text[j] != '#' && (unsigned char)text[j] > 0x20 && text[j] != 0x7f) ++j;
-            tok.push_back(text.substr(i, j - i));
-            i = j;
-        }
-        p = eol + 1;
-        if (tok.empty()) continue;
-        auto shown = [](const std::string& t) { return "'" + (t.size() > 40 ? t.substr(0, 40) + "..." : t) + "'"; };
-        if (tok.size() != 4) {
-            err = where + "expected 'i dx dy dz' (4 values), got " + std::to_string(tok.size()) + " values";
-            return false;
-        }
-        uint32_t idx = 0;
-        if (!parse_u32(tok[0], idx)) {
-            err = where + "expected 'i dx dy dz': " + shown(tok[0]) + " is not a control index";
-            return false;
-        }
-        double d[3];
-        for (int k = 0; k < 3; ++k)
-            if (!parse_double(tok[1 + k], d[k])) {
-                err = where + "expected 'i dx dy dz': " + shown(tok[1 + k]) + " is not a finite number";
-                return false;
-            }
-        if (idx >= n_controls) {
-            err = where + "control index " + std::to_string(idx) + " out of range (0.." +
-                  std::to_string(n_controls - 1) + ")";
-            return false;
-        }
-        if (first_line[idx]) {
-            err = where + "control " + std::to_string(idx) + " given twice (first at line " +
-                  std::to_string(first_line[idx]) + ")";
-            return false;
-        }
-        first_line[idx] = line;
-        for (int k = 0; k < 3; ++k) dP[3 * (size_t)idx + k] = d[k];
-    }
-    return true;
 }
 
 }  // namespace
@@ -235,9 +156,7 @@ int cmd_freeze(int argc, char** argv) {
     size_t written = 0;
     s = dffd_binding_save(&b, out.data(), out.size(), &written);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("save: ") + dffd_status_str(s));
-    char e[256];
-    if (dffd_platform_write_file(args.get("-o").c_str(), out.data(), written, e, sizeof e) != 0)
-        return fail(cmd, kExitOutput, args.get("-o") + ": " + e);
+    if (!dffd_io::write_file(args.get("-o"), out.data(), written, err)) return fail(cmd, kExitOutput, err);
     if (args.has("--stats")) {
         uint32_t maxn = 0;
         for (uint32_t k = 0; k < n; ++k) {
@@ -265,8 +184,7 @@ int cmd_deform(int argc, char** argv) {
     }
     if (args.positional.size() != 1 || !args.has("-o") || !args.has("--displacements"))
         return fail(cmd, kExitUsage, std::string("expected BINDING --displacements FILE -o OUT\n") + kDeformHelp);
-    if (dffd_io::format_from_name(args.get("-o")) != dffd_io::Format::Obj &&
-        dffd_io::format_from_name(args.get("-o")) != dffd_io::Format::Ply)
+    if (!dffd_io::can_write_mesh(args.get("-o")))
         return fail(cmd, kExitUsage, args.get("-o") + ": output must end in .obj or .ply");
     if (const int rc = check_output(cmd, "-o", args.get("-o")); rc != kExitOk) return rc;
     Loaded L;
@@ -278,7 +196,7 @@ int cmd_deform(int argc, char** argv) {
     std::vector<double> dP(3 * (size_t)b.n_controls, 0.0), one;
     for (const auto& o : args.options) {
         if (o.first != "--displacements") continue;
-        if (!read_displacements(o.second, b.n_controls, one, err)) return fail(cmd, kExitInput, err);
+        if (!dffd_io::read_displacements(o.second, b.n_controls, one, err)) return fail(cmd, kExitInput, err);
         for (size_t k = 0; k < dP.size(); ++k) dP[k] += one[k];
     }
 
@@ -377,7 +295,7 @@ int cmd_animate(int argc, char** argv) {
     if (rc != kExitOk) return rc;
     const dffd_binding& b = L.b;
     std::vector<double> base(3 * (size_t)b.n_controls, 0.0), dP;
-    if (args.has("--base") && !read_displacements(args.get("--base"), b.n_controls, base, err))
+    if (args.has("--base") && !dffd_io::read_displacements(args.get("--base"), b.n_controls, base, err))
         return fail(cmd, kExitInput, err);
     if (!fs::exists(out_dir, ec) && !fs::create_directory(out_dir, ec))
         return fail(cmd, kExitOutput, out_dir + ": cannot create the directory: " + ec.message());
@@ -395,7 +313,7 @@ int cmd_animate(int argc, char** argv) {
         const std::string in = join_path(dir, names[i]);
         int code = kExitOk;
         std::string why;
-        if (!read_displacements(in, b.n_controls, dP, why)) {
+        if (!dffd_io::read_displacements(in, b.n_controls, dP, why)) {
             code = kExitInput;
         } else {
             for (size_t k = 0; k < dP.size(); ++k) dP[k] += base[k];

@@ -10,8 +10,10 @@
 #include "dffd/fit.h"
 #include "dffd/platform.h"
 #include "heap_count.h"
-#include "landmarks.h"
-#include "meshio.h"
+#include "dffd/io/displacements.h"
+#include "dffd/io/file.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 
@@ -125,8 +127,7 @@ int cmd_fit(int argc, char** argv) {
     uint32_t threads = 1;
     if (!parse_threads(args, threads, err)) return fail(cmd, kExitUsage, err);
     const std::string out_path = args.get("-o");
-    if (dffd_io::format_from_name(out_path) != dffd_io::Format::Obj &&
-        dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
+    if (!dffd_io::can_write_mesh(out_path))
         return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
     if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
     if (args.has("--report")) {
@@ -224,24 +225,20 @@ int cmd_fit(int argc, char** argv) {
     double freeze_s = 0.0;
     uint64_t heap_after_init = 0;  // allocations inside the freeze and the fit (after their inits)
     if (args.has("--binding")) {
-        unsigned char* data = nullptr;
-        size_t size = 0;
-        char e[256];
-        if (dffd_platform_read_file(args.get("--binding").c_str(), &data, &size, e, sizeof e) != 0)
-            return fail(cmd, kExitInput, args.get("--binding") + ": " + e);
+        dffd_io::FileBytes file;
+        if (!dffd_io::read_file(args.get("--binding"), file, err)) return fail(cmd, kExitInput, err);
+        const unsigned char* data = file.bytes();
+        const size_t size = file.size();
         const char* why = nullptr;
         // A binding for a larger model would not fit the limits: tell that apart from corruption.
         dffd_binding_limits need;
         s = dffd_binding_peek(data, size, &need, &why);
-        if (s == DFFD_OK && (need.max_vertices != n || need.max_controls > m + 8)) {
-            dffd_platform_free(data);
+        if (s == DFFD_OK && (need.max_vertices != n || need.max_controls > m + 8))
             return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh (" +
                                              std::to_string(need.max_vertices) + " vertices, " +
                                              std::to_string(need.max_controls) + " control points; " + model_path +
                                              " has " + std::to_string(n) + " vertices)");
-        }
         if (s == DFFD_OK) s = dffd_binding_load(&b, data, size, &why);
-        dffd_platform_free(data);
         if (s != DFFD_OK)
             return fail(cmd, exit_code_for(s), args.get("--binding") + ": corrupt binding or not for this model: " +
                                                    (why ? why : dffd_status_str(s)));
@@ -390,27 +387,19 @@ int cmd_fit(int argc, char** argv) {
         size_t saved = 0;
         s = dffd_binding_save(&b, bytes.data(), bytes.size(), &saved);
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("saving the binding: ") + dffd_status_str(s));
-        const std::string staged = outs.stage(args.get("--save-binding"));
-        char e[256];
-        if (dffd_platform_write_file(staged.c_str(), bytes.data(), saved, e, sizeof e) != 0)
-            return outs.fail(staged + ": " + e);
+        if (!dffd_io::write_file(outs.stage(args.get("--save-binding")), bytes.data(), saved, err))
+            return outs.fail(err);
     }
     if (args.has("--displacements")) {
-        // Every control vertex, with 17 significant digits (they read back to the same doubles);
-        // the corners are left out: the fit keeps them fixed, and deform leaves unlisted ones put.
-        std::string shown = control_path;
-        for (char& c : shown)
-            if ((unsigned char)c < 0x20) c = '?';
-        std::string t = "# dffd fit: control displacements, 'i dx dy dz' (dffd deform --displacements)\n"
-                        "# controls 0.." + std::to_string(b.n_mesh_controls - 1) + " are the vertices of " + shown +
-                        "; the box corners that follow stay fixed\n";
-        char line[128];
-        for (uint32_t i = 0; i < b.n_mesh_controls; ++i) {
-            std::snprintf(line, sizeof line, "%u %.17g %.17g %.17g\n", i, dP[3 * (size_t)i], dP[3 * (size_t)i + 1],
-                          dP[3 * (size_t)i + 2]);
-            t += line;
-        }
-        if (!dffd_io::write_text(outs.stage(args.get("--displacements")), t, err)) return outs.fail(err);
+        // Every control vertex (they read back to the same doubles); the corners are left out: the
+        // fit keeps them fixed, and deform leaves unlisted ones put.
+        const std::vector<std::string> comments = {
+            "dffd fit: control displacements, 'i dx dy dz' (dffd deform --displacements)",
+            "controls 0.." + std::to_string(b.n_mesh_controls - 1) + " are the vertices of " + control_path +
+                "; the box corners that follow stay fixed"};
+        if (!dffd_io::write_displacements(outs.stage(args.get("--displacements")), dP.data(), b.n_mesh_controls,
+                                          comments, err))
+            return outs.fail(err);
     }
     if (const int rc = outs.commit(); rc != kExitOk) return rc;
     if (args.has("--stats")) {

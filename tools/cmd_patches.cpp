@@ -7,7 +7,8 @@
 
 #include "cli.h"
 #include "dffd/patches.h"
-#include "meshio.h"
+#include "dffd/io/file.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 

@@ -6,11 +6,10 @@
 #include <vector>
 
 #include "cli.h"
-#include "landmarks.h"
-#include "meshio.h"
-#include "ply_color.h"
-#include "png.h"
-#include "pnm.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/mesh.h"
+#include "dffd/io/png.h"
+#include "dffd/io/pnm.h"
 #include "render.h"
 
 namespace dffd_cli {
@@ -105,19 +104,18 @@ int cmd_render(int argc, char** argv) {
     const double t0 = now_seconds();
     const std::string mesh_path = args.positional[0];
     dffd_io::Mesh mesh, points;
-    if (!dffd_io::read_mesh(mesh_path, mesh, err)) return fail(cmd, kExitInput, err);
-    std::vector<uint8_t> colors;
+    dffd_io::ReadOptions read_options;
+    read_options.vertex_colors = args.has("--colors");
+    if (!dffd_io::read_mesh(mesh_path, mesh, err, read_options)) return fail(cmd, kExitInput, err);
+    const std::vector<uint8_t>& colors = mesh.attributes.rgb;
     if (args.has("--colors")) {
-        bool has = false;
-        if (dffd_io::format_from_name(mesh_path) != dffd_io::Format::Ply)
+        const dffd_io::MeshFormat* format = dffd_io::mesh_format_for(mesh_path);
+        if (!format || !format->vertex_colors)
             return fail(cmd, kExitInput,
                         mesh_path + ": --colors needs a PLY mesh with red, green, blue vertex properties");
-        if (!dffd_io::read_ply_colors(mesh_path, colors, has, err)) return fail(cmd, kExitInput, err);
-        if (!has)
+        if (colors.empty())
             return fail(cmd, kExitInput,
                         mesh_path + ": has no per-vertex colours (red, green, blue vertex properties)");
-        if (colors.size() != 3 * mesh.vertex_count())
-            return fail(cmd, kExitInput, mesh_path + ": the colours do not match the vertices");
     }
     if (args.has("--points") && !dffd_io::read_points(args.get("--points"), points, err))
         return fail(cmd, kExitInput, err);

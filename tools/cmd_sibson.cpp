@@ -5,7 +5,7 @@
 
 #include "cli.h"
 #include "dffd/sibson.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_cli {
 

@@ -11,7 +11,8 @@
 
 #include "cli.h"
 #include "dffd/closest.h"
-#include "meshio.h"
+#include "dffd/io/file.h"
+#include "dffd/io/mesh.h"
 #include "synth.h"
 
 namespace dffd_cli {
@@ -69,8 +70,7 @@ int cmd_synth(int argc, char** argv) {
     const std::string missing = args.get("--missing", "back");
     if (missing != "back" && missing != "none") return fail(cmd, kExitUsage, "--missing must be back or none");
     const std::string scan_path = args.get("-o"), truth_path = args.get("--truth");
-    if (dffd_io::format_from_name(truth_path) != dffd_io::Format::Obj &&
-        dffd_io::format_from_name(truth_path) != dffd_io::Format::Ply)
+    if (!dffd_io::can_write_mesh(truth_path))
         return fail(cmd, kExitUsage, truth_path + ": --truth must end in .obj or .ply");
     if (const int rc = check_output(cmd, "-o", scan_path); rc != kExitOk) return rc;
     if (const int rc = check_output(cmd, "--truth", truth_path); rc != kExitOk) return rc;
@@ -128,8 +128,8 @@ int cmd_compare(int argc, char** argv) {
     if (!dffd_io::read_points(args.positional[1], b, err)) return fail(cmd, kExitInput, err);
     dffd_io::Mesh bm;
     std::string merr;
-    const bool b_mesh = dffd_io::format_from_name(args.positional[1]) != dffd_io::Format::Xyz &&
-                        dffd_io::read_mesh(args.positional[1], bm, merr);
+    const dffd_io::MeshFormat* b_format = dffd_io::mesh_format_for(args.positional[1]);
+    const bool b_mesh = (!b_format || b_format->faces) && dffd_io::read_mesh(args.positional[1], bm, merr);
     if (a.vertex_count() != b.vertex_count())
         return fail(cmd, kExitInput, args.positional[0] + " has " + std::to_string(a.vertex_count()) + " vertices, " +
                                          args.positional[1] + " " + std::to_string(b.vertex_count()) +

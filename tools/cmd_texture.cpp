@@ -6,10 +6,10 @@
 
 #include "cli.h"
 #include "dffd/platform.h"
-#include "landmarks.h"
-#include "meshio.h"
-#include "ply_color.h"
-#include "pnm.h"
+#include "dffd/io/image_list.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/mesh.h"
+#include "dffd/io/pnm.h"
 #include "render.h"
 #include "texture.h"
 
@@ -51,48 +51,6 @@ bool parse_rgb(const std::string& s, uint8_t rgb[3]) {
     return true;
 }
 
-struct ListedImage {
-    std::string path;
-    size_t line;
-};
-
-// The image list: one path per line, surrounding blanks trimmed, relative paths taken from the
-// list's directory.
-bool read_image_list(const std::string& list, std::vector<ListedImage>& out, std::string& err) {
-    unsigned char* data = nullptr;
-    size_t size = 0;
-    char e[256];
-    if (dffd_platform_read_file(list.c_str(), &data, &size, e, sizeof e) != 0) {
-        err = list + ": " + e;
-        return false;
-    }
-    const std::string text((const char*)data, size);
-    dffd_platform_free(data);
-    const size_t slash = list.find_last_of('/');
-    const std::string dir = slash == std::string::npos ? "" : list.substr(0, slash + 1);
-    size_t p = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-    for (size_t line = 1; p < text.size(); ++line) {
-        size_t eol = text.find('\n', p);
-        if (eol == std::string::npos) eol = text.size();
-        std::string s = text.substr(p, eol - p);
-        p = eol + 1;
-        for (unsigned char c : s)
-            if ((c < 0x20 && c != '\t' && c != '\r') || c == 0x7f) {
-                err = list + ":" + std::to_string(line) + ": control byte in an image path (not a text file?)";
-                return false;
-            }
-        const size_t b = s.find_first_not_of(" \t\r"), last = s.find_last_not_of(" \t\r");
-        if (b == std::string::npos || s[b] == '#') continue;
-        s = s.substr(b, last - b + 1);
-        out.push_back({s[0] == '/' ? s : dir + s, line});
-    }
-    if (out.empty()) {
-        err = list + ": no images listed";
-        return false;
-    }
-    return true;
-}
-
 }  // namespace
 
 int cmd_texture(int argc, char** argv) {
@@ -116,7 +74,8 @@ int cmd_texture(int argc, char** argv) {
         (!parse_double(args.get("--depth-tolerance"), topt.depth_tolerance) || !(topt.depth_tolerance > 0)))
         return fail(cmd, kExitUsage, "--depth-tolerance must be a number > 0");
     const std::string out_path = args.get("-o");
-    if (dffd_io::format_from_name(out_path) != dffd_io::Format::Ply)
+    const dffd_io::MeshFormat* out_format = dffd_io::mesh_format_for(out_path);
+    if (!out_format || !out_format->vertex_colors)
         return fail(cmd, kExitUsage, out_path + ": output must end in .ply (it carries the vertex colours)");
     if (const int rc = check_output(cmd, "-o", out_path); rc != kExitOk) return rc;
 
@@ -125,8 +84,8 @@ int cmd_texture(int argc, char** argv) {
                       cam_path = args.get("--cameras");
     dffd_io::Mesh model;
     if (!dffd_io::read_mesh(model_path, model, err)) return fail(cmd, kExitInput, err);
-    std::vector<ListedImage> images;
-    if (!read_image_list(list_path, images, err)) return fail(cmd, kExitInput, err);
+    std::vector<dffd_io::ListedImage> images;
+    if (!dffd_io::read_image_list(list_path, images, err)) return fail(cmd, kExitInput, err);
     std::vector<double> cameras;
     if (!dffd_io::read_cameras(cam_path, cameras, err)) return fail(cmd, kExitInput, err);
     const size_t n_cams = cameras.size() / 12;
@@ -155,7 +114,8 @@ int cmd_texture(int argc, char** argv) {
     }
     std::vector<uint8_t> rgb;
     const size_t unseen = acc.finish(fallback, rgb);
-    if (!dffd_io::write_ply_colored(out_path, model, rgb, args.has("--ascii"), err)) return fail(cmd, kExitOutput, err);
+    model.attributes.rgb = rgb;
+    if (!dffd_io::write_ply(out_path, model, args.has("--ascii"), err)) return fail(cmd, kExitOutput, err);
     std::fprintf(stderr, "texture: vertices=%zu seen=%zu unseen=%zu images=%zu time_s=%.6f\n", model.vertex_count(),
                  model.vertex_count() - unseen, unseen, images.size(), now_seconds() - t0);
     if (unseen)

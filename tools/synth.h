@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace dffd_io {
 

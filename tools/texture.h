@@ -24,8 +24,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "meshio.h"
-#include "pnm.h"
+#include "dffd/io/mesh.h"
+#include "dffd/io/pnm.h"
 #include "render.h"
 
 namespace dffd_io {

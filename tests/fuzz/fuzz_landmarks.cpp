@@ -9,7 +9,8 @@
 #include <vector>
 
 #include "fuzz_check.h"
-#include "landmarks.h"
+#include "dffd/io/landmarks.h"
+#include "dffd/io/pp.h"
 
 namespace {
 

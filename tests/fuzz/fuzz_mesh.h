@@ -9,7 +9,7 @@
 #include <string>
 
 #include "fuzz_check.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace fuzz {
 

@@ -1,4 +1,4 @@
-// dffd image output: PNG (8-bit RGB) with the project's own zlib stream, CRC-32 and Adler-32.
+// dffd_io images: PNG output (8-bit RGB) with the project's own zlib stream, CRC-32 and Adler-32.
 //
 // Written from the specifications, with no library: PNG (ISO/IEC 15948, W3C PNG 2nd edition:
 // signature, IHDR/IDAT/IEND chunks, filter method 0 with its five row filters), the zlib format
@@ -8,9 +8,9 @@
 // of small values: the fixed codes get them to a few percent of the raw size without the
 // dynamic-code machinery.
 //
-// Outside the core, in dffd_io. Deterministic: the same pixels give the same bytes.
-#ifndef DFFD_TOOLS_PNG_H
-#define DFFD_TOOLS_PNG_H
+// Deterministic: the same pixels give the same bytes.
+#ifndef DFFD_IO_PNG_H
+#define DFFD_IO_PNG_H
 
 #include <cstddef>
 #include <cstdint>

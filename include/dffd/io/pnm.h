@@ -1,4 +1,4 @@
-// dffd image input: Netpbm PGM and PPM (P2, P3, P5, P6), and a PPM/PGM writer.
+// dffd_io images: Netpbm PGM and PPM (P2, P3, P5, P6), and a PPM/PGM writer.
 //
 // Read as the Netpbm format pages describe them: the magic number, then width, height and
 // maxval as decimal numbers separated by whitespace, with '#' comments to the end of a line
@@ -10,9 +10,9 @@
 // "<name>:<line>: <what>" in a header or plain raster and "<name>: byte <offset>: <what>" in a
 // raw one.
 //
-// Outside the core, in dffd_io, for `dffd texture`.
-#ifndef DFFD_TOOLS_PNM_H
-#define DFFD_TOOLS_PNM_H
+// For `dffd texture` (input) and `dffd render` (PPM output).
+#ifndef DFFD_IO_PNM_H
+#define DFFD_IO_PNM_H
 
 #include <cstddef>
 #include <cstdint>

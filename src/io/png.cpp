@@ -1,9 +1,11 @@
-// dffd image output: PNG, zlib and DEFLATE writers. See png.h for the specifications followed.
-#include "png.h"
+// dffd_io images: PNG, zlib and DEFLATE writers. See dffd/io/png.h for the specifications
+// followed.
+#include "dffd/io/png.h"
 
 #include <cstring>
 
-#include "dffd/platform.h"
+#include "dffd/io/file.h"
+#include "text.h"
 
 namespace dffd_io {
 
@@ -310,15 +312,10 @@ bool encode_png(uint32_t width, uint32_t height, const uint8_t* rgb, Deflate mod
 bool write_png(const std::string& path, uint32_t width, uint32_t height, const uint8_t* rgb, std::string& err) {
     std::vector<uint8_t> bytes;
     if (!encode_png(width, height, rgb, Deflate::Fixed, bytes, err)) {
-        err = path + ": " + err;
+        err = text::message(path, text::Where::file(), err);
         return false;
     }
-    char e[256];
-    if (dffd_platform_write_file(path.c_str(), bytes.data(), bytes.size(), e, sizeof e) != 0) {
-        err = path + ": " + e;
-        return false;
-    }
-    return true;
+    return write_file(path, bytes.data(), bytes.size(), err);
 }
 
 }  // namespace dffd_io
