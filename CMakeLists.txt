@@ -99,9 +99,10 @@ target_include_directories(dffd_platform PUBLIC
 target_link_libraries(dffd_platform PUBLIC Threads::Threads)
 target_compile_options(dffd_platform PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
 
-# Heap accounting (tools/heap_count.h) for the CLI's --stats and the tests: linked into a program,
-# it counts every allocation, the C ones through the linker's --wrap.
-add_library(dffd_heap_count OBJECT tools/heap_count.cpp)
+# Heap accounting (platform/include/dffd/heap_count.h) for the CLI's --stats and the tests: linked
+# into a program, it counts every allocation, the C ones through the linker's --wrap.
+add_library(dffd_heap_count OBJECT platform/host/heap_count.cpp)
+target_include_directories(dffd_heap_count PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/platform/include)
 target_compile_options(dffd_heap_count PRIVATE ${DFFD_WARNINGS})
 target_link_options(dffd_heap_count INTERFACE
   -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=memalign)
@@ -133,17 +134,27 @@ target_include_directories(dffd_io PUBLIC
 target_link_libraries(dffd_io PUBLIC dffd_platform)
 target_compile_options(dffd_io PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
-# Rendering, texturing and synthetic data (still in tools/ for now).
-add_library(dffd_tools_misc STATIC tools/synth.cpp tools/render.cpp tools/texture.cpp)
-target_include_directories(dffd_tools_misc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(dffd_tools_misc PUBLIC dffd_io dffd_core)
-target_compile_options(dffd_tools_misc PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+# dffd::render (src/render, include/dffd/render): cameras, the software rasteriser and texturing
+# from calibrated images.
+add_library(dffd_render STATIC src/render/render.cpp src/render/texture.cpp)
+add_library(dffd::render ALIAS dffd_render)
+set_target_properties(dffd_render PROPERTIES OUTPUT_NAME dffd_render EXPORT_NAME render)
+target_link_libraries(dffd_render PUBLIC dffd_io)
+target_compile_options(dffd_render PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+
+# dffd::synth (src/synth, include/dffd/synth): synthetic scans with a known truth and the RNG,
+# the same data on every machine through the core's elementary functions (dffd/detmath.h).
+add_library(dffd_synth STATIC src/synth/synth.cpp)
+add_library(dffd::synth ALIAS dffd_synth)
+set_target_properties(dffd_synth PROPERTIES OUTPUT_NAME dffd_synth EXPORT_NAME synth)
+target_link_libraries(dffd_synth PUBLIC dffd_io dffd_core)
+target_compile_options(dffd_synth PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
   add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp
     tools/cmd_patches.cpp tools/cmd_render.cpp tools/cmd_texture.cpp)
   target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_tools_misc dffd_platform dffd_heap_count)
+  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
     target_link_options(dffd PRIVATE -static)

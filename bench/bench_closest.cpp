@@ -24,8 +24,8 @@
 #include "bench_common.h"
 #include "dffd/closest.h"
 #include "dffd/io/mesh.h"
-#include "rng.h"
-#include "synth.h"
+#include "dffd/synth/rng.h"
+#include "dffd/synth/synth.h"
 
 #ifdef DFFD_WITH_NANOFLANN
 #include <nanoflann.hpp>
@@ -37,7 +37,7 @@
 
 namespace {
 
-using dffd_io::Rng;
+using dffd_synth::Rng;
 
 
 double diagonal(const std::vector<double>& xyz) {
@@ -172,12 +172,12 @@ void fit_pass(dffd_closest* c, const std::vector<double>& verts, const dffd_io::
 // moves from the head toward the truth over 4 passes (the fit's 3 outer iterations + 1), the
 // first unhinted, the others hinted by the previous pass. Prints one row per pass and the sum.
 void fit_scenario(dffd_closest* c, const dffd_io::Mesh& head, uint32_t n, int repeats) {
-    dffd_io::SynthOptions o;
+    dffd_synth::SynthOptions o;
     o.misalign = false;
     o.points = (uint32_t)std::ceil(n / (1.2 * 0.5)) + 1000;
-    dffd_io::SynthResult r;
+    dffd_synth::SynthResult r;
     std::string err;
-    if (!dffd_io::synth_scan(head, o, r, err) || r.scan.size() / 3 < n) {
+    if (!dffd_synth::synth_scan(head, o, r, err) || r.scan.size() / 3 < n) {
         std::fprintf(stderr, "synth: %s\n", err.c_str());
         return;
     }

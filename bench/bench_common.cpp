@@ -12,7 +12,7 @@
 
 #include "dffd/platform.h"
 #include "dffd/simplify.h"
-#include "rng.h"
+#include "dffd/synth/rng.h"
 
 #ifndef DFFD_BENCH_FLAGS
 #define DFFD_BENCH_FLAGS "?"
@@ -20,7 +20,7 @@
 
 namespace bench {
 
-using dffd_io::Rng;
+using dffd_synth::Rng;
 
 std::vector<double> uniform_points(uint32_t n, uint64_t seed) {
     Rng r{seed};

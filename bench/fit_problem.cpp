@@ -7,7 +7,7 @@
 
 #include "dffd/fit.h"
 #include "dffd/simplify.h"
-#include "synth.h"
+#include "dffd/synth/synth.h"
 
 namespace bench {
 
@@ -50,14 +50,14 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
         return false;
     }
     // The scan: the demo's kind, without the misalignment, at least max_points points.
-    dffd_io::SynthOptions o;
+    dffd_synth::SynthOptions o;
     o.misalign = false;
     // The same scan whatever the sizes asked for (a prefix of one fixed draw): 10^5 points or more.
     const uint32_t want = max_points > 100000 ? max_points : 100000;
     o.points = (uint32_t)std::ceil(want / (1.2 * 0.5)) + 1000;
-    dffd_io::SynthResult r;
+    dffd_synth::SynthResult r;
     for (;;) {
-        if (!dffd_io::synth_scan(s.model, o, r, err)) return false;
+        if (!dffd_synth::synth_scan(s.model, o, r, err)) return false;
         if (r.scan.size() / 3 >= want) break;
         o.points *= 2;
     }

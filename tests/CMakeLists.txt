@@ -7,7 +7,7 @@ target_link_libraries(dffd_test_main PUBLIC doctest::doctest)
 # dffd_add_suite(name sources...): builds test_<name> and registers it.
 function(dffd_add_suite name)
   add_executable(test_${name} ${ARGN} $<TARGET_OBJECTS:dffd_test_main>)
-  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_tools_misc dffd_platform doctest::doctest)
+  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform doctest::doctest)
   target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(test_${name} PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   target_compile_definitions(test_${name} PRIVATE
@@ -23,7 +23,7 @@ dffd_add_suite(io test_io.cpp)
 dffd_add_suite(delaunay test_delaunay.cpp ref_delaunay.cpp)
 dffd_add_suite(dffd test_dffd.cpp)
 dffd_add_suite(fit test_fit.cpp)
-# The heap accounting of test_fit (tools/heap_count.h): every allocation of the program.
+# The heap accounting of test_fit (platform/include/dffd/heap_count.h): every allocation of the program.
 target_link_libraries(test_fit PRIVATE dffd_heap_count)
 # Every module's init and run without a heap allocation (the same accounting).
 dffd_add_suite(heap test_heap.cpp)
@@ -38,7 +38,7 @@ dffd_add_suite(sibson test_sibson.cpp ref_voronoi.cpp)
 dffd_add_suite(closest test_closest.cpp)
 dffd_add_suite(align test_align.cpp)
 dffd_add_suite(patches test_patches.cpp)
-# Rendering, PNG, PGM/PPM, PLY colours and texturing (tools/render.h and its neighbours).
+# Rendering and texturing (dffd/render), PNG, PGM/PPM and PLY colours (dffd/io).
 dffd_add_suite(render test_render.cpp)
 # Degenerate geometry: the documented statuses, or finite fallbacks (tests/bad_input_test.sh has
 # the same cases through the command-line tool).

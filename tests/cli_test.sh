@@ -276,7 +276,7 @@ for t in 1 3; do
     "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitt.obj" --threads $t --stats 2>"$tmp/err" ||
         fail "fit --threads $t: $(cat "$tmp/err")"
     grep -q " threads=$t" "$tmp/err" || fail "fit --threads $t stats: $(cat "$tmp/err")"
-    # No heap allocation inside the freeze and the fit (tools/heap_count.h counts them all).
+    # No heap allocation inside the freeze and the fit (dffd/heap_count.h counts them all).
     grep -q " heap_allocs_after_init=0" "$tmp/err" || fail "fit --threads $t allocated after init: $(cat "$tmp/err")"
     cmp -s "$tmp/fit.obj" "$tmp/fitt.obj" || fail "fit --threads $t differs from the default"
 done

@@ -11,12 +11,12 @@
 #include "dffd/fit.h"
 #include "dffd/platform.h"
 #include "dffd/simplify.h"
-#include "heap_count.h"
+#include "dffd/heap_count.h"
 #include "test_util.h"
 
 // Heap accounting for the "no allocation after init" tests: every allocation of this program
 // (tools/heap_count.cpp, linked in with the linker's --wrap; see tests/CMakeLists.txt).
-static long allocations() { return (long)dffd_io::heap_allocations(); }
+static long allocations() { return (long)dffd_platform_heap_allocations(); }
 
 namespace {
 

@@ -16,7 +16,7 @@
 #include "dffd/platform.h"
 #include "dffd/sibson.h"
 #include "dffd/simplify.h"
-#include "heap_count.h"
+#include "dffd/heap_count.h"
 #include "test_util.h"
 
 namespace {
@@ -41,7 +41,7 @@ struct Buffer {
     explicit Buffer(size_t n) : bytes(n + DFFD_ARENA_ALIGN) { dffd_arena_init(&a, bytes.data(), bytes.size()); }
 };
 
-uint64_t count() { return dffd_io::heap_allocations(); }
+uint64_t count() { return dffd_platform_heap_allocations(); }
 
 }  // namespace
 

@@ -26,14 +26,14 @@
 #include "dffd/io/mesh.h"
 #include "dffd/io/png.h"
 #include "dffd/io/pnm.h"
-#include "render.h"
+#include "dffd/render/render.h"
 #include "test_util.h"
-#include "texture.h"
+#include "dffd/render/texture.h"
 
 namespace {
 
-using dffd_io::Camera;
-using dffd_io::Framebuffer;
+using dffd_render::Camera;
+using dffd_render::Framebuffer;
 using test_util::Rng;
 
 // A directory of its own, removed with what it holds.
@@ -253,7 +253,7 @@ Camera identity_camera(uint32_t w, uint32_t h) {
     const double P[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
     Camera c;
     std::string err;
-    REQUIRE(dffd_io::make_camera(P, w, h, c, err));
+    REQUIRE(dffd_render::make_camera(P, w, h, c, err));
     return c;
 }
 
@@ -282,7 +282,7 @@ Camera look_at(const double eye[3], const double at[3], double focal, uint32_t w
     }
     Camera c;
     std::string err;
-    REQUIRE(dffd_io::make_camera(P, w, h, c, err));
+    REQUIRE(dffd_render::make_camera(P, w, h, c, err));
     return c;
 }
 
@@ -290,9 +290,9 @@ std::vector<uint8_t> coverage(const Camera& cam, const std::vector<double>& xyz,
     Framebuffer fb;
     const uint8_t bg[3] = {0, 0, 0};
     fb.reset(cam.width, cam.height, true, bg);
-    dffd_io::RenderStyle st;
-    st.shading = dffd_io::Shading::Unlit;
-    dffd_io::draw_mesh(cam, xyz.data(), xyz.size() / 3, tri.data(), tri.size() / 3, nullptr, st, fb);
+    dffd_render::RenderStyle st;
+    st.shading = dffd_render::Shading::Unlit;
+    dffd_render::draw_mesh(cam, xyz.data(), xyz.size() / 3, tri.data(), tri.size() / 3, nullptr, st, fb);
     std::vector<uint8_t> c(fb.inv_depth.size());
     for (size_t i = 0; i < c.size(); ++i) c[i] = fb.inv_depth[i] > 0;
     return c;
@@ -484,15 +484,15 @@ TEST_CASE("a near triangle hides a far one whatever the drawing order") {
     const std::vector<double> xyz = {5,     5,     1, 30,     8,      1, 12,    25,     1,   // near
                                      2 * 8, 2 * 4, 2, 2 * 40, 2 * 20, 2, 2 * 4, 2 * 30, 2};  // far
     const std::vector<uint8_t> colors = {255, 0, 0, 255, 0, 0, 255, 0, 0, 0, 0, 255, 0, 0, 255, 0, 0, 255};
-    dffd_io::RenderStyle st;
-    st.shading = dffd_io::Shading::Unlit;
+    dffd_render::RenderStyle st;
+    st.shading = dffd_render::Shading::Unlit;
     const uint8_t bg[3] = {0, 0, 0};
     Framebuffer a, b;
     a.reset(W, H, true, bg);
     b.reset(W, H, true, bg);
     const std::vector<uint32_t> near_first = {0, 1, 2, 3, 4, 5}, far_first = {3, 4, 5, 0, 1, 2};
-    dffd_io::draw_mesh(cam, xyz.data(), 6, near_first.data(), 2, colors.data(), st, a);
-    dffd_io::draw_mesh(cam, xyz.data(), 6, far_first.data(), 2, colors.data(), st, b);
+    dffd_render::draw_mesh(cam, xyz.data(), 6, near_first.data(), 2, colors.data(), st, a);
+    dffd_render::draw_mesh(cam, xyz.data(), 6, far_first.data(), 2, colors.data(), st, b);
     CHECK(a.rgb == b.rgb);
     CHECK(a.inv_depth == b.inv_depth);
     const std::vector<uint8_t> cn = coverage(cam, xyz, {0, 1, 2}), cf = coverage(cam, xyz, {3, 4, 5});
@@ -518,7 +518,7 @@ TEST_CASE("a near triangle hides a far one whatever the drawing order") {
                                       -5 * 0.5, 2 * 0.5, 0.5, 50 * 0.5, 2 * 0.5, 0.5, 20 * 3.0, 34 * 3.0, 3.0};
     Framebuffer c;
     c.reset(W, H, true, bg);
-    dffd_io::draw_mesh(cam, tilt.data(), 6, far_first.data(), 2, colors.data(), st, c);
+    dffd_render::draw_mesh(cam, tilt.data(), 6, far_first.data(), 2, colors.data(), st, c);
     const std::vector<uint8_t> in_flat = coverage(cam, tilt, {0, 1, 2}), in_tilted = coverage(cam, tilt, {3, 4, 5});
     const double* A = &tilt[9];
     const double e1[3] = {tilt[12] - A[0], tilt[13] - A[1], tilt[14] - A[2]};
@@ -545,8 +545,8 @@ TEST_CASE("a near triangle hides a far one whatever the drawing order") {
 TEST_CASE("vertex colours interpolate, perspective-correctly, to within one level") {
     const uint32_t W = 64, H = 48;
     const Camera cam = identity_camera(W, H);
-    dffd_io::RenderStyle st;
-    st.shading = dffd_io::Shading::Unlit;
+    dffd_render::RenderStyle st;
+    st.shading = dffd_render::Shading::Unlit;
     const uint8_t bg[3] = {0, 0, 0};
     const std::vector<uint8_t> colors = {255, 0, 0, 0, 255, 0, 0, 0, 255};
     // Fronto-parallel (all at depth 1), then tilted (depths 1, 2 and 3).
@@ -564,7 +564,7 @@ TEST_CASE("vertex colours interpolate, perspective-correctly, to within one leve
         Framebuffer fb;
         fb.reset(W, H, true, bg);
         const std::vector<uint32_t> tri = {0, 1, 2};
-        dffd_io::draw_mesh(cam, xyz.data(), 3, tri.data(), 1, colors.data(), st, fb);
+        dffd_render::draw_mesh(cam, xyz.data(), 3, tri.data(), 1, colors.data(), st, fb);
         int checked = 0, worst = 0;
         for (uint32_t y = 0; y < H; ++y)
             for (uint32_t x = 0; x < W; ++x) {
@@ -614,12 +614,12 @@ TEST_CASE("data points are dots, depth-tested against the surface with the toler
     const uint8_t bg[3] = {0, 0, 0}, red[3] = {255, 0, 0};
     Framebuffer fb;
     fb.reset(W, H, true, bg);
-    dffd_io::RenderStyle st;
-    st.shading = dffd_io::Shading::Unlit;
-    dffd_io::draw_mesh(cam, xyz.data(), 3, tri.data(), 1, nullptr, st, fb);
+    dffd_render::RenderStyle st;
+    st.shading = dffd_render::Shading::Unlit;
+    dffd_render::draw_mesh(cam, xyz.data(), 3, tri.data(), 1, nullptr, st, fb);
     // In front (depth 1), within the tolerance behind (2.05), and behind (3), at pixels 5, 15, 25.
     const std::vector<double> pts = {5 * 1.0, 10 * 1.0, 1.0, 15 * 2.05, 10 * 2.05, 2.05, 25 * 3.0, 10 * 3.0, 3.0};
-    CHECK(dffd_io::draw_points(cam, pts.data(), 3, 1.5, 0.1, red, fb) == 2);
+    CHECK(dffd_render::draw_points(cam, pts.data(), 3, 1.5, 0.1, red, fb) == 2);
     auto is_red = [&](uint32_t x, uint32_t y) {
         return fb.rgb[3 * (y * W + x)] == 255 && fb.rgb[3 * (y * W + x) + 1] == 0;
     };
@@ -639,18 +639,18 @@ TEST_CASE("cameras: any scale and sign of P, the centre, and the views of the he
     for (int k = 0; k < 12; ++k) P2[k] = -3.5 * c.P[k];
     Camera c2;
     std::string err;
-    REQUIRE(dffd_io::make_camera(P2, 320, 240, c2, err));
+    REQUIRE(dffd_render::make_camera(P2, 320, 240, c2, err));
     const double X[3] = {0.3, -0.2, 0.1};
     double u1, v1, d1, u2, v2, d2;
-    REQUIRE(dffd_io::project(c, X, u1, v1, d1));
-    REQUIRE(dffd_io::project(c2, X, u2, v2, d2));
+    REQUIRE(dffd_render::project(c, X, u1, v1, d1));
+    REQUIRE(dffd_render::project(c2, X, u2, v2, d2));
     CHECK(std::fabs(u1 - u2) < 1e-9);
     CHECK(std::fabs(v1 - v2) < 1e-9);
     CHECK(std::fabs(d1 - d2) < 1e-12);
     const double to[3] = {X[0] - eye[0], X[1] - eye[1], X[2] - eye[2]};
     CHECK(std::fabs(d1 - (-(to[0] * eye[0] + to[1] * eye[1] + to[2] * eye[2]) / std::sqrt(105.0))) < 1e-9);
     const double singular[12] = {1, 0, 0, 0, 2, 0, 0, 0, 0, 0, 1, 0};
-    CHECK(!dffd_io::make_camera(singular, 10, 10, c2, err));
+    CHECK(!dffd_render::make_camera(singular, 10, 10, c2, err));
     CHECK(err.find("singular") != std::string::npos);
 
     // The views frame the head and keep its documented orientation: faces -x, up +y, its left +z.
@@ -674,28 +674,28 @@ TEST_CASE("cameras: any scale and sign of P, the centre, and the views of the he
     }
     auto uv = [&](const Camera& cam, size_t i, double& u, double& v) {
         double dd;
-        REQUIRE(dffd_io::project(cam, &head.xyz[3 * i], u, v, dd));
+        REQUIRE(dffd_render::project(cam, &head.xyz[3 * i], u, v, dd));
     };
-    for (dffd_io::View view : {dffd_io::View::Front, dffd_io::View::Side, dffd_io::View::Top}) {
-        const Camera vc = dffd_io::view_camera(view, lo, hi, 800, 600);
+    for (dffd_render::View view : {dffd_render::View::Front, dffd_render::View::Side, dffd_render::View::Top}) {
+        const Camera vc = dffd_render::view_camera(view, lo, hi, 800, 600);
         for (int corner = 0; corner < 8; ++corner) {
             const double p[3] = {corner & 1 ? hi[0] : lo[0], corner & 2 ? hi[1] : lo[1], corner & 4 ? hi[2] : lo[2]};
             double u, v, dd;
-            REQUIRE(dffd_io::project(vc, p, u, v, dd));
+            REQUIRE(dffd_render::project(vc, p, u, v, dd));
             CHECK(u > 0);
             CHECK(u < 799);
             CHECK(v > 0);
             CHECK(v < 599);
         }
         double ua, va, ub, vb;
-        if (view == dffd_io::View::Front) {
+        if (view == dffd_render::View::Front) {
             uv(vc, top, ua, va);
             uv(vc, bottom, ub, vb);
             CHECK(va < vb);  // the top of the head is up
             uv(vc, left, ua, va);
             uv(vc, right, ub, vb);
             CHECK(ua > ub);  // its left is on the image's right, as seen facing it
-        } else if (view == dffd_io::View::Side) {
+        } else if (view == dffd_render::View::Side) {
             uv(vc, top, ua, va);
             uv(vc, bottom, ub, vb);
             CHECK(va < vb);
@@ -758,13 +758,13 @@ TEST_CASE("a rendered PNG reads back to the same pixels") {
         lo[i % 3] = std::min(lo[i % 3], head.xyz[i]);
         hi[i % 3] = std::max(hi[i % 3], head.xyz[i]);
     }
-    const Camera cam = dffd_io::view_camera(dffd_io::View::Front, lo, hi, 203, 151);  // odd sizes
+    const Camera cam = dffd_render::view_camera(dffd_render::View::Front, lo, hi, 203, 151);  // odd sizes
     Framebuffer fb;
     const uint8_t bg[3] = {40, 44, 52};
     fb.reset(cam.width, cam.height, true, bg);
-    dffd_io::RenderStyle st;
+    dffd_render::RenderStyle st;
     st.wireframe = true;
-    dffd_io::draw_mesh(cam, head.xyz.data(), head.vertex_count(), head.tri.data(), head.triangle_count(), nullptr, st,
+    dffd_render::draw_mesh(cam, head.xyz.data(), head.vertex_count(), head.tri.data(), head.triangle_count(), nullptr, st,
                        fb);
     // And a noisy gradient, which the filters and the stored fallback meet differently.
     Rng r(1);
@@ -1011,7 +1011,7 @@ TEST_CASE("texture: colours from two views of two squares, with occlusion") {
     add_square(m, 0.4, 0.5, 9);
     const double eye1[3] = {0, 0, 5}, eye2[3] = {3, 0.5, 3.5}, at[3] = {0, 0, 0};
     const Camera c1 = look_at(eye1, at, 500, 400, 300), c2 = look_at(eye2, at, 500, 400, 300);
-    dffd_io::TextureAccumulator acc(m, dffd_io::TextureOptions());
+    dffd_render::TextureAccumulator acc(m, dffd_render::TextureOptions());
     const size_t seen1 = acc.add_view(c1, shoot(c1));
     const size_t seen2 = acc.add_view(c2, shoot(c2));
     CHECK(seen1 > 300);

@@ -10,11 +10,11 @@
 #include <cstring>
 #include <vector>
 
-#include "rng.h"
+#include "dffd/synth/rng.h"
 
 namespace test_util {
 
-using dffd_io::Rng;  // tools/rng.h
+using dffd_synth::Rng;  // dffd/synth/rng.h
 
 // A tiny OBJ reader ("v x y z" and "f i j k ..." with optional /vt/vn, polygons fanned),
 // independent of tools/meshio, appending to xyz and tri. false when the file cannot be opened or

@@ -9,7 +9,7 @@
 #include "cli.h"
 #include "dffd/fit.h"
 #include "dffd/platform.h"
-#include "heap_count.h"
+#include "dffd/heap_count.h"
 #include "dffd/io/displacements.h"
 #include "dffd/io/file.h"
 #include "dffd/io/landmarks.h"
@@ -257,9 +257,9 @@ int cmd_fit(int argc, char** argv) {
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
         uint32_t bad = 0;
         const double t0 = now_seconds();
-        const uint64_t h0 = dffd_io::heap_allocations();
+        const uint64_t h0 = dffd_platform_heap_allocations();
         s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, nullptr, &bad);
-        heap_after_init += dffd_io::heap_allocations() - h0;
+        heap_after_init += dffd_platform_heap_allocations() - h0;
         freeze_s = now_seconds() - t0;
         if (s == DFFD_ERR_DEGENERATE)  // with the corners: model and controls are one point
             return fail(cmd, kExitGeometry, model_path + " and " + control_path +
@@ -301,10 +301,10 @@ int cmd_fit(int argc, char** argv) {
     Pool pool(threads);
     opt.parallel = pool.hook();
     const double t0 = now_seconds();
-    const uint64_t h0 = dffd_io::heap_allocations();
+    const uint64_t h0 = dffd_platform_heap_allocations();
     s = dffd_fit_run(&fit, &b, control.tri.data(), nct, points.xyz.data(), np, obs.data(), (uint32_t)obs.size(),
                      cameras.data(), (uint32_t)(cameras.size() / 12), &opt, dP.data(), fitted.data(), &rep);
-    heap_after_init += dffd_io::heap_allocations() - h0;
+    heap_after_init += dffd_platform_heap_allocations() - h0;
     const double fit_s = now_seconds() - t0;
     if (s == DFFD_ERR_DEGENERATE && nct && rep.degenerate_control_facets == nct)
         return fail(cmd, kExitGeometry,

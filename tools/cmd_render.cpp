@@ -10,7 +10,7 @@
 #include "dffd/io/mesh.h"
 #include "dffd/io/png.h"
 #include "dffd/io/pnm.h"
-#include "render.h"
+#include "dffd/render/render.h"
 
 namespace dffd_cli {
 
@@ -44,7 +44,7 @@ const char* kHelp =
 bool parse_size(const std::string& s, uint32_t& w, uint32_t& h) {
     const size_t x = s.find('x');
     return x != std::string::npos && parse_u32(s.substr(0, x), w) && parse_u32(s.substr(x + 1), h) && w > 0 && h > 0 &&
-           w <= dffd_io::kRenderMaxSide && h <= dffd_io::kRenderMaxSide && (uint64_t)w * h <= dffd_io::kRenderMaxPixels;
+           w <= dffd_render::kRenderMaxSide && h <= dffd_render::kRenderMaxSide && (uint64_t)w * h <= dffd_render::kRenderMaxPixels;
 }
 
 bool ends_with(const std::string& s, const char* ext) {
@@ -83,8 +83,8 @@ int cmd_render(int argc, char** argv) {
     uint32_t width = 800, height = 600;
     if (args.has("--size") && !parse_size(args.get("--size"), width, height))
         return fail(cmd, kExitUsage, "--size must be WxH, e.g. 800x600 (each 1..16384, at most 2^26 pixels)");
-    dffd_io::View view = dffd_io::View::Front;
-    if (args.has("--view") && !dffd_io::parse_view(args.get("--view"), view))
+    dffd_render::View view = dffd_render::View::Front;
+    if (args.has("--view") && !dffd_render::parse_view(args.get("--view"), view))
         return fail(cmd, kExitUsage, "--view must be front, side or top");
     uint32_t camera_index = 0;
     if (args.has("--camera-index") && !parse_u32(args.get("--camera-index"), camera_index))
@@ -132,7 +132,7 @@ int cmd_render(int argc, char** argv) {
     if (!std::isfinite(diag))
         return fail(cmd, kExitInput, mesh_path + ": the coordinates are too large to frame (the box's size overflows)");
 
-    dffd_io::Camera cam;
+    dffd_render::Camera cam;
     if (args.has("--camera")) {
         const std::string cam_path = args.get("--camera");
         std::vector<double> cameras;
@@ -142,21 +142,21 @@ int cmd_render(int argc, char** argv) {
             return fail(cmd, kExitInput,
                         cam_path + ": has " + std::to_string(n_cams) + (n_cams == 1 ? " camera" : " cameras") +
                             ", --camera-index is " + std::to_string(camera_index));
-        if (!dffd_io::make_camera(cameras.data() + 12 * (size_t)camera_index, width, height, cam, err))
+        if (!dffd_render::make_camera(cameras.data() + 12 * (size_t)camera_index, width, height, cam, err))
             return fail(cmd, kExitInput, cam_path + ": camera " + std::to_string(camera_index) + ": " + err);
     } else {
-        cam = dffd_io::view_camera(view, lo, hi, width, height);
+        cam = dffd_render::view_camera(view, lo, hi, width, height);
     }
 
-    dffd_io::RenderStyle style;
-    style.shading = args.has("--flat")    ? dffd_io::Shading::Flat
-                    : args.has("--unlit") ? dffd_io::Shading::Unlit
-                                          : dffd_io::Shading::Gouraud;
+    dffd_render::RenderStyle style;
+    style.shading = args.has("--flat")    ? dffd_render::Shading::Flat
+                    : args.has("--unlit") ? dffd_render::Shading::Unlit
+                                          : dffd_render::Shading::Gouraud;
     style.wireframe = args.has("--wireframe");
     static const uint8_t kBackground[3] = {40, 44, 52}, kPoint[3] = {235, 50, 35};
-    dffd_io::Framebuffer fb;
+    dffd_render::Framebuffer fb;
     fb.reset(width, height, true, kBackground);
-    dffd_io::draw_mesh(cam, mesh.xyz.data(), mesh.vertex_count(), mesh.tri.data(), mesh.triangle_count(),
+    dffd_render::draw_mesh(cam, mesh.xyz.data(), mesh.vertex_count(), mesh.tri.data(), mesh.triangle_count(),
                        colors.empty() ? nullptr : colors.data(), style, fb);
     size_t covered = 0;
     for (float q : fb.inv_depth) covered += q > 0;
@@ -165,7 +165,7 @@ int cmd_render(int argc, char** argv) {
                      mesh_path.c_str());
     size_t drawn = 0;
     if (!points.xyz.empty())
-        drawn = dffd_io::draw_points(cam, points.xyz.data(), points.vertex_count(), radius, 0.01 * diag, kPoint, fb);
+        drawn = dffd_render::draw_points(cam, points.xyz.data(), points.vertex_count(), radius, 0.01 * diag, kPoint, fb);
     const bool ok = png ? dffd_io::write_png(out_path, width, height, fb.rgb.data(), err)
                         : dffd_io::write_pnm(out_path, width, height, 3, fb.rgb.data(), err);
     if (!ok) return fail(cmd, kExitOutput, err);

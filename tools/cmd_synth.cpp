@@ -13,7 +13,7 @@
 #include "dffd/closest.h"
 #include "dffd/io/file.h"
 #include "dffd/io/mesh.h"
-#include "synth.h"
+#include "dffd/synth/synth.h"
 
 namespace dffd_cli {
 
@@ -78,7 +78,7 @@ int cmd_synth(int argc, char** argv) {
 
     dffd_io::Mesh model;
     if (!dffd_io::read_mesh(args.positional[0], model, err)) return fail(cmd, kExitInput, err);
-    dffd_io::SynthOptions so;
+    dffd_synth::SynthOptions so;
     so.points = n_points;
     so.noise = noise;
     so.outliers = outliers;
@@ -86,8 +86,8 @@ int cmd_synth(int argc, char** argv) {
     so.missing_back = missing == "back";
     so.misalign = !args.has("--no-misalign");
     so.seed = seed;
-    dffd_io::SynthResult res;
-    if (!dffd_io::synth_scan(model, so, res, err)) return fail(cmd, kExitGeometry, args.positional[0] + ": " + err);
+    dffd_synth::SynthResult res;
+    if (!dffd_synth::synth_scan(model, so, res, err)) return fail(cmd, kExitGeometry, args.positional[0] + ": " + err);
     const std::vector<double>& scan = res.scan;
     const dffd_io::Mesh& truth = res.truth;
     const size_t kept = res.surface, n_out = res.outliers;

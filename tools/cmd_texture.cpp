@@ -10,8 +10,8 @@
 #include "dffd/io/landmarks.h"
 #include "dffd/io/mesh.h"
 #include "dffd/io/pnm.h"
-#include "render.h"
-#include "texture.h"
+#include "dffd/render/render.h"
+#include "dffd/render/texture.h"
 
 namespace dffd_cli {
 
@@ -69,7 +69,7 @@ int cmd_texture(int argc, char** argv) {
     uint8_t fallback[3] = {128, 128, 128};
     if (args.has("--fallback") && !parse_rgb(args.get("--fallback"), fallback))
         return fail(cmd, kExitUsage, "--fallback must be R,G,B with each in 0..255, e.g. 128,128,128");
-    dffd_io::TextureOptions topt;
+    dffd_render::TextureOptions topt;
     if (args.has("--depth-tolerance") &&
         (!parse_double(args.get("--depth-tolerance"), topt.depth_tolerance) || !(topt.depth_tolerance > 0)))
         return fail(cmd, kExitUsage, "--depth-tolerance must be a number > 0");
@@ -96,7 +96,7 @@ int cmd_texture(int argc, char** argv) {
                         std::to_string(n_cams) + (n_cams == 1 ? " camera" : " cameras") +
                         " (one camera per image, in the same order)");
 
-    dffd_io::TextureAccumulator acc(model, topt);
+    dffd_render::TextureAccumulator acc(model, topt);
     const bool verbose = args.has("--verbose");
     for (size_t i = 0; i < images.size(); ++i) {
         dffd_io::PnmImage img;
@@ -104,8 +104,8 @@ int cmd_texture(int argc, char** argv) {
             return fail(cmd, kExitInput,
                         err + " (image " + std::to_string(i + 1) + ", " + list_path + ":" +
                             std::to_string(images[i].line) + ")");
-        dffd_io::Camera cam;
-        if (!dffd_io::make_camera(cameras.data() + 12 * i, img.width, img.height, cam, err))
+        dffd_render::Camera cam;
+        if (!dffd_render::make_camera(cameras.data() + 12 * i, img.width, img.height, cam, err))
             return fail(cmd, kExitInput, cam_path + ": camera " + std::to_string(i) + ": " + err);
         const size_t taken = acc.add_view(cam, img);
         if (verbose || now_seconds() - t0 > 1.0)

@@ -1,14 +1,14 @@
 // splitmix64 (Steele, Lea & Flood 2014): the same numbers on every machine, for the synthetic
 // data of the CLI, the benchmarks and the tests.
-#ifndef DFFD_TOOLS_RNG_H
-#define DFFD_TOOLS_RNG_H
+#ifndef DFFD_SYNTH_RNG_H
+#define DFFD_SYNTH_RNG_H
 
 #include <cmath>
 #include <cstdint>
 
 #include "dffd/detmath.h"
 
-namespace dffd_io {
+namespace dffd_synth {
 
 struct Rng {
     uint64_t s;
@@ -28,6 +28,6 @@ struct Rng {
     }
 };
 
-}  // namespace dffd_io
+}  // namespace dffd_synth
 
 #endif

@@ -16,9 +16,9 @@
 // the cosine of its viewing angle (grazing views count least). Grey images give grey values.
 // Vertices no view sees get a fallback colour and are counted.
 //
-// Outside the core, in dffd_io.
-#ifndef DFFD_TOOLS_TEXTURE_H
-#define DFFD_TOOLS_TEXTURE_H
+// Outside the core, in dffd_render.
+#ifndef DFFD_RENDER_TEXTURE_H
+#define DFFD_RENDER_TEXTURE_H
 
 #include <cstddef>
 #include <cstdint>
@@ -26,9 +26,9 @@
 
 #include "dffd/io/mesh.h"
 #include "dffd/io/pnm.h"
-#include "render.h"
+#include "dffd/render/render.h"
 
-namespace dffd_io {
+namespace dffd_render {
 
 struct TextureOptions {
     double depth_tolerance = 0.005;  // as a fraction of the model's bounding-box diagonal
@@ -36,22 +36,22 @@ struct TextureOptions {
 
 class TextureAccumulator {
 public:
-    TextureAccumulator(const Mesh& model, const TextureOptions& options);
+    TextureAccumulator(const dffd_io::Mesh& model, const TextureOptions& options);
     // Adds one view; the camera's size must be the image's. Returns the vertices that took a
     // value from it.
-    size_t add_view(const Camera& cam, const PnmImage& image);
+    size_t add_view(const Camera& cam, const dffd_io::PnmImage& image);
     // 3 bytes per vertex: the mean colour, or `fallback` where no view saw the vertex. Returns
     // the number of such vertices.
     size_t finish(const uint8_t fallback[3], std::vector<uint8_t>& rgb) const;
     bool seen(size_t vertex) const { return weight_[vertex] > 0; }
 
 private:
-    const Mesh& model_;
+    const dffd_io::Mesh& model_;
     std::vector<double> normals_, sum_, weight_;
     double tolerance_ = 0;
     Framebuffer fb_;
 };
 
-}  // namespace dffd_io
+}  // namespace dffd_render
 
 #endif

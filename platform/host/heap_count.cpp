@@ -1,6 +1,6 @@
-// See heap_count.h. The wrapped functions forward to the real ones; operator new goes straight
-// to the real malloc (counted once, not twice through the wrapper).
-#include "heap_count.h"
+// Heap accounting (dffd/heap_count.h): the wrapped C allocators forward to the real ones;
+// operator new goes straight to the real malloc (counted once, not twice through the wrapper).
+#include "dffd/heap_count.h"
 
 #include <atomic>
 #include <cstddef>
@@ -83,6 +83,4 @@ void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, size_t, std::align_val_t) noexcept { std::free(p); }
 
-namespace dffd_io {
-uint64_t heap_allocations() { return g_count.load(std::memory_order_relaxed); }
-}  // namespace dffd_io
+uint64_t dffd_platform_heap_allocations(void) { return g_count.load(std::memory_order_relaxed); }

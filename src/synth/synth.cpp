@@ -1,13 +1,13 @@
 // Synthetic scans with a known truth (synth.h).
-#include "synth.h"
+#include "dffd/synth/synth.h"
 
 #include "dffd/detmath.h"
-#include "rng.h"
+#include "dffd/synth/rng.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace dffd_io {
+namespace dffd_synth {
 
 namespace {
 
@@ -31,7 +31,7 @@ void synth_warp(const double c[3], double L, double warp, const double p[3], dou
     for (int a = 0; a < 3; ++a) out[a] = p[a] + L * d[a];
 }
 
-bool synth_scan(const Mesh& model, const SynthOptions& o, SynthResult& out, std::string& err) {
+bool synth_scan(const dffd_io::Mesh& model, const SynthOptions& o, SynthResult& out, std::string& err) {
     out = SynthResult{};
     if (model.vertex_count() == 0 || model.triangle_count() == 0) {
         err = "the model has no triangles";
@@ -147,4 +147,4 @@ bool synth_scan(const Mesh& model, const SynthOptions& o, SynthResult& out, std:
     return true;
 }
 
-}  // namespace dffd_io
+}  // namespace dffd_synth

@@ -19,16 +19,16 @@
 //     what was drawn first. Colours and shading are interpolated perspective-correctly.
 //   - Triangles are drawn from both sides (no culling); the headlight lights both sides alike.
 //
-// Outside the core, in dffd_io; it allocates freely.
-#ifndef DFFD_TOOLS_RENDER_H
-#define DFFD_TOOLS_RENDER_H
+// Outside the core (namespace dffd_render, the dffd::render library); it allocates freely.
+#ifndef DFFD_RENDER_RENDER_H
+#define DFFD_RENDER_RENDER_H
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
-namespace dffd_io {
+namespace dffd_render {
 
 // Largest image side and pixel count a render accepts.
 constexpr uint32_t kRenderMaxSide = 16384;
@@ -95,6 +95,6 @@ void draw_mesh(const Camera& cam, const double* xyz, size_t n_vertices, const ui
 size_t draw_points(const Camera& cam, const double* xyz, size_t n_points, double radius, double tolerance,
                    const uint8_t color[3], Framebuffer& fb);
 
-}  // namespace dffd_io
+}  // namespace dffd_render
 
 #endif

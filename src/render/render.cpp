@@ -1,11 +1,11 @@
 // dffd software rendering: cameras, clipping, the exact-coverage rasteriser, shading and points.
 // See render.h for the conventions.
-#include "render.h"
+#include "dffd/render/render.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace dffd_io {
+namespace dffd_render {
 
 namespace {
 
@@ -439,4 +439,4 @@ size_t draw_points(const Camera& cam, const double* xyz, size_t n_points, double
     return drawn;
 }
 
-}  // namespace dffd_io
+}  // namespace dffd_render

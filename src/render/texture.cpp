@@ -1,11 +1,11 @@
 // dffd texture: per-vertex colours from calibrated images. See texture.h.
-#include "texture.h"
+#include "dffd/render/texture.h"
 
 #include <cmath>
 
-namespace dffd_io {
+namespace dffd_render {
 
-TextureAccumulator::TextureAccumulator(const Mesh& model, const TextureOptions& options) : model_(model) {
+TextureAccumulator::TextureAccumulator(const dffd_io::Mesh& model, const TextureOptions& options) : model_(model) {
     const size_t n = model.vertex_count();
     vertex_normals(model.xyz.data(), n, model.tri.data(), model.triangle_count(), normals_);
     sum_.assign(3 * n, 0.0);
@@ -22,7 +22,7 @@ TextureAccumulator::TextureAccumulator(const Mesh& model, const TextureOptions& 
     tolerance_ = options.depth_tolerance * diag;
 }
 
-size_t TextureAccumulator::add_view(const Camera& cam, const PnmImage& image) {
+size_t TextureAccumulator::add_view(const Camera& cam, const dffd_io::PnmImage& image) {
     if (cam.width != image.width || cam.height != image.height || image.samples.empty()) return 0;
     const uint32_t w = image.width, h = image.height;
     fb_.reset(w, h, false, nullptr);
@@ -87,4 +87,4 @@ size_t TextureAccumulator::finish(const uint8_t fallback[3], std::vector<uint8_t
     return unseen;
 }
 
-}  // namespace dffd_io
+}  // namespace dffd_render

@@ -3,9 +3,10 @@
 // mesh reproduces (two waves and a bump) and, optionally, moved by a rigid misalignment; the scan
 // is sampled uniformly on the truth's surface, with Gaussian noise, a missing region (the back of
 // the head) and uniform outliers in the box. Deterministic: the same numbers on every machine
-// (splitmix64, the C library's sin/cos/exp/log only).
-#ifndef DFFD_TOOLS_SYNTH_H
-#define DFFD_TOOLS_SYNTH_H
+// (splitmix64, rng.h, and the core's elementary functions, dffd/detmath.h). Outside the core, in
+// dffd_synth (the dffd::synth library).
+#ifndef DFFD_SYNTH_SYNTH_H
+#define DFFD_SYNTH_SYNTH_H
 
 #include <cstdint>
 #include <string>
@@ -13,7 +14,7 @@
 
 #include "dffd/io/mesh.h"
 
-namespace dffd_io {
+namespace dffd_synth {
 
 struct SynthOptions {
     uint32_t points = 20000;  // samples drawn on the surface (before the missing region is cut)
@@ -27,19 +28,19 @@ struct SynthOptions {
 
 struct SynthResult {
     std::vector<double> scan;  // 3 per point: the surface points, then the outliers
-    Mesh truth;                // the model's vertices and faces, warped and moved
+    dffd_io::Mesh truth;                // the model's vertices and faces, warped and moved
     size_t surface = 0;        // surface points kept
     size_t outliers = 0;
     double L = 0;              // the model's bounding-box diagonal
 };
 
 // L: the diagonal of the model's bounding box. false with err for a model without extent/area.
-bool synth_scan(const Mesh& model, const SynthOptions& o, SynthResult& out, std::string& err);
+bool synth_scan(const dffd_io::Mesh& model, const SynthOptions& o, SynthResult& out, std::string& err);
 
 // The warp alone (no misalignment), for one point of a model whose box has centre c and
 // diagonal L.
 void synth_warp(const double c[3], double L, double amplitude, const double p[3], double out[3]);
 
-}  // namespace dffd_io
+}  // namespace dffd_synth
 
 #endif
