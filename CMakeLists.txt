@@ -151,9 +151,10 @@ target_link_libraries(dffd_synth PUBLIC dffd_io dffd_core)
 target_compile_options(dffd_synth PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
-  add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp
-    tools/cmd_patches.cpp tools/cmd_render.cpp tools/cmd_texture.cpp)
-  target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+  add_executable(dffd tools/cli/main.cpp tools/cli/cli_common.cpp tools/cli/delaunay.cpp tools/cli/controls.cpp
+    tools/cli/sibson.cpp tools/cli/freeze.cpp tools/cli/synth.cpp tools/cli/fit.cpp tools/cli/align.cpp
+    tools/cli/patches.cpp tools/cli/render.cpp tools/cli/texture.cpp)
+  target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli)
   target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
