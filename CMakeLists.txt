@@ -20,6 +20,9 @@ option(DFFD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything u
 
 include(GNUInstallDirs)
 
+# dffd/version.h, from the project's version above (the one place it is written).
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/dffd/version.h @ONLY)
+
 # Flags every dffd target gets: warnings, no FMA contraction (same bits on every machine),
 # no fast-math.
 set(DFFD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -72,6 +75,7 @@ add_library(dffd::core ALIAS dffd_core)
 set_target_properties(dffd_core PROPERTIES OUTPUT_NAME dffd EXPORT_NAME core)
 target_include_directories(dffd_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(dffd_core PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
@@ -151,9 +155,11 @@ target_link_libraries(dffd_synth PUBLIC dffd_io dffd_core)
 target_compile_options(dffd_synth PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
-  add_executable(dffd tools/cli/main.cpp tools/cli/cli_common.cpp tools/cli/delaunay.cpp tools/cli/controls.cpp
-    tools/cli/sibson.cpp tools/cli/freeze.cpp tools/cli/synth.cpp tools/cli/fit.cpp tools/cli/align.cpp
-    tools/cli/patches.cpp tools/cli/render.cpp tools/cli/texture.cpp)
+  # tools/cli: one file per command, named after it (main.cpp holds the table of commands).
+  add_executable(dffd tools/cli/main.cpp tools/cli/cli_common.cpp
+    tools/cli/align.cpp tools/cli/animate.cpp tools/cli/compare.cpp tools/cli/controls.cpp tools/cli/deform.cpp
+    tools/cli/delaunay.cpp tools/cli/fit.cpp tools/cli/freeze.cpp tools/cli/patches.cpp tools/cli/render.cpp
+    tools/cli/sibson.cpp tools/cli/synth.cpp tools/cli/texture.cpp)
   target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli)
   target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})

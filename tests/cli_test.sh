@@ -54,6 +54,9 @@ expect 2 'unknown command' -- "$dffd" frobnicate
 expect 2 'unknown option' -- "$dffd" delaunay "$head" --bogus
 expect 2 'needs a value' -- "$dffd" delaunay "$head" -o
 "$dffd" delaunay --help | grep -q 'usage: dffd delaunay' || fail "delaunay --help"
+# The version, from project(dffd VERSION ...) in CMakeLists.txt (generated dffd/version.h).
+want_version=$(sed -n 's/^project(dffd VERSION \([0-9.]*\) .*/\1/p' "$root/CMakeLists.txt")
+[ "$("$dffd" --version)" = "dffd $want_version" ] || fail "dffd --version: '$("$dffd" --version)', not 'dffd $want_version'"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 # --- controls -------------------------------------------------------------------------------

@@ -8,11 +8,11 @@
 
 #include "cli.h"
 #include "dffd/align.h"
-#include "dffd/platform.h"
 #include "dffd/io/file.h"
 #include "dffd/io/landmarks.h"
-#include "dffd/io/pp.h"
 #include "dffd/io/mesh.h"
+#include "dffd/io/pp.h"
+#include "dffd/platform.h"
 
 namespace dffd_cli {
 
@@ -129,16 +129,13 @@ int pp_pairs(const char* cmd, const std::string& a_path, const std::string& b_pa
 int cmd_align(int argc, char** argv) {
     const char* cmd = "align";
     Args args;
+    if (const int rc = parse_command(cmd, kAlignHelp, argc, argv,
+                                     {"-o", "--points", "--landmarks3d", "--landmarks2d", "--cameras", "--pp-model",
+                                      "--pp-target", "--matrix", "--threads"},
+                                     {"--no-scale", "--stats"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2,
-                    {"-o", "--points", "--landmarks3d", "--landmarks2d", "--cameras", "--pp-model", "--pp-target",
-                     "--matrix", "--threads"},
-                    {"--no-scale", "--stats", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kAlignHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kAlignHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1)
         return fail(cmd, kExitUsage, std::string("expected one MODEL\n") + kAlignHelp);
     if (!args.has("-o")) return fail(cmd, kExitUsage, "missing -o MOVED");
@@ -190,10 +187,9 @@ int cmd_align(int argc, char** argv) {
         dffd_icp_limits l{(uint32_t)cloud.vertex_count(), nv, (uint32_t)model.triangle_count(), pool.workers()};
         const size_t bytes = dffd_icp_size(&l);
         if (bytes == 0) return fail(cmd, kExitInput, where + ": no points");
-        Buffer mem(bytes + DFFD_ARENA_ALIGN);
-        if (!mem.data) return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(bytes) + " bytes");
-        dffd_arena a;
-        dffd_arena_init(&a, mem.data, mem.size);
+        ArenaMemory mem(bytes + DFFD_ARENA_ALIGN);
+        if (!mem.ok()) return no_memory(cmd, bytes);
+        dffd_arena& a = mem.arena;
         dffd_icp icp;
         st = dffd_icp_init(&icp, &a, &l);
         if (st != DFFD_OK) return fail(cmd, exit_code_for(st), std::string("init: ") + dffd_status_str(st));

@@ -1,12 +1,15 @@
-// dffd command-line tool: shared pieces of the subcommands.
-#ifndef DFFD_TOOLS_CLI_H
-#define DFFD_TOOLS_CLI_H
+// dffd command-line tool: what the commands share. Each command is one file of tools/cli, named
+// after it, with its entry point declared at the end of this header and listed in main.cpp's
+// table.
+#ifndef DFFD_TOOLS_CLI_CLI_H
+#define DFFD_TOOLS_CLI_CLI_H
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "dffd/dffd.h"
 #include "dffd/platform.h"
 #include "dffd/status.h"
 
@@ -43,6 +46,13 @@ struct Args {
 bool parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
                 const std::vector<std::string>& flags, Args& out, std::string& err);
 
+// The start of every command: parses argv[2..] with the options `with_value` and `flags` (and
+// --help, -h). Prints `help` for --help (kExitOk) or after the problem for a bad command line
+// (kExitUsage) and returns that code, else kGoOn: the command goes on with `args`.
+constexpr int kGoOn = -1;
+int parse_command(const char* cmd, const char* help, int argc, char** argv, const std::vector<std::string>& with_value,
+                  std::vector<std::string> flags, Args& args);
+
 // Strict number parsing of a whole option value.
 bool parse_double(const std::string& s, double& out);
 bool parse_u32(const std::string& s, uint32_t& out);
@@ -52,11 +62,31 @@ struct Buffer {
     void* data = nullptr;
     size_t size = 0;
     Buffer() = default;
-    explicit Buffer(size_t bytes);
+    explicit Buffer(size_t bytes) { reset(bytes); }
     ~Buffer();
     Buffer(const Buffer&) = delete;
     Buffer& operator=(const Buffer&) = delete;
+    // Frees what it held and takes `bytes` anew; false when they are not there (data null).
+    bool reset(size_t bytes);
 };
+
+// A command's init-time memory for the core: a Buffer with an arena over it. reset() frees what
+// it held and carves anew (a retry with larger limits); false when the memory is not there, which
+// no_memory() reports.
+struct ArenaMemory {
+    Buffer buf;
+    dffd_arena arena{};
+    ArenaMemory() = default;
+    explicit ArenaMemory(size_t bytes) { reset(bytes); }
+    bool reset(size_t bytes) {
+        const bool ok = buf.reset(bytes);
+        dffd_arena_init(&arena, buf.data, buf.size);
+        return ok;
+    }
+    bool ok() const { return buf.data != nullptr; }
+};
+// Prints "cannot allocate <bytes> bytes" and returns kExitCapacity.
+int no_memory(const char* cmd, size_t bytes);
 
 double now_seconds();
 
@@ -120,6 +150,18 @@ private:
     const char* cmd_;
     std::vector<File> files_;
 };
+
+// A binding file (as `dffd freeze` writes it) loaded into memory of its own.
+struct LoadedBinding {
+    Buffer* mem = nullptr;
+    dffd_binding b{};
+    LoadedBinding() = default;
+    ~LoadedBinding() { delete mem; }
+    LoadedBinding(const LoadedBinding&) = delete;
+    LoadedBinding& operator=(const LoadedBinding&) = delete;
+};
+// Reads the binding at path into out: kExitOk, or the problem printed and its exit code.
+int load_binding(const char* cmd, const std::string& path, LoadedBinding& out);
 
 // Coordinates beyond DFFD_CLOSEST_MAX_COORD in magnitude, which the closest-facet queries of
 // fit, align --points and compare refuse: false with a message naming the file and the vertex.

@@ -1,4 +1,4 @@
-// dffd command-line tool: argument scanning, exit codes, buffers.
+// dffd command-line tool: argument scanning, exit codes, buffers, outputs, bindings (cli.h).
 #include "cli.h"
 
 #include <cctype>
@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "dffd/closest.h"
+#include "dffd/io/file.h"
 #include "dffd/platform.h"
 
 namespace dffd_cli {
@@ -101,6 +102,19 @@ bool parse_args(int argc, char** argv, int first, const std::vector<std::string>
     return true;
 }
 
+int parse_command(const char* cmd, const char* help, int argc, char** argv, const std::vector<std::string>& with_value,
+                  std::vector<std::string> flags, Args& args) {
+    flags.push_back("--help");
+    flags.push_back("-h");
+    std::string err;
+    if (!parse_args(argc, argv, 2, with_value, flags, args, err)) return fail(cmd, kExitUsage, err + "\n" + help);
+    if (args.has("--help") || args.has("-h")) {
+        std::fputs(help, stdout);
+        return kExitOk;
+    }
+    return kGoOn;
+}
+
 bool parse_double(const std::string& s, double& out) {
     if (s.empty()) return false;
     const char* b = s.data();
@@ -124,9 +138,15 @@ bool parse_threads(const Args& args, uint32_t& threads, std::string& err) {
     return false;
 }
 
-Buffer::Buffer(size_t bytes) {
+bool Buffer::reset(size_t bytes) {
+    dffd_platform_free(data);
     data = dffd_platform_alloc(bytes);
     size = data ? bytes : 0;
+    return data != nullptr;
+}
+
+int no_memory(const char* cmd, size_t bytes) {
+    return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(bytes) + " bytes");
 }
 
 Buffer::~Buffer() { dffd_platform_free(data); }
@@ -215,6 +235,34 @@ int Outputs::commit() {
         f.done = true;
         written += (written.empty() ? "" : ", ") + f.dest;
     }
+    return kExitOk;
+}
+
+int load_binding(const char* cmd, const std::string& path, LoadedBinding& out) {
+    dffd_io::FileBytes file;
+    std::string err;
+    if (!dffd_io::read_file(path, file, err)) return fail(cmd, kExitInput, err);
+    const unsigned char* data = file.bytes();
+    const size_t size = file.size();
+    dffd_binding_limits need;
+    const char* why = nullptr;
+    dffd_status s = dffd_binding_peek(data, size, &need, &why);
+    if (s != DFFD_OK) return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
+    if (need.max_entries == 0) need.max_entries = 1;
+    // The header's counts agree with the file's size; they may still be ones no binding has
+    // (fewer than 4 control points, ...): no size for them.
+    const size_t bytes = dffd_binding_size(&need);
+    if (bytes == 0) return fail(cmd, kExitInput, path + ": corrupt binding: inconsistent counts in the header");
+    out.mem = new Buffer(bytes);
+    if (!out.mem->data)
+        return fail(cmd, kExitCapacity, path + ": cannot allocate " + std::to_string(bytes) + " bytes for the binding");
+    dffd_arena a;
+    dffd_arena_init(&a, out.mem->data, out.mem->size);
+    why = nullptr;
+    s = dffd_binding_init(&out.b, &a, &need);
+    if (s == DFFD_OK) s = dffd_binding_load(&out.b, data, size, &why);
+    if (s != DFFD_OK)
+        return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + (why ? why : dffd_status_str(s)));
     return kExitOk;
 }
 

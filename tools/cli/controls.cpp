@@ -3,8 +3,8 @@
 #include <string>
 
 #include "cli.h"
-#include "dffd/simplify.h"
 #include "dffd/io/mesh.h"
+#include "dffd/simplify.h"
 
 namespace dffd_cli {
 
@@ -50,13 +50,10 @@ std::string issue_text(const dffd_simplify& s) {
 int cmd_controls(int argc, char** argv) {
     const char* cmd = "controls";
     Args args;
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-n", "-o", "--min-angle"}, {"--stats"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2, {"-n", "-o", "--min-angle"}, {"--stats", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1)
         return fail(cmd, kExitUsage, std::string("expected one MODEL file\n") + kHelp);
     if (!args.has("-n")) return fail(cmd, kExitUsage, std::string("missing -n N\n") + kHelp);
@@ -86,12 +83,10 @@ int cmd_controls(int argc, char** argv) {
     const double t0 = now_seconds();
     dffd_simplify_limits limits = {nv, nt};
     const size_t bytes = dffd_simplify_size(&limits);
-    Buffer buf(bytes);
-    if (!buf.data) return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(bytes) + " bytes");
-    dffd_arena arena;
-    dffd_arena_init(&arena, buf.data, buf.size);
+    ArenaMemory mem(bytes);
+    if (!mem.ok()) return no_memory(cmd, bytes);
     dffd_simplify s;
-    dffd_status st = dffd_simplify_init(&s, &arena, &limits);
+    dffd_status st = dffd_simplify_init(&s, &mem.arena, &limits);
     if (st == DFFD_OK) st = dffd_simplify_run(&s, model.xyz.data(), nv, model.tri.data(), nt, &opt);
     const double elapsed = now_seconds() - t0;
     if (st != DFFD_OK) {

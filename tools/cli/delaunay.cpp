@@ -5,9 +5,9 @@
 
 #include "cli.h"
 #include "dffd/delaunay.h"
-#include "dffd/platform.h"
 #include "dffd/io/file.h"
 #include "dffd/io/mesh.h"
+#include "dffd/platform.h"
 
 namespace dffd_cli {
 
@@ -42,13 +42,8 @@ uint32_t kept_twin(const dffd_delaunay& dt, const double* xyz, uint32_t dup) {
 int cmd_delaunay(int argc, char** argv) {
     const char* cmd = "delaunay";
     Args args;
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-o"}, {"--stats"}, args); rc != kGoOn) return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2, {"-o"}, {"--stats", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1)
         return fail(cmd, kExitUsage, std::string("expected one POINTS file\n") + kHelp);
     const std::string in_path = args.positional[0];
@@ -68,20 +63,13 @@ int cmd_delaunay(int argc, char** argv) {
     dffd_delaunay_limits limits = dffd_delaunay_default_limits(n);
     dffd_delaunay dt;
     dffd_status s = DFFD_OK;
-    Buffer* buf = nullptr;
+    ArenaMemory mem;
     size_t arena_bytes = 0;
     double build_s = 0.0;
     for (int attempt = 0; attempt < 4; ++attempt) {
         arena_bytes = dffd_delaunay_size(&limits);
-        delete buf;
-        buf = new Buffer(arena_bytes);
-        if (!buf->data) {
-            delete buf;
-            return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(arena_bytes) + " bytes");
-        }
-        dffd_arena arena;
-        dffd_arena_init(&arena, buf->data, buf->size);
-        s = dffd_delaunay_init(&dt, &arena, &limits);
+        if (!mem.reset(arena_bytes)) return no_memory(cmd, arena_bytes);
+        s = dffd_delaunay_init(&dt, &mem.arena, &limits);
         if (s != DFFD_OK) break;
         const double t0 = now_seconds();
         s = dffd_delaunay_build(&dt, pts.xyz.data(), n);
@@ -92,7 +80,6 @@ int cmd_delaunay(int argc, char** argv) {
         limits.max_cavity = limits.max_cavity * 4 > limits.max_tets ? limits.max_tets : limits.max_cavity * 4;
     }
     if (s != DFFD_OK) {
-        delete buf;
         std::string why = in_path + ": " + dffd_status_str(s);
         if (s == DFFD_ERR_DEGENERATE) why += " (fewer than 4 affinely independent points)";
         if (s == DFFD_ERR_INVALID_ARGUMENT) why += " (non-finite coordinate)";
@@ -123,16 +110,11 @@ int cmd_delaunay(int argc, char** argv) {
         }
     }
     if (args.has("-o")) {
-        if (!dffd_io::write_text(args.get("-o"), text, err)) {
-            delete buf;
-            return fail(cmd, kExitOutput, err);
-        }
+        if (!dffd_io::write_text(args.get("-o"), text, err)) return fail(cmd, kExitOutput, err);
     } else {
         std::fwrite(text.data(), 1, text.size(), stdout);
-        if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-            delete buf;
+        if (std::fflush(stdout) != 0 || std::ferror(stdout))
             return fail(cmd, kExitOutput, "cannot write to standard output");
-        }
     }
     if (args.has("--stats")) {
         const dffd_predicate_stats& p = dt.stats.predicates;
@@ -151,7 +133,6 @@ int cmd_delaunay(int argc, char** argv) {
                      dt.n_vertices > 4 ? (double)dt.stats.cavity_tets / (dt.n_vertices - 4) : 0.0,
                      dt.stats.max_cavity_seen, arena_bytes, n ? (double)arena_bytes / n : 0.0);
     }
-    delete buf;
     return kExitOk;
 }
 

@@ -8,12 +8,12 @@
 
 #include "cli.h"
 #include "dffd/fit.h"
-#include "dffd/platform.h"
 #include "dffd/heap_count.h"
 #include "dffd/io/displacements.h"
 #include "dffd/io/file.h"
 #include "dffd/io/landmarks.h"
 #include "dffd/io/mesh.h"
+#include "dffd/platform.h"
 
 namespace dffd_cli {
 
@@ -97,16 +97,14 @@ std::string json_escape(const std::string& s) {
 int cmd_fit(int argc, char** argv) {
     const char* cmd = "fit";
     Args args;
+    if (const int rc =
+            parse_command(cmd, kHelp, argc, argv,
+                          {"-o", "--binding", "--lambda", "--iterations", "--weights", "--observations2d", "--cameras",
+                           "--weight2d", "--report", "--truth", "--threads", "--save-binding", "--displacements"},
+                          {"--stats", "--verbose"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2,
-                    {"-o", "--binding", "--lambda", "--iterations", "--weights", "--observations2d", "--cameras",
-                     "--weight2d", "--report", "--truth", "--threads", "--save-binding", "--displacements"},
-                    {"--stats", "--verbose", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 3 || !args.has("-o"))
         return fail(cmd, kExitUsage, std::string("expected MODEL CONTROL POINTS -o OUT\n") + kHelp);
     dffd_fit_options opt;

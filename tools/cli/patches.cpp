@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "cli.h"
-#include "dffd/patches.h"
 #include "dffd/io/file.h"
 #include "dffd/io/mesh.h"
+#include "dffd/patches.h"
 
 namespace dffd_cli {
 
@@ -34,14 +34,12 @@ const char* kPatchesHelp =
 int cmd_patches(int argc, char** argv) {
     const char* cmd = "patches";
     Args args;
+    if (const int rc =
+            parse_command(cmd, kPatchesHelp, argc, argv, {"-o", "--cell", "--min-points", "--min-inliers", "--max-rms"},
+                          {"--normals"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2, {"-o", "--cell", "--min-points", "--min-inliers", "--max-rms"},
-                    {"--normals", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kPatchesHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kPatchesHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1 || !args.has("-o"))
         return fail(cmd, kExitUsage, std::string("expected RAW -o ATTRACTORS\n") + kPatchesHelp);
     dffd_patches_options o;
@@ -82,10 +80,9 @@ int cmd_patches(int argc, char** argv) {
     }
     o.cell = cell;
     const dffd_patches_limits l{n, n};
-    Buffer mem(dffd_patches_size(&l));
-    if (!mem.data) return fail(cmd, kExitCapacity, "cannot allocate the patches' memory");
-    dffd_arena a;
-    dffd_arena_init(&a, mem.data, mem.size);
+    ArenaMemory mem(dffd_patches_size(&l));
+    if (!mem.ok()) return no_memory(cmd, dffd_patches_size(&l));
+    dffd_arena& a = mem.arena;
     dffd_patches p;
     dffd_status s = dffd_patches_init(&p, &a, &l);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));

@@ -63,15 +63,13 @@ bool ends_with(const std::string& s, const char* ext) {
 int cmd_render(int argc, char** argv) {
     const char* cmd = "render";
     Args args;
+    if (const int rc =
+            parse_command(cmd, kHelp, argc, argv,
+                          {"-o", "--points", "--point-radius", "--camera", "--camera-index", "--view", "--size"},
+                          {"--colors", "--wireframe", "--flat", "--unlit", "--stats"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2,
-                    {"-o", "--points", "--point-radius", "--camera", "--camera-index", "--view", "--size"},
-                    {"--colors", "--wireframe", "--flat", "--unlit", "--stats", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1 || !args.has("-o"))
         return fail(cmd, kExitUsage, std::string("expected MESH -o OUT.png\n") + kHelp);
     if (args.has("--camera") && args.has("--view"))

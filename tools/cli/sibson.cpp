@@ -4,8 +4,8 @@
 #include <vector>
 
 #include "cli.h"
-#include "dffd/sibson.h"
 #include "dffd/io/mesh.h"
+#include "dffd/sibson.h"
 
 namespace dffd_cli {
 
@@ -35,13 +35,8 @@ void append_g17(std::string& s, double v) {
 int cmd_sibson(int argc, char** argv) {
     const char* cmd = "sibson";
     Args args;
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {}, {"--stats"}, args); rc != kGoOn) return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2, {}, {"--stats", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 2)
         return fail(cmd, kExitUsage, std::string("expected CONTROLS and QUERIES\n") + kHelp);
     dffd_io::Mesh controls, queries;
@@ -53,7 +48,7 @@ int cmd_sibson(int argc, char** argv) {
 
     dffd_sibson_limits limits = dffd_sibson_default_limits(k);
     dffd_sibson sib;
-    Buffer* buf = nullptr;
+    ArenaMemory mem;
     size_t arena_bytes = 0;
     dffd_status s = DFFD_OK;
     double build_s = 0.0, query_s = 0.0;
@@ -65,15 +60,8 @@ int cmd_sibson(int argc, char** argv) {
     // surface of sites can have hundreds of natural neighbours and a large cavity): up to 6 tries.
     for (int attempt = 0; attempt < 6; ++attempt) {
         arena_bytes = dffd_sibson_size(&limits);
-        delete buf;
-        buf = new Buffer(arena_bytes);
-        if (!buf->data) {
-            delete buf;
-            return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(arena_bytes) + " bytes");
-        }
-        dffd_arena arena;
-        dffd_arena_init(&arena, buf->data, buf->size);
-        s = dffd_sibson_init(&sib, &arena, &limits);
+        if (!mem.reset(arena_bytes)) return no_memory(cmd, arena_bytes);
+        s = dffd_sibson_init(&sib, &mem.arena, &limits);
         if (s != DFFD_OK) break;
         const double t0 = now_seconds();
         s = dffd_sibson_build(&sib, controls.xyz.data(), k);
@@ -100,7 +88,6 @@ int cmd_sibson(int argc, char** argv) {
         limits.max_neighbors = limits.max_neighbors * 4 > k ? k : limits.max_neighbors * 4;
     }
     if (s != DFFD_OK) {
-        delete buf;
         std::string why = args.positional[0] + ": " + dffd_status_str(s);
         if (s == DFFD_ERR_DEGENERATE) why += " (fewer than 4 affinely independent control points)";
         if (s == DFFD_ERR_NUMERIC) why += " (coordinates too large or too small in magnitude?)";
@@ -119,7 +106,6 @@ int cmd_sibson(int argc, char** argv) {
             continue;
         }
         if (si != DFFD_OK) {
-            delete buf;
             return fail(cmd, exit_code_for(si),
                         args.positional[1] + ": query " + std::to_string(i) + ": " + dffd_status_str(si) +
                             (si == DFFD_ERR_NUMERIC ? " (coordinates too large or too small in magnitude?)" : ""));
@@ -140,7 +126,6 @@ int cmd_sibson(int argc, char** argv) {
     }
     std::fwrite(out.data(), 1, out.size(), stdout);
     if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-        delete buf;
         return fail(cmd, kExitOutput, "cannot write to standard output");
     }
     if (args.has("--stats")) {
@@ -155,7 +140,6 @@ int cmd_sibson(int argc, char** argv) {
                      st.inside > st.on_site ? (double)st.cavity_tets / (double)(st.inside - st.on_site) : 0.0,
                      st.max_cavity_seen, sib.dt.n_finite_tets, arena_bytes);
     }
-    delete buf;
     return kExitOk;
 }
 

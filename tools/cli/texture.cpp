@@ -5,7 +5,6 @@
 #include <vector>
 
 #include "cli.h"
-#include "dffd/platform.h"
 #include "dffd/io/image_list.h"
 #include "dffd/io/landmarks.h"
 #include "dffd/io/mesh.h"
@@ -56,14 +55,12 @@ bool parse_rgb(const std::string& s, uint8_t rgb[3]) {
 int cmd_texture(int argc, char** argv) {
     const char* cmd = "texture";
     Args args;
+    if (const int rc =
+            parse_command(cmd, kHelp, argc, argv, {"-o", "--images", "--cameras", "--fallback", "--depth-tolerance"},
+                          {"--ascii", "--verbose"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
-    if (!parse_args(argc, argv, 2, {"-o", "--images", "--cameras", "--fallback", "--depth-tolerance"},
-                    {"--ascii", "--verbose", "--help", "-h"}, args, err))
-        return fail(cmd, kExitUsage, err + "\n" + kHelp);
-    if (args.has("--help") || args.has("-h")) {
-        std::fputs(kHelp, stdout);
-        return kExitOk;
-    }
     if (args.positional.size() != 1 || !args.has("-o") || !args.has("--images") || !args.has("--cameras"))
         return fail(cmd, kExitUsage, std::string("expected MODEL --images LIST --cameras F -o TEXTURED.ply\n") + kHelp);
     uint8_t fallback[3] = {128, 128, 128};
