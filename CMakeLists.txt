@@ -113,23 +113,11 @@ target_link_options(dffd_heap_count INTERFACE
 
 # ---------------------------------------------------------------------------------------------
 # dffd::io, the file formats (src/io, include/dffd/io): meshes and point sets (xyz, OBJ, OFF,
-# PLY), landmarks, observations, cameras, picked points, displacements, PNM and PNG. Outside the
-# core; it needs only the platform layer.
-add_library(dffd_io STATIC
-  src/io/text.cpp
-  src/io/file.cpp
-  src/io/mesh.cpp
-  src/io/xyz.cpp
-  src/io/obj.cpp
-  src/io/off.cpp
-  src/io/ply.cpp
-  src/io/landmarks.cpp
-  src/io/pp.cpp
-  src/io/displacements.cpp
-  src/io/image_list.cpp
-  src/io/pnm.cpp
-  src/io/png.cpp
-)
+# PLY), landmarks, observations, cameras, picked points, displacements, image lists, PNM and PNG.
+# Outside the core; it needs only the platform layer. Every source of src/io is part of it, so a
+# new format is its file and its entry in the table of src/io/mesh.cpp.
+file(GLOB DFFD_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+add_library(dffd_io STATIC ${DFFD_IO_SOURCES})
 add_library(dffd::io ALIAS dffd_io)
 set_target_properties(dffd_io PROPERTIES OUTPUT_NAME dffd_io EXPORT_NAME io)
 target_include_directories(dffd_io PUBLIC
@@ -155,11 +143,9 @@ target_link_libraries(dffd_synth PUBLIC dffd_io dffd_core)
 target_compile_options(dffd_synth PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
 if(DFFD_BUILD_CLI)
-  # tools/cli: one file per command, named after it (main.cpp holds the table of commands).
-  add_executable(dffd tools/cli/main.cpp tools/cli/cli_common.cpp
-    tools/cli/align.cpp tools/cli/animate.cpp tools/cli/compare.cpp tools/cli/controls.cpp tools/cli/deform.cpp
-    tools/cli/delaunay.cpp tools/cli/fit.cpp tools/cli/freeze.cpp tools/cli/patches.cpp tools/cli/render.cpp
-    tools/cli/sibson.cpp tools/cli/synth.cpp tools/cli/texture.cpp)
+  # tools/cli: one file per command, named after it; main.cpp holds the table of commands.
+  file(GLOB DFFD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli/*.cpp)
+  add_executable(dffd ${DFFD_CLI_SOURCES})
   target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli)
   target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
@@ -184,13 +170,17 @@ if(DFFD_BUILD_BENCH)
 endif()
 
 # ---------------------------------------------------------------------------------------------
-# Install rules and an exported package: find_package(dffd) gives dffd::core and dffd::platform.
+# Install rules and an exported package: find_package(dffd) gives dffd::core, dffd::platform,
+# dffd::io (the file formats), dffd::render and dffd::synth. The heap accounting is the build's
+# own (its --wrap link options and operator new replace the program's allocator): not installed.
 include(CMakePackageConfigHelpers)
-install(TARGETS dffd_core dffd_platform EXPORT dffdTargets
+install(TARGETS dffd_core dffd_platform dffd_io dffd_render dffd_synth EXPORT dffdTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY include/dffd platform/include/dffd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/dffd platform/include/dffd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  PATTERN heap_count.h EXCLUDE)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/dffd/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dffd)
 if(DFFD_BUILD_CLI)
   install(TARGETS dffd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

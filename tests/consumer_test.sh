@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs this build into a scratch prefix and builds a separate project against it with
-# find_package(dffd), then runs it. Arguments: the build directory, the source directory and,
-# for a cross build, the toolchain file and the emulator command (one word list).
+# find_package(dffd) (dffd::core and dffd::io), then runs it on the bundled head. Arguments: the
+# build directory, the source directory and, for a cross build, the toolchain file and the
+# emulator command (one word list).
 set -euo pipefail
 build=$1
 src=$2
@@ -18,4 +19,4 @@ fi
 cmake -S "$src/tests/consumer" -B "$tmp/consumer" -DCMAKE_PREFIX_PATH="$tmp/prefix" "${cross[@]}" >/dev/null
 cmake --build "$tmp/consumer" >/dev/null
 # shellcheck disable=SC2086
-$emulator "$tmp/consumer/consumer"
+$emulator "$tmp/consumer/consumer" "$src/data/head_cgal.obj"
