@@ -966,7 +966,7 @@ TEST_CASE("icp memory: size query = carved bytes, smaller arenas fail, every car
 }
 
 // ---------------------------------------------------------------------------------------------
-// Readers (tools/landmarks.h).
+// Readers (dffd/io/landmarks.h, dffd/io/pp.h).
 
 template <class T, class Parse>
 bool parse_text(Parse parse, const std::string& text, std::vector<T>& out, std::string& err) {

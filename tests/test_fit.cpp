@@ -15,7 +15,7 @@
 #include "test_util.h"
 
 // Heap accounting for the "no allocation after init" tests: every allocation of this program
-// (tools/heap_count.cpp, linked in with the linker's --wrap; see tests/CMakeLists.txt).
+// (platform/host/heap_count.cpp, linked in with the linker's --wrap; see tests/CMakeLists.txt).
 static long allocations() { return (long)dffd_platform_heap_allocations(); }
 
 namespace {

@@ -1,6 +1,6 @@
 // No heap allocation in the core: every module's init and run, on the bundled head, counted by
-// tools/heap_count.cpp (every malloc, calloc, realloc, aligned allocation and operator new of the
-// program, through the linker's --wrap). The fit has its own checks in test_fit.cpp; here the
+// platform/host/heap_count.cpp (every malloc, calloc, realloc, aligned allocation and operator
+// new of the program, through the linker's --wrap). The fit has its own checks in test_fit.cpp; here the
 // Delaunay triangulation, Sibson coordinates, freeze, deform, the binding file, the
 // closest-point structure and ICP, on one thread and on a pool of two workers.
 #include <doctest/doctest.h>

@@ -22,9 +22,11 @@
 
 #include <unistd.h>
 
-#include "dffd/platform.h"
+#include "dffd/io/displacements.h"
 #include "dffd/io/file.h"
+#include "dffd/io/image_list.h"
 #include "dffd/io/mesh.h"
+#include "dffd/platform.h"
 
 // ---------------------------------------------------------------------------------------------
 // Allocation watch: the largest single operator-new request while g_watch is on. Used to prove
@@ -1273,4 +1275,63 @@ TEST_CASE("timing: 1e6-vertex OBJ and binary PLY" * doctest::skip()) {
                   << m.vertex_count() << " vertices, " << m.triangle_count() << " triangles; write "
                   << (t1 - t0) << " s, read " << (t2 - t1) << " s");
     }
+}
+
+// =============================================================================================
+TEST_CASE("displacements: written by the fit, read back to the same doubles; bad lines named") {
+    TempDir tmp;
+    const double d[9] = {0.1, -0.0, 1e-300, 3, -2.5e10, 0x1.fffffffffffffp-3, 0, 0, 7};
+    std::string err;
+    const std::string p = tmp.path("d.txt");
+    REQUIRE(dffd_io::write_displacements(p, d, 3, {"two lines", "of comment\x01"}, err));
+    const std::string text = slurp(p);
+    CHECK(starts_with(text, "# two lines\n# of comment?\n0 0.10000000000000001 -0 1e-300\n1 3 -25000000000 "));
+    std::vector<double> back;
+    REQUIRE_MESSAGE(dffd_io::read_displacements(p, 5, back, err), err);
+    REQUIRE(back.size() == 15);
+    CHECK(same_bits(std::vector<double>(back.begin(), back.begin() + 9), std::vector<double>(d, d + 9)));
+    CHECK(back[9] == 0);  // controls 3 and 4 are not listed: they stay put
+    struct Bad {
+        const char* text;
+        const char* message;
+    };
+    for (const Bad& b : {Bad{"1 2 3\n", "e.txt:1: expected 'i dx dy dz' (4 values), got 3 values"},
+                         Bad{"\xEF\xBB\xBF# c\r\n\r\nx 0 0 0\r\n",
+                             "e.txt:3: expected 'i dx dy dz': 'x' is not a control index"},
+                         Bad{"+1 0 0 0\n", "e.txt:1: expected 'i dx dy dz': '+1' is not a control index"},
+                         Bad{"1 0 +-5 0\n", "e.txt:1: expected 'i dx dy dz': '+-5' is not a finite number"},
+                         Bad{"1 0 nan 0\n", "e.txt:1: expected 'i dx dy dz': 'nan' is not a finite number"},
+                         Bad{"4 0 0 0\n", "e.txt:1: control index 4 out of range (0..3)"},
+                         Bad{"1 0 0 0\n# again\n1 1 1 1\n", "e.txt:3: control 1 given twice (first at line 1)"},
+                         Bad{"1 0\x02 0 0\n", "e.txt:1: binary data (control byte 0x02)"}}) {
+        CAPTURE(b.text);
+        std::vector<double> dp(3, 1.0);
+        CHECK_FALSE(dffd_io::parse_displacements(b.text, std::strlen(b.text), "e.txt", 4, dp, err));
+        CHECK(err == b.message);
+        CHECK(dp.empty());
+    }
+    const std::string tiny = "2 1e-400 -1e-400 0 # underflow: a signed zero, as in every reader\n";
+    REQUIRE(dffd_io::parse_displacements(tiny.data(), tiny.size(), "t.txt", 4, back, err));
+    CHECK(back[6] == 0);
+    CHECK(std::signbit(back[7]));
+}
+
+TEST_CASE("image lists: paths trimmed, comments and blank lines skipped, relative to the list") {
+    TempDir tmp;
+    const std::string list = tmp.path("list.txt");
+    std::string err;
+    REQUIRE(dffd_io::write_text(list, "\xEF\xBB\xBF# views\r\n  a.ppm \r\n\n/abs/b#1.pgm\n", err));
+    std::vector<dffd_io::ListedImage> images;
+    REQUIRE_MESSAGE(dffd_io::read_image_list(list, images, err), err);
+    REQUIRE(images.size() == 2);
+    CHECK(images[0].path == tmp.path("a.ppm"));
+    CHECK(images[0].line == 2);
+    CHECK(images[1].path == "/abs/b#1.pgm");  // a '#' inside a path is part of it
+    CHECK(images[1].line == 4);
+    const std::string bad = "a.ppm\nb\x01.ppm\n";
+    CHECK_FALSE(dffd_io::parse_image_list(bad.data(), bad.size(), "l.txt", images, err));
+    CHECK(err == "l.txt:2: binary data (control byte 0x01)");
+    CHECK(images.empty());
+    CHECK_FALSE(dffd_io::parse_image_list("# none\n", 7, "l.txt", images, err));
+    CHECK(err == "l.txt: no images listed");
 }

@@ -1,4 +1,5 @@
-// Rendering and texturing (tools/render.h, png.h, pnm.h, ply_color.h, texture.h):
+// Rendering and texturing (dffd/render/render.h, texture.h) and the image and colour formats
+// (dffd/io/png.h, pnm.h, the PLY colours of mesh.h):
 //   - coverage: single triangles cover exactly the pixel centres that an independent
 //     point-in-triangle test accepts under the documented fill convention (c + (e, e^2) inside),
 //     a jittered grid of triangles covers its rectangle's pixels exactly once, a triangle

@@ -1,5 +1,5 @@
 // Helpers shared by the test suites: a seeded generator (same numbers on every machine), a
-// hash of bytes, and a minimal OBJ vertex loader independent of tools/meshio.
+// hash of bytes, and a minimal OBJ vertex loader independent of dffd::io.
 #ifndef DFFD_TESTS_TEST_UTIL_H
 #define DFFD_TESTS_TEST_UTIL_H
 
@@ -17,7 +17,7 @@ namespace test_util {
 using dffd_synth::Rng;  // dffd/synth/rng.h
 
 // A tiny OBJ reader ("v x y z" and "f i j k ..." with optional /vt/vn, polygons fanned),
-// independent of tools/meshio, appending to xyz and tri. false when the file cannot be opened or
+// independent of dffd::io, appending to xyz and tri. false when the file cannot be opened or
 // has no triangle.
 inline bool read_obj(const char* path, std::vector<double>& xyz, std::vector<uint32_t>& tri) {
     FILE* f = std::fopen(path, "rb");

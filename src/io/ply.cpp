@@ -419,7 +419,8 @@ bool parse_binary(const char* d, size_t n, const text::Report& report, const Hea
                         const int a = h.axis_of(j);
                         if (a >= 0) {
                             c[a] = load_real(data + pos, pr.type, big);
-                            if (!std::isfinite(c[a])) return report.byte(pos, "non-finite coordinate in vertex " + num(i));
+                            if (!std::isfinite(c[a]))
+                                return report.byte(pos, "non-finite coordinate in vertex " + num(i));
                         }
                         const int k = h.colour_of(j);
                         if (k >= 0) rgb[k] = load_real(data + pos, pr.type, big);

@@ -66,7 +66,8 @@ bool decode(const std::string& raw, std::string& out, size_t line, const Report&
             const char* b = ent.data() + (hex ? 2 : 1);
             const char* e = ent.data() + ent.size();
             const auto r = std::from_chars(b, e, cp, hex ? 16 : 10);
-            if (r.ec != std::errc() || r.ptr != e || b == e || cp == 0 || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
+            if (r.ec != std::errc() || r.ptr != e || b == e || cp == 0 || cp > 0x10FFFF ||
+                (cp >= 0xD800 && cp <= 0xDFFF))
                 return report.line(line, "bad character reference '&" + ent + ";'");
             put_utf8(out, cp);
         } else {
@@ -210,7 +211,8 @@ bool parse_impl(const char* data, size_t size, const Report& report, std::vector
             Attribute a;
             if (!attribute(x, tag, report, a)) return false;
             for (const Attribute& b : attrs)
-                if (b.name == a.name) return report.line(x.line, "attribute '" + a.name + "' repeated in <" + tag + ">");
+                if (b.name == a.name)
+                    return report.line(x.line, "attribute '" + a.name + "' repeated in <" + tag + ">");
             attrs.push_back(a);
         }
         if (open.empty()) {

@@ -1,5 +1,5 @@
-// libFuzzer target: the alignment inputs of tools/landmarks.h on arbitrary bytes. Every input
-// goes through all four parsers (3D landmarks, 2D observations, cameras, MeshLab .pp): each
+// libFuzzer target: the alignment inputs of dffd/io/landmarks.h and pp.h on arbitrary bytes.
+// Every input goes through all four parsers (3D landmarks, 2D observations, cameras, MeshLab .pp): each
 // refuses the others' formats within a few bytes, so this costs little and lets one corpus
 // entry reach any of them. The range and duplicate checks run on whatever parsed.
 #include <cmath>

@@ -1,4 +1,4 @@
-// The checks the four mesh-reader targets share: what meshio.h promises about a parse, success
+// The checks the four mesh-reader targets share: what dffd/io/mesh.h promises about a parse, success
 // or failure.
 #ifndef DFFD_TESTS_FUZZ_MESH_H
 #define DFFD_TESTS_FUZZ_MESH_H

@@ -43,7 +43,10 @@ std::string join_path(const std::string& dir, const std::string& name) {
 int cmd_animate(int argc, char** argv) {
     const char* cmd = "animate";
     Args args;
-    if (const int rc = parse_command(cmd, kAnimateHelp, argc, argv, {"-o", "--displacements-dir", "--base"}, {"--verbose"}, args); rc != kGoOn) return rc;
+    if (const int rc =
+            parse_command(cmd, kAnimateHelp, argc, argv, {"-o", "--displacements-dir", "--base"}, {"--verbose"}, args);
+        rc != kGoOn)
+        return rc;
     std::string err;
     if (args.positional.size() != 1 || !args.has("-o") || !args.has("--displacements-dir"))
         return fail(cmd, kExitUsage,

@@ -28,7 +28,8 @@ const char* kDeformHelp =
 int cmd_deform(int argc, char** argv) {
     const char* cmd = "deform";
     Args args;
-    if (const int rc = parse_command(cmd, kDeformHelp, argc, argv, {"-o", "--displacements"}, {}, args); rc != kGoOn) return rc;
+    if (const int rc = parse_command(cmd, kDeformHelp, argc, argv, {"-o", "--displacements"}, {}, args); rc != kGoOn)
+        return rc;
     std::string err;
     if (args.positional.size() != 1 || !args.has("-o") || !args.has("--displacements"))
         return fail(cmd, kExitUsage, std::string("expected BINDING --displacements FILE -o OUT\n") + kDeformHelp);

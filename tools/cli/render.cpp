@@ -44,7 +44,8 @@ const char* kHelp =
 bool parse_size(const std::string& s, uint32_t& w, uint32_t& h) {
     const size_t x = s.find('x');
     return x != std::string::npos && parse_u32(s.substr(0, x), w) && parse_u32(s.substr(x + 1), h) && w > 0 && h > 0 &&
-           w <= dffd_render::kRenderMaxSide && h <= dffd_render::kRenderMaxSide && (uint64_t)w * h <= dffd_render::kRenderMaxPixels;
+           w <= dffd_render::kRenderMaxSide && h <= dffd_render::kRenderMaxSide &&
+           (uint64_t)w * h <= dffd_render::kRenderMaxPixels;
 }
 
 bool ends_with(const std::string& s, const char* ext) {
