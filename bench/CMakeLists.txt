@@ -1,7 +1,7 @@
 # Benchmarks: print CSV lines; never assert on time. The peers (CGAL, Ceres) are optional and
 # only ever linked into separate benchmark binaries (CGAL is GPL: never in the library or CLI).
 add_library(dffd_bench_common STATIC bench_common.cpp)
-target_link_libraries(dffd_bench_common PUBLIC dffd_core dffd_io dffd_render dffd_synth dffd_platform)
+target_link_libraries(dffd_bench_common PUBLIC dffd_core dffd_io dffd_synth dffd_platform)
 target_include_directories(dffd_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dffd_bench_common PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(dffd_bench_common PRIVATE

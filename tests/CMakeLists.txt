@@ -7,7 +7,7 @@ target_link_libraries(dffd_test_main PUBLIC doctest::doctest)
 # dffd_add_suite(name sources...): builds test_<name> and registers it.
 function(dffd_add_suite name)
   add_executable(test_${name} ${ARGN} $<TARGET_OBJECTS:dffd_test_main>)
-  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform doctest::doctest)
+  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_synth dffd_platform doctest::doctest)
   target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(test_${name} PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   target_compile_definitions(test_${name} PRIVATE
@@ -40,6 +40,7 @@ dffd_add_suite(align test_align.cpp)
 dffd_add_suite(patches test_patches.cpp)
 # Rendering and texturing (dffd/render), PNG, PGM/PPM and PLY colours (dffd/io).
 dffd_add_suite(render test_render.cpp)
+target_link_libraries(test_render PRIVATE dffd_render)
 # Degenerate geometry: the documented statuses, or finite fallbacks (tests/bad_input_test.sh has
 # the same cases through the command-line tool).
 dffd_add_suite(degenerate test_degenerate.cpp)

@@ -18,7 +18,7 @@ foreach(name IN LISTS DFFD_FUZZ_TARGETS)
 
   if(DFFD_BUILD_TESTS)
     add_executable(replay_${name} replay_main.cpp ${sources})
-    target_link_libraries(replay_${name} PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform)
+    target_link_libraries(replay_${name} PRIVATE dffd_core dffd_io dffd_platform)
     target_include_directories(replay_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
     target_compile_options(replay_${name} PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
     add_test(NAME fuzz_replay_${name}
@@ -27,7 +27,7 @@ foreach(name IN LISTS DFFD_FUZZ_TARGETS)
 
   if(DFFD_FUZZ)
     add_executable(fuzz_${name} ${sources})
-    target_link_libraries(fuzz_${name} PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform)
+    target_link_libraries(fuzz_${name} PRIVATE dffd_core dffd_io dffd_platform)
     target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
     target_compile_options(fuzz_${name} PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} ${DFFD_FUZZ_FLAGS})
     target_link_options(fuzz_${name} PRIVATE ${DFFD_FUZZ_FLAGS})
