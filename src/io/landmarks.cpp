@@ -19,12 +19,21 @@ std::string at(const std::string& name, size_t line, const std::string& what) {
 
 bool finite(const Tok& t, double& v) { return text::parse_real(t.b, t.e, v) == text::Num::Ok; }
 
+// A record of 4 fields: "expected '<form>' (4 values), got <k>" for any other count.
+bool four(size_t k, const char* form, size_t line, const text::Report& report) {
+    return k == 4 || report.line(line, std::string("expected '") + form + "' (4 values), got " + text::num(k));
+}
+
+// Token t as an index: "'<t>' is not a <what> index" when it is none.
+bool index(const Tok& t, const char* what, size_t line, const text::Report& report, uint32_t& v) {
+    return text::parse_index(t.b, t.e, v) || report.line(line, t.q() + " is not a " + what + " index");
+}
+
 bool parse_landmarks_impl(const char* d, size_t n, const text::Report& report, std::vector<Landmark3d>& out) {
     return text::for_each_record<4>(d, n, report, [&](size_t line, const Tok* t, size_t k) {
         Landmark3d m;
         m.line = line;
-        if (k != 4) return report.line(line, "expected 'k x y z' (4 values), got " + text::num(k));
-        if (!text::parse_index(t[0].b, t[0].e, m.vertex)) return report.line(line, t[0].q() + " is not a vertex index");
+        if (!four(k, "k x y z", line, report) || !index(t[0], "vertex", line, report, m.vertex)) return false;
         for (int c = 0; c < 3; ++c)
             if (!finite(t[1 + c], m.xyz[c])) return report.line(line, t[1 + c].q() + " is not a finite number");
         out.push_back(m);
@@ -36,9 +45,9 @@ bool parse_observations_impl(const char* d, size_t n, const text::Report& report
     return text::for_each_record<4>(d, n, report, [&](size_t line, const Tok* t, size_t k) {
         Observation2d o;
         o.line = line;
-        if (k != 4) return report.line(line, "expected 'k c u v' (4 values), got " + text::num(k));
-        if (!text::parse_index(t[0].b, t[0].e, o.vertex)) return report.line(line, t[0].q() + " is not a vertex index");
-        if (!text::parse_index(t[1].b, t[1].e, o.camera)) return report.line(line, t[1].q() + " is not a camera index");
+        if (!four(k, "k c u v", line, report) || !index(t[0], "vertex", line, report, o.vertex) ||
+            !index(t[1], "camera", line, report, o.camera))
+            return false;
         if (!finite(t[2], o.u) || !finite(t[3], o.v))
             return report.line(line, "pixel coordinates must be finite numbers");
         out.push_back(o);
