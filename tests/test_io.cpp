@@ -1320,13 +1320,14 @@ TEST_CASE("image lists: paths trimmed, comments and blank lines skipped, relativ
     TempDir tmp;
     const std::string list = tmp.path("list.txt");
     std::string err;
-    REQUIRE(dffd_io::write_text(list, "\xEF\xBB\xBF# views\r\n  a.ppm \r\n\n/abs/b#1.pgm\n", err));
+    const std::string absolute = tmp.path("b#1.pgm");  // the scratch directory's path is absolute
+    REQUIRE(dffd_io::write_text(list, "\xEF\xBB\xBF# views\r\n  a.ppm \r\n\n" + absolute + "\n", err));
     std::vector<dffd_io::ListedImage> images;
     REQUIRE_MESSAGE(dffd_io::read_image_list(list, images, err), err);
     REQUIRE(images.size() == 2);
     CHECK(images[0].path == tmp.path("a.ppm"));
     CHECK(images[0].line == 2);
-    CHECK(images[1].path == "/abs/b#1.pgm");  // a '#' inside a path is part of it
+    CHECK(images[1].path == absolute);  // kept as it is, and a '#' inside a path is part of it
     CHECK(images[1].line == 4);
     const std::string bad = "a.ppm\nb\x01.ppm\n";
     CHECK_FALSE(dffd_io::parse_image_list(bad.data(), bad.size(), "l.txt", images, err));
