@@ -20,6 +20,9 @@ option(DFFD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; everything u
 
 include(GNUInstallDirs)
 
+# dffd/version.h, from the project's version above (the one place it is written).
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/dffd/version.h @ONLY)
+
 # Flags every dffd target gets: warnings, no FMA contraction (same bits on every machine),
 # no fast-math.
 set(DFFD_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -78,6 +81,7 @@ add_library(dffd::core ALIAS dffd_core)
 set_target_properties(dffd_core PROPERTIES OUTPUT_NAME dffd EXPORT_NAME core)
 target_include_directories(dffd_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(dffd_core PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
@@ -105,27 +109,51 @@ target_include_directories(dffd_platform PUBLIC
 target_link_libraries(dffd_platform PUBLIC Threads::Threads)
 target_compile_options(dffd_platform PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
 
-# Heap accounting (tools/heap_count.h) for the CLI's --stats and the tests: linked into a program,
-# it counts every allocation, the C ones through the linker's --wrap.
-add_library(dffd_heap_count OBJECT tools/heap_count.cpp)
+# Heap accounting (platform/include/dffd/heap_count.h) for the CLI's --stats and the tests: linked
+# into a program, it counts every allocation, the C ones through the linker's --wrap.
+add_library(dffd_heap_count OBJECT platform/host/heap_count.cpp)
+target_include_directories(dffd_heap_count PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/platform/include)
 target_compile_options(dffd_heap_count PRIVATE ${DFFD_WARNINGS})
 target_link_options(dffd_heap_count INTERFACE
   -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=aligned_alloc,--wrap=posix_memalign,--wrap=memalign)
 
 # ---------------------------------------------------------------------------------------------
-# File formats (OBJ, OFF, PLY, xyz): outside the core, used by the CLI, tests and benchmarks.
-add_library(dffd_io STATIC tools/meshio.cpp tools/landmarks.cpp tools/synth.cpp
-  tools/png.cpp tools/pnm.cpp tools/render.cpp tools/ply_color.cpp tools/texture.cpp)
-target_include_directories(dffd_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-# dffd_core for its deterministic elementary functions (synth.cpp and rng.h: the same data everywhere).
-target_link_libraries(dffd_io PUBLIC dffd_platform dffd_core)
+# dffd::io, the file formats (src/io, include/dffd/io): meshes and point sets (xyz, OBJ, OFF,
+# PLY), landmarks, observations, cameras, picked points, displacements, image lists, PNM and PNG.
+# Outside the core; it needs only the platform layer. Every source of src/io is part of it, so a
+# new format is its file and its entry in the table of src/io/mesh.cpp.
+file(GLOB DFFD_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+add_library(dffd_io STATIC ${DFFD_IO_SOURCES})
+add_library(dffd::io ALIAS dffd_io)
+set_target_properties(dffd_io PROPERTIES OUTPUT_NAME dffd_io EXPORT_NAME io)
+target_include_directories(dffd_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(dffd_io PUBLIC dffd_platform)
 target_compile_options(dffd_io PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 
+# dffd::render (src/render, include/dffd/render): cameras, the software rasteriser and texturing
+# from calibrated images.
+add_library(dffd_render STATIC src/render/render.cpp src/render/texture.cpp)
+add_library(dffd::render ALIAS dffd_render)
+set_target_properties(dffd_render PROPERTIES OUTPUT_NAME dffd_render EXPORT_NAME render)
+target_link_libraries(dffd_render PUBLIC dffd_io)
+target_compile_options(dffd_render PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+
+# dffd::synth (src/synth, include/dffd/synth): synthetic scans with a known truth and the RNG,
+# the same data on every machine through the core's elementary functions (dffd/detmath.h).
+add_library(dffd_synth STATIC src/synth/synth.cpp)
+add_library(dffd::synth ALIAS dffd_synth)
+set_target_properties(dffd_synth PROPERTIES OUTPUT_NAME dffd_synth EXPORT_NAME synth)
+target_link_libraries(dffd_synth PUBLIC dffd_io dffd_core)
+target_compile_options(dffd_synth PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+
 if(DFFD_BUILD_CLI)
-  add_executable(dffd tools/main.cpp tools/cli_common.cpp tools/cmd_delaunay.cpp tools/cmd_controls.cpp tools/cmd_sibson.cpp tools/cmd_dffd.cpp tools/cmd_synth.cpp tools/cmd_fit.cpp tools/cmd_align.cpp
-    tools/cmd_patches.cpp tools/cmd_render.cpp tools/cmd_texture.cpp)
-  target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_platform dffd_heap_count)
+  # tools/cli: one file per command, named after it; main.cpp holds the table of commands.
+  file(GLOB DFFD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli/*.cpp)
+  add_executable(dffd ${DFFD_CLI_SOURCES})
+  target_include_directories(dffd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli)
+  target_link_libraries(dffd PRIVATE dffd_core dffd_io dffd_render dffd_synth dffd_platform dffd_heap_count)
   target_compile_options(dffd PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   if(DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
     target_link_options(dffd PRIVATE -static)
@@ -148,13 +176,17 @@ if(DFFD_BUILD_BENCH)
 endif()
 
 # ---------------------------------------------------------------------------------------------
-# Install rules and an exported package: find_package(dffd) gives dffd::core and dffd::platform.
+# Install rules and an exported package: find_package(dffd) gives dffd::core, dffd::platform,
+# dffd::io (the file formats), dffd::render and dffd::synth. The heap accounting is the build's
+# own (its --wrap link options and operator new replace the program's allocator): not installed.
 include(CMakePackageConfigHelpers)
-install(TARGETS dffd_core dffd_platform EXPORT dffdTargets
+install(TARGETS dffd_core dffd_platform dffd_io dffd_render dffd_synth EXPORT dffdTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY include/dffd platform/include/dffd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/dffd platform/include/dffd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+  PATTERN heap_count.h EXCLUDE)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/dffd/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dffd)
 if(DFFD_BUILD_CLI)
   install(TARGETS dffd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

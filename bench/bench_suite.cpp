@@ -47,7 +47,8 @@
 #include "dffd/problem.h"
 #include "fit_problem.h"
 #include "surface_metrics.h"
-#include "synth.h"
+#include "dffd/io/file.h"
+#include "dffd/synth/synth.h"
 
 namespace {
 
@@ -105,7 +106,7 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
         t.mesh = generic;
         for (size_t i = 0; i < generic.xyz.size(); i += 3) {
             if (name == "warp")
-                dffd_io::synth_warp(c, L, 0.03, &generic.xyz[i], &t.mesh.xyz[i]);
+                dffd_synth::synth_warp(c, L, 0.03, &generic.xyz[i], &t.mesh.xyz[i]);
             else
                 bumps_warp(c, L, &generic.xyz[i], &t.mesh.xyz[i]);
         }
@@ -157,7 +158,7 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
 
 // A scan of the target: the first n points of a fixed shuffle of synth's samples.
 bool make_scan(const Target& t, uint32_t n, bool clean, std::vector<double>& scan, std::string& err) {
-    dffd_io::SynthOptions o;
+    dffd_synth::SynthOptions o;
     o.warp = 0;
     o.misalign = false;
     if (clean) {
@@ -166,9 +167,9 @@ bool make_scan(const Target& t, uint32_t n, bool clean, std::vector<double>& sca
     }
     o.seed = 11;
     o.points = (uint32_t)std::ceil(n / (0.5 * (1 + o.outliers))) + 1000;
-    dffd_io::SynthResult r;
+    dffd_synth::SynthResult r;
     for (;;) {
-        if (!dffd_io::synth_scan(t.mesh, o, r, err)) return false;
+        if (!dffd_synth::synth_scan(t.mesh, o, r, err)) return false;
         if (r.scan.size() / 3 >= n) break;
         o.points *= 2;
     }

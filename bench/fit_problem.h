@@ -12,7 +12,7 @@
 
 #include "dffd/dffd.h"
 #include "dffd/fit.h"
-#include "meshio.h"
+#include "dffd/io/mesh.h"
 
 namespace bench {
 

@@ -7,7 +7,7 @@ target_link_libraries(dffd_test_main PUBLIC doctest::doctest)
 # dffd_add_suite(name sources...): builds test_<name> and registers it.
 function(dffd_add_suite name)
   add_executable(test_${name} ${ARGN} $<TARGET_OBJECTS:dffd_test_main>)
-  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_platform doctest::doctest)
+  target_link_libraries(test_${name} PRIVATE dffd_core dffd_io dffd_synth dffd_platform doctest::doctest)
   target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
   target_compile_options(test_${name} PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
   target_compile_definitions(test_${name} PRIVATE
@@ -26,7 +26,7 @@ dffd_add_suite(fit test_fit.cpp)
 # The fit's terms beyond the paper's: robust kernel, per-point weights, mask, normals, landmarks.
 dffd_add_suite(fit_terms test_fit_terms.cpp)
 target_link_libraries(test_fit_terms PRIVATE Eigen3::Eigen)
-# The heap accounting of test_fit (tools/heap_count.h): every allocation of the program.
+# The heap accounting of test_fit (platform/include/dffd/heap_count.h): every allocation of the program.
 target_link_libraries(test_fit PRIVATE dffd_heap_count)
 # Every module's init and run without a heap allocation (the same accounting).
 dffd_add_suite(heap test_heap.cpp)
@@ -41,8 +41,9 @@ dffd_add_suite(sibson test_sibson.cpp ref_voronoi.cpp)
 dffd_add_suite(closest test_closest.cpp)
 dffd_add_suite(align test_align.cpp)
 dffd_add_suite(patches test_patches.cpp)
-# Rendering, PNG, PGM/PPM, PLY colours and texturing (tools/render.h and its neighbours).
+# Rendering and texturing (dffd/render), PNG, PGM/PPM and PLY colours (dffd/io).
 dffd_add_suite(render test_render.cpp)
+target_link_libraries(test_render PRIVATE dffd_render)
 # Degenerate geometry: the documented statuses, or finite fallbacks (tests/bad_input_test.sh has
 # the same cases through the command-line tool).
 dffd_add_suite(degenerate test_degenerate.cpp)

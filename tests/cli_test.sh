@@ -54,6 +54,9 @@ expect 2 'unknown command' -- "$dffd" frobnicate
 expect 2 'unknown option' -- "$dffd" delaunay "$head" --bogus
 expect 2 'needs a value' -- "$dffd" delaunay "$head" -o
 "$dffd" delaunay --help | grep -q 'usage: dffd delaunay' || fail "delaunay --help"
+# The version, from project(dffd VERSION ...) in CMakeLists.txt (generated dffd/version.h).
+want_version=$(sed -n 's/^project(dffd VERSION \([0-9.]*\) .*/\1/p' "$root/CMakeLists.txt")
+[ "$("$dffd" --version)" = "dffd $want_version" ] || fail "dffd --version: '$("$dffd" --version)', not 'dffd $want_version'"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 # --- controls -------------------------------------------------------------------------------
@@ -276,7 +279,7 @@ for t in 1 3; do
     "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitt.obj" --threads $t --stats 2>"$tmp/err" ||
         fail "fit --threads $t: $(cat "$tmp/err")"
     grep -q " threads=$t" "$tmp/err" || fail "fit --threads $t stats: $(cat "$tmp/err")"
-    # No heap allocation inside the freeze and the fit (tools/heap_count.h counts them all).
+    # No heap allocation inside the freeze and the fit (dffd/heap_count.h counts them all).
     grep -q " heap_allocs_after_init=0" "$tmp/err" || fail "fit --threads $t allocated after init: $(cat "$tmp/err")"
     cmp -s "$tmp/fit.obj" "$tmp/fitt.obj" || fail "fit --threads $t differs from the default"
 done

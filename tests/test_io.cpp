@@ -1,4 +1,4 @@
-// File formats (tools/meshio): readers on valid input, the broken corpus, writers and round trips,
+// Mesh formats (dffd/io/mesh.h, src/io): readers on valid input, the broken corpus, writers and round trips,
 // bounded allocation for absurd header counts, the bundled real meshes.
 #include <doctest/doctest.h>
 
@@ -22,8 +22,11 @@
 
 #include <unistd.h>
 
+#include "dffd/io/displacements.h"
+#include "dffd/io/file.h"
+#include "dffd/io/image_list.h"
+#include "dffd/io/mesh.h"
 #include "dffd/platform.h"
-#include "meshio.h"
 
 // ---------------------------------------------------------------------------------------------
 // Allocation watch: the largest single operator-new request while g_watch is on. Used to prove
@@ -63,7 +66,6 @@ void operator delete(void* p, std::size_t) noexcept { watched_free(p); }
 void operator delete[](void* p, std::size_t) noexcept { watched_free(p); }
 
 namespace fs = std::filesystem;
-using dffd_io::Format;
 using dffd_io::Mesh;
 
 namespace {
@@ -84,14 +86,20 @@ std::string slurp(const std::string& path) {
 
 using ParseFn = bool (*)(const char*, size_t, const std::string&, Mesh&, std::string&);
 
-ParseFn parser_for(Format f) {
-    switch (f) {
-        case Format::Xyz: return dffd_io::parse_xyz;
-        case Format::Obj: return dffd_io::parse_obj;
-        case Format::Off: return dffd_io::parse_off;
-        case Format::Ply: return dffd_io::parse_ply;
-        default: return nullptr;
-    }
+// The format's name for a file name ("" when the extension names none).
+std::string format_of(const std::string& path) {
+    const dffd_io::MeshFormat* f = dffd_io::mesh_format_for(path);
+    return f ? f->name : "";
+}
+
+// The public parser of the format a file name names.
+ParseFn parser_for(const std::string& path) {
+    const std::string f = format_of(path);
+    if (f == "xyz") return dffd_io::parse_xyz;
+    if (f == "OBJ") return dffd_io::parse_obj;
+    if (f == "OFF") return dffd_io::parse_off;
+    if (f == "PLY") return dffd_io::parse_ply;
+    return nullptr;
 }
 
 // Parses `text` with `fn`; on failure prints the message (so a failing CHECK shows why).
@@ -327,17 +335,59 @@ Mesh tricky_mesh(size_t nv) {
 }  // namespace
 
 // =============================================================================================
-TEST_CASE("format_from_name") {
-    CHECK(dffd_io::format_from_name("a/b/head.OBJ") == Format::Obj);
-    CHECK(dffd_io::format_from_name("m.Ply") == Format::Ply);
-    CHECK(dffd_io::format_from_name("m.off") == Format::Off);
-    CHECK(dffd_io::format_from_name("p.xyz") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.txt") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.PTS") == Format::Xyz);
-    CHECK(dffd_io::format_from_name("p.stl") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("noext") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("dir.obj/file") == Format::Unknown);
-    CHECK(dffd_io::format_from_name("") == Format::Unknown);
+TEST_CASE("mesh_format_for: the format by the file name's extension") {
+    CHECK(format_of("a/b/head.OBJ") == "OBJ");
+    CHECK(format_of("m.Ply") == "PLY");
+    CHECK(format_of("m.off") == "OFF");
+    CHECK(format_of("p.xyz") == "xyz");
+    CHECK(format_of("p.txt") == "xyz");
+    CHECK(format_of("p.PTS") == "xyz");
+    CHECK(format_of("p.stl").empty());
+    CHECK(format_of("noext").empty());
+    CHECK(format_of("dir.obj/file").empty());
+    CHECK(format_of(".obj").empty());  // a hidden file
+    CHECK(format_of("").empty());
+    CHECK(dffd_io::can_write_mesh("a.obj"));
+    CHECK(dffd_io::can_write_mesh("a.PLY"));
+    CHECK_FALSE(dffd_io::can_write_mesh("a.off"));
+    CHECK_FALSE(dffd_io::can_write_mesh("a.xyz"));
+}
+
+TEST_CASE("the format table: each entry's sniffer, parser and writer") {
+    size_t n = 0;
+    const dffd_io::MeshFormat* const* table = dffd_io::mesh_formats(n);
+    REQUIRE(n == 4);
+    const std::string samples[] = {"0 0 0\n1 0 0\n", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+                                   "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+                                   "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                   "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                   "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"};
+    for (size_t i = 0; i < n; ++i) {
+        const dffd_io::MeshFormat& f = *table[i];
+        INFO(f.name);
+        REQUIRE(f.extensions[0] != nullptr);
+        CHECK(dffd_io::mesh_format_for(std::string("a.") + f.extensions[0]) == &f);
+        for (size_t k = 0; k < n; ++k)  // each sample is sniffed as its own format only
+            CHECK(f.sniff(samples[k].data(), samples[k].size()) == (k == i));
+        CHECK(dffd_io::sniff_mesh_format(samples[i].data(), samples[i].size()) == &f);
+        Mesh m;
+        std::string err;
+        REQUIRE_MESSAGE(dffd_io::parse_mesh(f, samples[i].data(), samples[i].size(), "s", dffd_io::ReadOptions(), m,
+                                            err),
+                        err);
+        CHECK(m.vertex_count() == (i == 0 ? 2u : 3u));
+        CHECK(m.triangle_count() == (f.faces ? 1u : 0u));
+        if (f.write) {
+            TempDir tmp;
+            const std::string p = tmp.path(std::string("w.") + f.extensions[0]);
+            REQUIRE_MESSAGE(f.write(p, m, err), err);
+            Mesh back;
+            REQUIRE_MESSAGE(dffd_io::read_mesh(p, back, err), err);
+            CHECK(back.xyz == m.xyz);
+            CHECK(back.tri == m.tri);
+        }
+    }
+    CHECK(dffd_io::sniff_mesh_format("hello", 5) == nullptr);
 }
 
 // =============================================================================================
@@ -862,14 +912,14 @@ TEST_CASE("broken corpus: every file fails with file, location and cause") {
         CHECK(m.tri.empty());
         std::string err2;
         CHECK_FALSE(dffd_io::read_mesh(path, m, err2));
-        if (dffd_io::format_from_name(b.file) == Format::Xyz)
+        if (format_of(b.file) == "xyz")
             CHECK(err2 ==
                   path + ": a point file (xyz) has no faces; a mesh must be OBJ, OFF or PLY");
         else
             CHECK(err2 == err);
         // in memory, named by the bare file name
         std::string text = slurp(path);
-        ParseFn fn = parser_for(dffd_io::format_from_name(b.file));
+        ParseFn fn = parser_for(b.file);
         REQUIRE((fn != nullptr));
         std::string err3 = parse_fail(fn, text, b.file);
         INFO("parse: " << err3);
@@ -889,7 +939,7 @@ TEST_CASE("the example messages, verbatim") {
         Mesh m;
         std::string err;
         std::string text = slurp(dir + f);
-        parser_for(dffd_io::format_from_name(f))(text.data(), text.size(), f, m, err);
+        parser_for(f)(text.data(), text.size(), f, m, err);
         return err;
     };
     CHECK(msg("obj_index_range.obj") == "obj_index_range.obj:12: face index 9 out of range (1..8)");
@@ -1061,7 +1111,7 @@ TEST_CASE("round trip: write then read gives identical bits and faces") {
         CHECK(back.tri == m.tri);
         // and via the in-memory parser of that format
         const std::string text = slurp(p);
-        Mesh again = parse_ok(parser_for(dffd_io::format_from_name(p)), text);
+        Mesh again = parse_ok(parser_for(p), text);
         CHECK(same_bits(again.xyz, m.xyz));
         if (kind == 0) {
             CHECK(contains(text, "\nv 0 -0 0.1\n"));  // shortest form; the sign of zero is kept
@@ -1221,4 +1271,64 @@ TEST_CASE("timing: 1e6-vertex OBJ and binary PLY" * doctest::skip()) {
                   << m.vertex_count() << " vertices, " << m.triangle_count() << " triangles; write "
                   << (t1 - t0) << " s, read " << (t2 - t1) << " s");
     }
+}
+
+// =============================================================================================
+TEST_CASE("displacements: written by the fit, read back to the same doubles; bad lines named") {
+    TempDir tmp;
+    const double d[9] = {0.1, -0.0, 1e-300, 3, -2.5e10, 0x1.fffffffffffffp-3, 0, 0, 7};
+    std::string err;
+    const std::string p = tmp.path("d.txt");
+    REQUIRE(dffd_io::write_displacements(p, d, 3, {"two lines", "of comment\x01"}, err));
+    const std::string text = slurp(p);
+    CHECK(starts_with(text, "# two lines\n# of comment?\n0 0.10000000000000001 -0 1e-300\n1 3 -25000000000 "));
+    std::vector<double> back;
+    REQUIRE_MESSAGE(dffd_io::read_displacements(p, 5, back, err), err);
+    REQUIRE(back.size() == 15);
+    CHECK(same_bits(std::vector<double>(back.begin(), back.begin() + 9), std::vector<double>(d, d + 9)));
+    CHECK(back[9] == 0);  // controls 3 and 4 are not listed: they stay put
+    struct Bad {
+        const char* text;
+        const char* message;
+    };
+    for (const Bad& b : {Bad{"1 2 3\n", "e.txt:1: expected 'i dx dy dz' (4 values), got 3 values"},
+                         Bad{"\xEF\xBB\xBF# c\r\n\r\nx 0 0 0\r\n",
+                             "e.txt:3: expected 'i dx dy dz': 'x' is not a control index"},
+                         Bad{"+1 0 0 0\n", "e.txt:1: expected 'i dx dy dz': '+1' is not a control index"},
+                         Bad{"1 0 +-5 0\n", "e.txt:1: expected 'i dx dy dz': '+-5' is not a finite number"},
+                         Bad{"1 0 nan 0\n", "e.txt:1: expected 'i dx dy dz': 'nan' is not a finite number"},
+                         Bad{"4 0 0 0\n", "e.txt:1: control index 4 out of range (0..3)"},
+                         Bad{"1 0 0 0\n# again\n1 1 1 1\n", "e.txt:3: control 1 given twice (first at line 1)"},
+                         Bad{"1 0\x02 0 0\n", "e.txt:1: binary data (control byte 0x02)"}}) {
+        CAPTURE(b.text);
+        std::vector<double> dp(3, 1.0);
+        CHECK_FALSE(dffd_io::parse_displacements(b.text, std::strlen(b.text), "e.txt", 4, dp, err));
+        CHECK(err == b.message);
+        CHECK(dp.empty());
+    }
+    const std::string tiny = "2 1e-400 -1e-400 0 # underflow: a signed zero, as in every reader\n";
+    REQUIRE(dffd_io::parse_displacements(tiny.data(), tiny.size(), "t.txt", 4, back, err));
+    CHECK(back[6] == 0);
+    CHECK(std::signbit(back[7]));
+}
+
+TEST_CASE("image lists: paths trimmed, comments and blank lines skipped, relative to the list") {
+    TempDir tmp;
+    const std::string list = tmp.path("list.txt");
+    std::string err;
+    const std::string absolute = tmp.path("b#1.pgm");  // the scratch directory's path is absolute
+    REQUIRE(dffd_io::write_text(list, "\xEF\xBB\xBF# views\r\n  a.ppm \r\n\n" + absolute + "\n", err));
+    std::vector<dffd_io::ListedImage> images;
+    REQUIRE_MESSAGE(dffd_io::read_image_list(list, images, err), err);
+    REQUIRE(images.size() == 2);
+    CHECK(images[0].path == tmp.path("a.ppm"));
+    CHECK(images[0].line == 2);
+    CHECK(images[1].path == absolute);  // kept as it is, and a '#' inside a path is part of it
+    CHECK(images[1].line == 4);
+    const std::string bad = "a.ppm\nb\x01.ppm\n";
+    CHECK_FALSE(dffd_io::parse_image_list(bad.data(), bad.size(), "l.txt", images, err));
+    CHECK(err == "l.txt:2: binary data (control byte 0x01)");
+    CHECK(images.empty());
+    CHECK_FALSE(dffd_io::parse_image_list("# none\n", 7, "l.txt", images, err));
+    CHECK(err == "l.txt: no images listed");
 }

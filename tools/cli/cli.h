@@ -1,0 +1,186 @@
+// dffd command-line tool: what the commands share. Each command is one file of tools/cli, named
+// after it, with its entry point declared at the end of this header and listed in main.cpp's
+// table.
+#ifndef DFFD_TOOLS_CLI_CLI_H
+#define DFFD_TOOLS_CLI_CLI_H
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dffd/dffd.h"
+#include "dffd/platform.h"
+#include "dffd/status.h"
+
+namespace dffd_cli {
+
+// Exit codes (documented in the README). All are below 128.
+enum Exit {
+    kExitOk = 0,
+    kExitUsage = 2,      // bad command line
+    kExitInput = 3,      // an input file is missing, unreadable or malformed
+    kExitCapacity = 4,   // a limit or the memory budget is too small for the input
+    kExitGeometry = 5,   // degenerate geometry, points outside the hull
+    kExitNumeric = 6,    // numeric failure
+    kExitOutput = 7,     // an output file could not be written
+};
+
+// Maps a core status to the exit code above.
+int exit_code_for(dffd_status s);
+
+// Prints "dffd <cmd>: <message>" on stderr and returns `code`.
+int fail(const char* cmd, int code, const std::string& message);
+
+// Minimal argument scanner: positional arguments and options, each option known in advance.
+struct Args {
+    std::vector<std::string> positional;
+    std::vector<std::pair<std::string, std::string>> options;  // name (with dashes), value
+    bool has(const std::string& name) const;
+    // Last value given for the option, or `fallback`.
+    std::string get(const std::string& name, const std::string& fallback = "") const;
+};
+
+// Parses argv[first..argc). `with_value` and `flags` list the accepted option names (e.g.
+// "-o", "--stats"). On error returns false with a message.
+bool parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
+                const std::vector<std::string>& flags, Args& out, std::string& err);
+
+// The start of every command: parses argv[2..] with the options `with_value` and `flags` (and
+// --help, -h). Prints `help` for --help (kExitOk) or after the problem for a bad command line
+// (kExitUsage) and returns that code, else kGoOn: the command goes on with `args`.
+constexpr int kGoOn = -1;
+int parse_command(const char* cmd, const char* help, int argc, char** argv, const std::vector<std::string>& with_value,
+                  std::vector<std::string> flags, Args& args);
+
+// Strict number parsing of a whole option value.
+bool parse_double(const std::string& s, double& out);
+bool parse_u32(const std::string& s, uint32_t& out);
+
+// A zero-filled, 16-byte aligned heap buffer for an arena (the CLI's init-time memory).
+struct Buffer {
+    void* data = nullptr;
+    size_t size = 0;
+    Buffer() = default;
+    explicit Buffer(size_t bytes) { reset(bytes); }
+    ~Buffer();
+    Buffer(const Buffer&) = delete;
+    Buffer& operator=(const Buffer&) = delete;
+    // Frees what it held and takes `bytes` anew; false when they are not there (data null).
+    bool reset(size_t bytes);
+};
+
+// A command's init-time memory for the core: a Buffer with an arena over it. reset() frees what
+// it held and carves anew (a retry with larger limits); false when the memory is not there, which
+// no_memory() reports.
+struct ArenaMemory {
+    Buffer buf;
+    dffd_arena arena{};
+    ArenaMemory() = default;
+    explicit ArenaMemory(size_t bytes) { reset(bytes); }
+    bool reset(size_t bytes) {
+        const bool ok = buf.reset(bytes);
+        dffd_arena_init(&arena, buf.data, buf.size);
+        return ok;
+    }
+    bool ok() const { return buf.data != nullptr; }
+};
+// Prints "cannot allocate <bytes> bytes" and returns kExitCapacity.
+int no_memory(const char* cmd, size_t bytes);
+
+double now_seconds();
+
+// The host's thread pool for the core's dffd_parallel hook (none for one thread, or when the
+// threads cannot be started: the core then runs on the calling thread, with the same result).
+struct Pool {
+    dffd_platform_pool* p = nullptr;
+    dffd_parallel par{};
+    explicit Pool(uint32_t threads) {
+        if (threads > 1) p = dffd_platform_pool_create(threads);
+        par = dffd_platform_pool_parallel(p);
+    }
+    ~Pool() { dffd_platform_pool_destroy(p); }
+    const dffd_parallel* hook() const { return p ? &par : nullptr; }
+    uint32_t workers() const { return p ? par.workers : 1u; }
+    Pool(const Pool&) = delete;
+    Pool& operator=(const Pool&) = delete;
+};
+
+// --threads N (1..256; absent: one per CPU) into threads; false with err on a bad value.
+bool parse_threads(const Args& args, uint32_t& threads, std::string& err);
+
+// Appends the decimal form of v to s (fast, locale-independent).
+void append_u32(std::string& s, uint32_t v);
+
+// Checks an output path before any work is done, so that a long run does not end in a write that
+// was bound to fail: the path must not be empty (kExitUsage) nor an existing directory, and its
+// directory must exist and take a new file (kExitOutput; a temporary is created and removed).
+// Prints the problem and returns its exit code, or returns kExitOk.
+int check_output(const char* cmd, const std::string& option, const std::string& path);
+
+// Refuses two outputs of one run that name the same file (kExitUsage), else kExitOk.
+int check_distinct(const char* cmd, const std::string& option_a, const std::string& a,
+                   const std::string& option_b, const std::string& b);
+
+// The output files of a run that writes more than one, committed together. Each is written to a
+// staging name beside its destination (stage() returns it; it keeps the extension, so the
+// writers pick the same format), and commit() renames them over their destinations only once
+// every one was written: a run that fails on its second output leaves the first destination as
+// it was. Whatever was staged and not committed is removed by the destructor. (The renames
+// themselves can still fail one after another; check_output beforehand makes that unlikely.)
+class Outputs {
+public:
+    explicit Outputs(const char* cmd) : cmd_(cmd) {}
+    ~Outputs();
+    Outputs(const Outputs&) = delete;
+    Outputs& operator=(const Outputs&) = delete;
+    std::string stage(const std::string& path);
+    // Prints a writer's message with the staging names replaced by the destinations, and
+    // returns kExitOutput.
+    int fail(const std::string& message) const;
+    // Renames every staged file over its destination: kExitOk, or the failure printed and
+    // kExitOutput.
+    int commit();
+
+private:
+    struct File {
+        std::string dest, staged;
+        bool done = false;
+    };
+    const char* cmd_;
+    std::vector<File> files_;
+};
+
+// A binding file (as `dffd freeze` writes it) loaded into memory of its own.
+struct LoadedBinding {
+    Buffer* mem = nullptr;
+    dffd_binding b{};
+    LoadedBinding() = default;
+    ~LoadedBinding() { delete mem; }
+    LoadedBinding(const LoadedBinding&) = delete;
+    LoadedBinding& operator=(const LoadedBinding&) = delete;
+};
+// Reads the binding at path into out: kExitOk, or the problem printed and its exit code.
+int load_binding(const char* cmd, const std::string& path, LoadedBinding& out);
+
+// Coordinates beyond DFFD_CLOSEST_MAX_COORD in magnitude, which the closest-facet queries of
+// fit, align --points and compare refuse: false with a message naming the file and the vertex.
+bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err);
+
+int cmd_delaunay(int argc, char** argv);
+int cmd_controls(int argc, char** argv);
+int cmd_sibson(int argc, char** argv);
+int cmd_freeze(int argc, char** argv);
+int cmd_deform(int argc, char** argv);
+int cmd_synth(int argc, char** argv);
+int cmd_fit(int argc, char** argv);
+int cmd_compare(int argc, char** argv);
+int cmd_align(int argc, char** argv);
+int cmd_patches(int argc, char** argv);
+int cmd_render(int argc, char** argv);
+int cmd_texture(int argc, char** argv);
+int cmd_animate(int argc, char** argv);
+
+}  // namespace dffd_cli
+
+#endif

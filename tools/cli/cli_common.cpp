@@ -1,0 +1,281 @@
+// dffd command-line tool: argument scanning, exit codes, buffers, outputs, bindings (cli.h).
+#include "cli.h"
+
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <system_error>
+
+#include "dffd/closest.h"
+#include "dffd/io/file.h"
+#include "dffd/platform.h"
+
+namespace dffd_cli {
+
+int exit_code_for(dffd_status s) {
+    switch (s) {
+        case DFFD_OK: return kExitOk;
+        case DFFD_ERR_CAPACITY: return kExitCapacity;
+        case DFFD_ERR_DEGENERATE:
+        case DFFD_ERR_OUTSIDE: return kExitGeometry;
+        case DFFD_ERR_NUMERIC: return kExitNumeric;
+        case DFFD_ERR_INVALID_ARGUMENT:
+        case DFFD_ERR_CORRUPT: return kExitInput;
+        case DFFD_ERR_STATE: return kExitNumeric;
+    }
+    return kExitNumeric;
+}
+
+int fail(const char* cmd, int code, const std::string& message) {
+    std::fprintf(stderr, "dffd %s: %s\n", cmd, message.c_str());
+    return code;
+}
+
+bool Args::has(const std::string& name) const {
+    for (const auto& o : options)
+        if (o.first == name) return true;
+    return false;
+}
+
+std::string Args::get(const std::string& name, const std::string& fallback) const {
+    std::string v = fallback;
+    for (const auto& o : options)
+        if (o.first == name) v = o.second;
+    return v;
+}
+
+static bool contains(const std::vector<std::string>& v, const std::string& s) {
+    for (const auto& x : v)
+        if (x == s) return true;
+    return false;
+}
+
+bool parse_args(int argc, char** argv, int first, const std::vector<std::string>& with_value,
+                const std::vector<std::string>& flags, Args& out, std::string& err) {
+    for (int i = first; i < argc; ++i) {
+        std::string a = argv[i];
+        // An empty file name would only surface later as a message naming nothing.
+        if (a.empty()) {
+            err = "empty argument";
+            return false;
+        }
+        if (a.size() > 1 && a[0] == '-' && !(a.size() > 1 && (std::isdigit((unsigned char)a[1]) || a[1] == '.'))) {
+            std::string value;
+            const size_t eq = a.find('=');
+            bool inline_value = false;
+            if (a.compare(0, 2, "--") == 0 && eq != std::string::npos) {
+                value = a.substr(eq + 1);
+                a = a.substr(0, eq);
+                inline_value = true;
+            }
+            if (contains(flags, a)) {
+                if (inline_value) {
+                    err = "option " + a + " takes no value";
+                    return false;
+                }
+                out.options.emplace_back(a, "");
+            } else if (contains(with_value, a)) {
+                if (!inline_value) {
+                    if (i + 1 >= argc) {
+                        err = "option " + a + " needs a value";
+                        return false;
+                    }
+                    value = argv[++i];
+                }
+                if (value.empty()) {
+                    err = "option " + a + " has an empty value";
+                    return false;
+                }
+                out.options.emplace_back(a, value);
+            } else {
+                err = "unknown option " + a;
+                return false;
+            }
+        } else {
+            out.positional.push_back(a);
+        }
+    }
+    return true;
+}
+
+int parse_command(const char* cmd, const char* help, int argc, char** argv, const std::vector<std::string>& with_value,
+                  std::vector<std::string> flags, Args& args) {
+    flags.push_back("--help");
+    flags.push_back("-h");
+    std::string err;
+    if (!parse_args(argc, argv, 2, with_value, flags, args, err)) return fail(cmd, kExitUsage, err + "\n" + help);
+    if (args.has("--help") || args.has("-h")) {
+        std::fputs(help, stdout);
+        return kExitOk;
+    }
+    return kGoOn;
+}
+
+bool parse_double(const std::string& s, double& out) {
+    if (s.empty()) return false;
+    const char* b = s.data();
+    const char* e = b + s.size();
+    if (*b == '+') ++b;
+    auto r = std::from_chars(b, e, out);
+    return r.ec == std::errc() && r.ptr == e && std::isfinite(out);
+}
+
+bool parse_u32(const std::string& s, uint32_t& out) {
+    if (s.empty()) return false;
+    auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+    return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+bool parse_threads(const Args& args, uint32_t& threads, std::string& err) {
+    threads = dffd_platform_cpus();
+    if (!args.has("--threads")) return true;
+    if (parse_u32(args.get("--threads"), threads) && threads >= 1 && threads <= 256) return true;
+    err = "--threads must be an integer in 1..256";
+    return false;
+}
+
+bool Buffer::reset(size_t bytes) {
+    dffd_platform_free(data);
+    data = dffd_platform_alloc(bytes);
+    size = data ? bytes : 0;
+    return data != nullptr;
+}
+
+int no_memory(const char* cmd, size_t bytes) {
+    return fail(cmd, kExitCapacity, "cannot allocate " + std::to_string(bytes) + " bytes");
+}
+
+Buffer::~Buffer() { dffd_platform_free(data); }
+
+double now_seconds() { return dffd_platform_seconds(); }
+
+void append_u32(std::string& s, uint32_t v) {
+    char buf[16];
+    auto r = std::to_chars(buf, buf + sizeof buf, v);
+    s.append(buf, (size_t)(r.ptr - buf));
+}
+
+int check_output(const char* cmd, const std::string& option, const std::string& path) {
+    if (path.empty()) return fail(cmd, kExitUsage, option + ": empty output path");
+    // std::filesystem only answers what kind of file a path is; the writing itself goes through
+    // the platform layer.
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::path p(path);
+    if (fs::is_directory(p, ec))
+        return fail(cmd, kExitOutput,
+                    path + ": cannot write output: is a directory (" + option + " needs a file name)");
+    // The output is written to a temporary and renamed over the path: that would replace a
+    // device, a pipe or a socket (-o /dev/null) instead of writing to it.
+    const fs::file_status st = fs::status(p, ec);
+    if (!ec && fs::exists(st) && !fs::is_regular_file(st))
+        return fail(cmd, kExitOutput,
+                    path + ": cannot write output: not a regular file (a device, pipe or socket, which the "
+                           "atomic write, a rename over the path, would replace)");
+    const fs::path dir = p.parent_path();
+    if (!dir.empty() && !fs::is_directory(dir, ec)) {
+        const bool exists = fs::exists(dir, ec);
+        return fail(cmd, kExitOutput,
+                    path + ": cannot create output: " +
+                        (exists ? "'" + dir.string() + "' is not a directory"
+                                : "directory '" + dir.string() + "' does not exist"));
+    }
+    char e[256];
+    e[0] = 0;
+    dffd_platform_out* probe = dffd_platform_out_open(path.c_str(), e, sizeof e);
+    if (!probe) return fail(cmd, kExitOutput, path + ": " + (e[0] ? e : "cannot create output"));
+    dffd_platform_out_abort(probe);
+    return kExitOk;
+}
+
+int check_distinct(const char* cmd, const std::string& option_a, const std::string& a, const std::string& option_b,
+                   const std::string& b) {
+    std::error_code ec;
+    if (a == b || std::filesystem::equivalent(a, b, ec))
+        return fail(cmd, kExitUsage, option_a + " and " + option_b + " name the same file, " + a);
+    return kExitOk;
+}
+
+Outputs::~Outputs() {
+    for (const File& f : files_)
+        if (!f.done) std::remove(f.staged.c_str());
+}
+
+std::string Outputs::stage(const std::string& path) {
+    // "out.obj" -> "out.obj.partial.obj": beside the destination (so the rename stays on one file
+    // system) and with its extension.
+    std::string staged = path + ".partial";
+    const size_t slash = path.find_last_of('/'), dot = path.find_last_of('.');
+    if (dot != std::string::npos && (slash == std::string::npos || dot > slash + 1)) staged += path.substr(dot);
+    files_.push_back({path, staged, false});
+    return staged;
+}
+
+int Outputs::fail(const std::string& message) const {
+    std::string m = message;
+    for (const File& f : files_)
+        for (size_t at = m.find(f.staged); at != std::string::npos; at = m.find(f.staged, at + f.dest.size()))
+            m.replace(at, f.staged.size(), f.dest);
+    return dffd_cli::fail(cmd_, kExitOutput, m);
+}
+
+int Outputs::commit() {
+    std::string written;
+    for (File& f : files_) {
+        if (std::rename(f.staged.c_str(), f.dest.c_str()) != 0) {
+            const int e = errno;
+            std::string m = f.dest + ": cannot write output: " + std::strerror(e);
+            if (!written.empty()) m += " (" + written + " was written)";
+            return dffd_cli::fail(cmd_, kExitOutput, m);
+        }
+        f.done = true;
+        written += (written.empty() ? "" : ", ") + f.dest;
+    }
+    return kExitOk;
+}
+
+int load_binding(const char* cmd, const std::string& path, LoadedBinding& out) {
+    dffd_io::FileBytes file;
+    std::string err;
+    if (!dffd_io::read_file(path, file, err)) return fail(cmd, kExitInput, err);
+    const unsigned char* data = file.bytes();
+    const size_t size = file.size();
+    dffd_binding_limits need;
+    const char* why = nullptr;
+    dffd_status s = dffd_binding_peek(data, size, &need, &why);
+    if (s != DFFD_OK) return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
+    if (need.max_entries == 0) need.max_entries = 1;
+    // The header's counts agree with the file's size; they may still be ones no binding has
+    // (fewer than 4 control points, ...): no size for them.
+    const size_t bytes = dffd_binding_size(&need);
+    if (bytes == 0) return fail(cmd, kExitInput, path + ": corrupt binding: inconsistent counts in the header");
+    out.mem = new Buffer(bytes);
+    if (!out.mem->data)
+        return fail(cmd, kExitCapacity, path + ": cannot allocate " + std::to_string(bytes) + " bytes for the binding");
+    dffd_arena a;
+    dffd_arena_init(&a, out.mem->data, out.mem->size);
+    why = nullptr;
+    s = dffd_binding_init(&out.b, &a, &need);
+    if (s == DFFD_OK) s = dffd_binding_load(&out.b, data, size, &why);
+    if (s != DFFD_OK)
+        return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + (why ? why : dffd_status_str(s)));
+    return kExitOk;
+}
+
+bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err) {
+    for (size_t i = 0; i < xyz.size(); ++i)
+        if (!(std::fabs(xyz[i]) <= DFFD_CLOSEST_MAX_COORD)) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%.17g", xyz[i]);
+            err = path + ": vertex " + std::to_string(i / 3) + " has the coordinate " + buf +
+                  ", beyond the supported range (magnitude at most 1e64)";
+            return false;
+        }
+    return true;
+}
+
+}  // namespace dffd_cli
