@@ -124,25 +124,59 @@ inline int orient_replaced(dffd_delaunay* dt, uint32_t t, uint32_t i, const doub
     return dffd::pred::orient3d(q[0], q[1], q[2], q[3], &dt->stats.predicates);
 }
 
-// Conflict test with a precomputed circumsphere (O, K) relative to vertex a (see delaunay.h):
-// p is inside iff f = |x|^2 O - x.K < 0, x = p - a. O and K are the exact values rounded to
-// double (computed in double-double, and O = 0 where even that is doubtful), so f carries an
-// error of a few units of 2^-53 of B = |x|^2 |O| + sum |x_i| |K_i|; the sign is taken only when
-// |f| > 1e-9 B, a margin of about 10^5 over that error, and left to the in-sphere predicate
-// otherwise (also when O = 0, or on underflow or overflow, which make the test false).
+// Conflict test with a precomputed circumsphere sp = (k0, k1, k2, e) relative to the slot's vertex
+// a (delaunay.h; built by src/sibson.cpp, which derives the bound |k_i - k*_i| <= e, k* = 2 (c* - a)
+// from the exact circumcentre c*). p is strictly inside iff g* = |X|^2 - X . k* < 0, X = p - a
+// exactly; on the sphere (g* = 0) the symbolic perturbation decides, never this test. Returns
+// true with *inside when the computed g certifies the sign of g*, false to leave the decision to
+// the in-sphere predicate (filter, then exact arithmetic).
+//
+// Forward error bound (u = 2^-53, g_n = n u / (1 - n u), as in predicates_inline.h):
+//     x_i = fl(p_i - a_i) = X_i (1 + d)       (exact when subnormal),
+//     xx = fl(fl(fl(x0 x0) + fl(x1 x1)) + fl(x2 x2)),  xk = fl(fl(fl(x0 k0) + fl(x1 k1)) + fl(x2 k2)),
+//     g = fl(xx - xk).
+// Each X_i^2 reaches xx through 5 factors (1 + d) (the difference twice, the square, 2 sums), so
+// |xx - |X|^2| <= g_5 |X|^2. Each X_i k_i reaches xk through 4, and X_i k_i - X_i k*_i is at most
+// |X_i| e, so |xk - X . k*| <= g_4 sum |X_i| |k_i| + e sum |X_i|. With |X_i| <= |x_i| / (1 - u):
+//     |(xx - xk) - g*| <= (g_5 sum x_i^2 + g_4 sum |x_i| |k_i|) / (1 - u)^2 + e sum |x_i| / (1 - u).
+// The last operation (predicates_inline.h, "key fact"): sign(g) = sign(xx - xk) and
+// |xx - xk| >= |g| / (1 + u), so |g| > (1 + u) x [the bound] certifies sign(g*) = sign(g).
+// The test evaluates E = fl(fl(fl(8u fl(xx + xa)) + fl(e l1)) + 2^-1060) with
+// xa = fl(fl(fl(|x0| |k0|) + fl(|x1| |k1|)) + fl(|x2| |k2|)), l1 = fl(fl(|x0| + |x1|) + |x2|):
+// sums and products of nonnegative numbers, each at least its exact value times (1 - u)^r.
+//   - xx + xa: xx >= (1 - u)^3 sum x_i^2, xa >= (1 - u)^3 sum |x_i| |k_i|; then 8u x, +, +: 8u
+//     (1 - u)^7 >= (1 + u) g_5 / (1 - u)^2 (= 5.0000000000000016 u), which also covers g_4.
+//   - e l1 >= (1 - u)^5 e sum |x_i| after the two final sums; the build's factor 1 + 2^-40 in e
+//     (src/sibson.cpp) covers (1 + u) / (1 - u)^6.
+//   - Underflow: each of the 6 products of g may carry an absolute error of 2^-1075 instead
+//     (differences and sums are exact in the subnormal range), and the 8 products of E may lose
+//     as much: 2^-1060 > (1 + u) 14 x 2^-1075 / (1 - u).
+//   - Overflow makes E infinite (xx, xa or e l1 infinite) or NaN (inf x 0; the cache's "no fast
+//     test" is e = inf), and |g| > E is then false. Only the last subtraction can overflow with E
+//     finite; the exact xx - xk then exceeds DBL_MAX >= E and has g's sign.
+// The bound is about 8u (|x|^2 + |x| |k|) + e |x|_1 with e about a few hundred u times the
+// tetrahedron's size for a well-shaped one: the cache decides all but the queries within about
+// 10^-13 relative of the sphere, which the predicates then decide.
+constexpr double kSphereRel = 8.0 * 0x1p-53;
+constexpr double kSphereAbs = 0x1p-1060;
 inline bool sphere_decides(const double* sp, const double* a, const double* p, bool* inside) {
     const double x0 = p[0] - a[0], x1 = p[1] - a[1], x2 = p[2] - a[2];
     const double xx = (x0 * x0 + x1 * x1) + x2 * x2;
-    const double f = xx * sp[0] - ((x0 * sp[1] + x1 * sp[2]) + x2 * sp[3]);
-    const double bound = xx * fabs(sp[0]) + ((fabs(x0) * fabs(sp[1]) + fabs(x1) * fabs(sp[2])) + fabs(x2) * fabs(sp[3]));
-    *inside = f < 0.0;
-    return fabs(f) > 1e-9 * bound;
+    const double xk = (x0 * sp[0] + x1 * sp[1]) + x2 * sp[2];
+    const double g = xx - xk;
+    const double ax0 = fabs(x0), ax1 = fabs(x1), ax2 = fabs(x2);
+    const double xa = (ax0 * fabs(sp[0]) + ax1 * fabs(sp[1])) + ax2 * fabs(sp[2]);
+    const double l1 = (ax0 + ax1) + ax2;
+    const double bound = (kSphereRel * (xx + xa) + sp[3] * l1) + kSphereAbs;
+    *inside = g < 0.0;
+    return fabs(g) > bound;
 }
 
-// The rare in-sphere cases the filter cannot decide (exact, then symbolic perturbation).
+// The rare in-sphere cases the semi-static filter cannot decide (the dynamic filter, the exact
+// determinant, then the symbolic perturbation).
 __attribute__((noinline)) bool finite_conflict_slow(dffd_delaunay* dt, const uint32_t* v,
                                                     const double* p, uint32_t p_index) {
-    return dffd::pred::insphere_sos(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), p,
+    return dffd::pred::insphere_sos_unfiltered(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), p,
                                     perturbation_index(dt, v[0]), perturbation_index(dt, v[1]),
                                     perturbation_index(dt, v[2]), perturbation_index(dt, v[3]),
                                     p_index, &dt->stats.predicates) > 0;

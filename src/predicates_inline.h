@@ -71,6 +71,33 @@
  * huge extents, or an axis along which all the differences vanish) go to the exact path; so do
  * overflowed differences (inf fails the H test). The guard costs no extra branch: it is folded
  * into the single certification test.
+ *
+ * The dynamic in-sphere filter (the second stage, run only where the semi-static one failed).
+ * The semi-static bound takes every monomial at the product of its columns' largest entries. A
+ * query next to one of the points (a row of tiny differences: a Sibson query a few ulps from a
+ * site) makes every monomial tiny, since each holds one entry of that row, while the bound stays
+ * at the size of the tetrahedron. The second stage bounds the sum of |monomials| by the
+ * permanent P~: the same expression tree evaluated on the entries' absolute values with every
+ * subtraction turned into an addition,
+ *   |m|(p,q) = |fl(px*qy)| + |fl(py*qx)|,  |D|_ijk = (|iz| |m|(j,k) + |jz| |m|(i,k)) + |kz| |m|(i,j),
+ *   P~ = (w_a |D|_bcd + w_b |D|_acd) + (w_c |D|_abd + w_d |D|_abc),
+ * on the same rows (the same products: |fl(x)| is |x| rounded alike). As above,
+ * |s - D| <= g_15 sum |M| over the exact monomials M. Each |M| is at most (1+u)^3 / (1 - g_5)
+ * times the same monomial of the computed entries (three differences, one lift), and the
+ * computed P~ is at least the sum of those times (1 - u)^8 (8 roundings on a monomial's way:
+ * the product in m, its sum, the product with z, 2 sums, the product with w, 2 sums). So
+ * |s - D| <= g_15 (1+u)^3 / ((1 - g_5)(1-u)^8) P~, about 15 (1 + 31u) u P~, and with the last
+ * rounding's factor (1 + u) and the rounding of the bound's own product, C = 16u suffices.
+ * Underflow and overflow: the only guard is that every computed lift is at most 2^378, so every
+ * entry is below 2^190 and nothing overflows (P~ < 2^957; an overflowed difference gives an
+ * infinite lift, which fails the guard). An underflowing product errs by at most 2^-1075
+ * absolutely instead (sums are exact there), and is later multiplied by at most 6 H^3 (a lift
+ * square by |D|; an xy-product by a z entry and a lift, in two D's), 3 H^2 (a z-product, by a
+ * lift) or 1 (a lift by D), H the largest entry: over the 40 products at most
+ * 2^-1075 (144 H^3 + 36 H^2 + 4). The largest computed lift mw is at least (1 - u)^3 H^2, so
+ * that is below 2^-1067 max(1, mw^2), which also bounds P~'s own losses (times 16u). The test:
+ * |det| > 16u P~ + 2^-1066 max(1, mw^2): the absolute term stays far below the permanent at any
+ * scale whose monomials do not underflow (entries above about 2^-200).
  * ================================================================================================
  */
 #ifndef DFFD_PREDICATES_INLINE_H
@@ -207,6 +234,44 @@ static inline int insphere(const double* a, const double* b, const double* c, co
     return insphere_lifted(ra, rb, rc, rd);
 }
 
+/* The dynamic second stage (derivation above): the same determinant, certified against its
+ * permanent. Meant for the calls the semi-static filter left undecided. */
+static const double kCID = 16.0 * kU, kAbsID = 0x1p-1066, kMaxLiftID = 0x1p+378;
+static inline int insphere_dynamic(const double* a, const double* b, const double* c, const double* d,
+                                   const double* e) {
+    double ra[4], rb[4], rc[4], rd[4];
+    lifted_row(a, e, ra);
+    lifted_row(b, e, rb);
+    lifted_row(c, e, rc);
+    lifted_row(d, e, rd);
+    const double ax = ra[0], ay = ra[1], az = ra[2], wa = ra[3];
+    const double bx = rb[0], by = rb[1], bz = rb[2], wb = rb[3];
+    const double cx = rc[0], cy = rc[1], cz = rc[2], wc = rc[3];
+    const double dx = rd[0], dy = rd[1], dz = rd[2], wd = rd[3];
+    // xy-minors m(p, q) = px*qy - py*qx and their permanents |px*qy| + |py*qx|.
+    const double ab0 = ax * by, ab1 = ay * bx, ac0 = ax * cy, ac1 = ay * cx, ad0 = ax * dy, ad1 = ay * dx;
+    const double bc0 = bx * cy, bc1 = by * cx, bd0 = bx * dy, bd1 = by * dx, cd0 = cx * dy, cd1 = cy * dx;
+    const double mab = ab0 - ab1, mac = ac0 - ac1, mad = ad0 - ad1;
+    const double mbc = bc0 - bc1, mbd = bd0 - bd1, mcd = cd0 - cd1;
+    const double pab = fabs_(ab0) + fabs_(ab1), pac = fabs_(ac0) + fabs_(ac1), pad = fabs_(ad0) + fabs_(ad1);
+    const double pbc = fabs_(bc0) + fabs_(bc1), pbd = fabs_(bd0) + fabs_(bd1), pcd = fabs_(cd0) + fabs_(cd1);
+    const double dbcd = (bz * mcd - cz * mbd) + dz * mbc;
+    const double dacd = (az * mcd - cz * mad) + dz * mac;
+    const double dabd = (az * mbd - bz * mad) + dz * mab;
+    const double dabc = (az * mbc - bz * mac) + cz * mab;
+    const double abz = fabs_(az), bbz = fabs_(bz), cbz = fabs_(cz), dbz = fabs_(dz);
+    const double qbcd = (bbz * pcd + cbz * pbd) + dbz * pbc;
+    const double qacd = (abz * pcd + cbz * pad) + dbz * pac;
+    const double qabd = (abz * pbd + bbz * pad) + dbz * pab;
+    const double qabc = (abz * pbc + bbz * pac) + cbz * pab;
+    const double det = (wa * dbcd - wb * dacd) + (wc * dabd - wd * dabc);
+    const double perm = (wa * qbcd + wb * qacd) + (wc * qabd + wd * qabc);
+    const double mw = max_(max_(wa, wb), max_(wc, wd));
+    const double eps = kCID * perm + kAbsID * max_(1.0, mw * mw);
+    const int ok = (fabs_(det) > eps) & (mw <= kMaxLiftID);
+    return ok ? (det > 0 ? 1 : -1) : 0;
+}
+
 
 }  // namespace filter
 
@@ -237,7 +302,8 @@ static inline int orient3d(const double* a, const double* b, const double* c, co
 
 static inline int insphere(const double* a, const double* b, const double* c, const double* d,
                            const double* e, dffd_predicate_stats* st) {
-    const int s = filter::insphere(a, b, c, d, e);
+    int s = filter::insphere(a, b, c, d, e);
+    if (s == 0) s = filter::insphere_dynamic(a, b, c, d, e);
     if (s != 0) {
         ++st->insphere_filter;
         return s;
@@ -246,10 +312,30 @@ static inline int insphere(const double* a, const double* b, const double* c, co
     return exact::insphere(a, b, c, d, e);
 }
 
+/* insphere_sos for a call whose semi-static filter already failed: the dynamic filter, the exact
+ * determinant, the perturbation. */
+static inline int insphere_sos_unfiltered(const double* a, const double* b, const double* c,
+                                          const double* d, const double* e, uint32_t ia, uint32_t ib,
+                                          uint32_t ic, uint32_t id, uint32_t ie, dffd_predicate_stats* st) {
+    int s = filter::insphere_dynamic(a, b, c, d, e);
+    if (s != 0) {
+        ++st->insphere_filter;
+        return s;
+    }
+    s = exact::insphere(a, b, c, d, e);
+    if (s != 0) {
+        ++st->insphere_exact;
+        return s;
+    }
+    ++st->insphere_perturbed;
+    return exact::insphere_perturbed(a, b, c, d, e, ia, ib, ic, id, ie);
+}
+
 static inline int insphere_sos(const double* a, const double* b, const double* c,
                                const double* d, const double* e, uint32_t ia, uint32_t ib,
                                uint32_t ic, uint32_t id, uint32_t ie, dffd_predicate_stats* st) {
     int s = filter::insphere(a, b, c, d, e);
+    if (s == 0) s = filter::insphere_dynamic(a, b, c, d, e);
     if (s != 0) {
         ++st->insphere_filter;
         return s;

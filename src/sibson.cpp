@@ -123,43 +123,134 @@ bool circumcentre_accurate(const double* o, const double* p1, const double* p2, 
     return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
 }
 
-// The circumsphere of a tetrahedron (v0..v3) in the form the cavity search tests against
-// (delaunay.h, `spheres`): O = det[v1 - v0, v2 - v0, v3 - v0] and
-// K = |b|^2 (c x d) + |c|^2 (d x b) + |d|^2 (b x c) (b = v1 - v0, ...), so the centre is
-// v0 + K / (2 O). A near-degenerate one is done from the exact differences in double-double,
-// then rounded; O is set to 0
-// (no fast test) when the determinant's terms cancel by more than 2^40, where even
-// double-double could not promise a correctly rounded value. The centre relative to v0 goes to
-// *centre.
-void sphere_dd(const double* v0, const double* v1, const double* v2, const double* v3,
-               double* sphere, double* centre) {
-    // Plain doubles first: for a well-conditioned tetrahedron (its determinant at least 1e-3 of
-    // the size of its terms) O and K are then within about 1e-13 of B relative in the cavity's
-    // test (|K| >= |O| |edge| / 2 since the centre is at least half an edge from v0), far inside
-    // its 1e-9 margin.
-    {
-        double b[3], c[3], d[3];
-        sub3(v1, v0, b);
-        sub3(v2, v0, c);
-        sub3(v3, v0, d);
-        const double cd[3] = {c[1] * d[2] - c[2] * d[1], c[2] * d[0] - c[0] * d[2], c[0] * d[1] - c[1] * d[0]};
-        const double db[3] = {d[1] * b[2] - d[2] * b[1], d[2] * b[0] - d[0] * b[2], d[0] * b[1] - d[1] * b[0]};
-        const double bc[3] = {b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0]};
-        const double O = b[0] * cd[0] + b[1] * cd[1] + b[2] * cd[2];
-        const double terms = fabs(b[0]) * (fabs(c[1] * d[2]) + fabs(c[2] * d[1])) +
-                             fabs(b[1]) * (fabs(c[0] * d[2]) + fabs(c[2] * d[0])) +
-                             fabs(b[2]) * (fabs(c[0] * d[1]) + fabs(c[1] * d[0]));
-        if (fabs(O) > 1e-3 * terms && isfinite(terms)) {
-            const double lb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
-            const double lc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
-            const double ld = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            sphere[0] = O;
-            for (int k = 0; k < 3; ++k) {
-                sphere[1 + k] = (lb * cd[k] + lc * db[k]) + ld * bc[k];
-                centre[k] = sphere[1 + k] * (0.5 / O);
+// ================================================================================================
+// The cached circumspheres and their error bound.
+//
+// For each finite tetrahedron (v0, v1, v2, v3), positively oriented, build keeps 4 doubles
+// (k0, k1, k2, e) with which the query's cavity search (src/delaunay.cpp, sphere_decides) may
+// decide "p strictly inside / strictly outside the circumsphere" without the predicates:
+//
+//     k* = K* / O* = 2 (c* - v0)  (c* the exact circumcentre),     |k_i - k*_i| <= e,  i = 0, 1, 2,
+//
+// where, with the exact differences B = v1 - v0, C = v2 - v0, D = v3 - v0,
+//     O* = det[B, C, D] = B . (C x D)   (> 0),
+//     K* = |B|^2 (C x D) + |C|^2 (D x B) + |D|^2 (B x C).
+// p is strictly inside iff g* = |X|^2 - X . k* < 0, X = p - v0 (|X - c*|^2 < |c* - v0|^2), and on
+// the sphere iff g* = 0, a tie the cache never decides. e = +inf: no fast test (k = 0 then).
+// The bound is derived from the input coordinates alone (through the rounded differences), so it
+// holds whatever the cancellation in O or in any component of K; the cached test on the query's
+// side is derived in src/delaunay.cpp.
+//
+// Notation: u = 2^-53; fl(x op y) = (x op y)(1 + d), |d| <= u (no underflow, no overflow);
+// g_n = n u / (1 - n u) bounds |th_n| in a product of n factors (1 + d_i) = 1 + th_n.
+//
+// Evaluation (plain doubles; the same operations as the circumcentre kept for the volumes):
+//     b = fl(v1 - v0), c = fl(v2 - v0), d = fl(v3 - v0)        (b_j = B_j (1 + d)),
+//     cd_i = fl(fl(c_j d_k) - fl(c_k d_j)), (i, j, k) cyclic; db, bc alike,
+//     O~ = fl(fl(fl(b0 cd0) + fl(b1 cd1)) + fl(b2 cd2)),
+//     lb = fl(fl(fl(b0 b0) + fl(b1 b1)) + fl(b2 b2)); lc, ld alike,
+//     K~_i = fl(fl(fl(lb cd_i) + fl(lc db_i)) + fl(ld bc_i)),
+//     k_i = 2 fl(K~_i fl(0.5 / O~))     (the centre relative to v0 is k / 2, computed as before).
+//
+// Error of O~. O* has 6 monomials +-B_i C_j D_k. Through the evaluation each is multiplied by at
+// most 8 factors (1 + d): 3 differences, the product c_j d_k, the subtraction in cd_i, the product
+// with b_i, 2 additions. So |O~ - O*| <= g_8 TO with TO = sum_i |B_i| (|C_j D_k| + |C_k D_j|).
+// Error of K~_i. Its monomials are B_m^2 C_j D_k and the like: 4 differences, the square, 2
+// additions in lb, the product c_j d_k, the subtraction, the product with lb, 2 additions: at most
+// 12 factors, so |K~_i - K*_i| <= g_12 TK_i with
+//     TK_i = |B|^2 (|C_j D_k| + |C_k D_j|) + |C|^2 (|D_j B_k| + |D_k B_j|) + |D|^2 (|B_j C_k| + |B_k C_j|).
+// Both are computed from the rounded pieces (TO~ from |b_i| and |fl(c_j d_k)|, TK~ from lb and
+// the same products): a computed sum of products of nonnegative numbers is at least the exact one
+// times (1 - u)^r, r the roundings on a monomial's way, and |b_j| >= |B_j| (1 - u). Counting the
+// differences, products and sums as above, r <= 8 for TO~ and r <= 12 for TK~, so
+// TO <= TO~ / (1 - u)^8 and TK_i <= TK~_i / (1 - u)^12. With eO = fl(fl(9u TO~) + 2^-960) and
+// eK = fl(fl(13u max_i TK~_i) + 2^-860) (two roundings each):
+//     eO >= 9u (1 - u)^10 TO >= g_8 TO,   eK >= 13u (1 - u)^14 max_i TK_i >= g_12 max_i TK_i.
+// The quotient. With q_i = K~_i / O~ (exact quotient of the computed values) and O* >= O~ - eO > 0:
+//     q_i - k*_i = (K~_i - K*_i) / O* - q_i (O~ - O*) / O*,
+//     |q_i - k*_i| <= (eK + |q_i| eO) / (O~ - eO),
+//     |k_i - q_i| <= g_2 |q_i|  (two roundings, the doubling is exact), |q_i| <= |k_i| / (1 - g_2).
+// Hence |k_i - k*_i| <= (eK + kappa eO / (1 - g_2)) / (O~ - eO) + 2.0001 u kappa, kappa = max |k_i|.
+// Computed as e = fl(fl(fl(fl(eK + fl(kappa eO)) / fl(O~ - eO)) + fl(4u kappa)) (1 + 2^-40)):
+// every step is a sum, product or quotient of nonnegative numbers (the denominator, one rounded
+// difference of two doubles, is at most (O~ - eO)(1 + u)), so the computed value is at least the
+// exact expression times (1 - u)^6 / (1 + u); the factor 1 + 2^-40 = 1 + 8192 u covers that, the
+// 1 / (1 - g_2) on the kappa eO term, and the query's own 7 roundings of e's product
+// (src/delaunay.cpp). 4u kappa (1 - u)^2 >= 2.0001 u kappa covers the quotient's rounding.
+//
+// Underflow and overflow. The cache is kept only when the largest difference component
+// M = max |b_j|, |c_j|, |d_j| lies in [2^-100, 2^100], O~ - eO > 0 and k and e are finite. Then no
+// operation overflows (|K~|, TK~ <= 12 M^4 < 2^404; the quotient is checked). An underflowing
+// product carries an absolute error of at most 2^-1075 instead (sums are exact in the subnormal
+// range); at most 9 products feed O~ and TO~, each later multiplied by at most 2M (< 2^-970
+// together), and at most 27 feed K~ and TK~, each later multiplied by at most 3 M^2 (< 2^-860
+// together). The absolute terms 2^-960 in eO and 2^-860 in eK cover them.
+// ================================================================================================
+constexpr double kU = 0x1p-53;
+constexpr double kSphereMinSpan = 0x1p-100, kSphereMaxSpan = 0x1p+100;
+
+// The circumsphere of (v0..v3) for the cavity search (above) into sphere[0..3], and the
+// circumcentre relative to v0 into centre: from the plain doubles for a well-conditioned
+// tetrahedron (its determinant at least 1e-3 of the size of its terms), else from the exact
+// differences in double-double, rounded.
+void sphere_and_centre(const double* v0, const double* v1, const double* v2, const double* v3,
+                       double* sphere, double* centre) {
+    double b[3], c[3], d[3];
+    sub3(v1, v0, b);
+    sub3(v2, v0, c);
+    sub3(v3, v0, d);
+    // The six products of each cross product, kept for the bounds.
+    const double pc[6] = {c[1] * d[2], c[2] * d[1], c[2] * d[0], c[0] * d[2], c[0] * d[1], c[1] * d[0]};
+    const double pd[6] = {d[1] * b[2], d[2] * b[1], d[2] * b[0], d[0] * b[2], d[0] * b[1], d[1] * b[0]};
+    const double pb[6] = {b[1] * c[2], b[2] * c[1], b[2] * c[0], b[0] * c[2], b[0] * c[1], b[1] * c[0]};
+    const double cd[3] = {pc[0] - pc[1], pc[2] - pc[3], pc[4] - pc[5]};
+    const double db[3] = {pd[0] - pd[1], pd[2] - pd[3], pd[4] - pd[5]};
+    const double bc[3] = {pb[0] - pb[1], pb[2] - pb[3], pb[4] - pb[5]};
+    const double O = b[0] * cd[0] + b[1] * cd[1] + b[2] * cd[2];
+    const double terms = fabs(b[0]) * (fabs(pc[0]) + fabs(pc[1])) + fabs(b[1]) * (fabs(pc[3]) + fabs(pc[2])) +
+                         fabs(b[2]) * (fabs(pc[4]) + fabs(pc[5]));
+    const double lb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
+    const double lc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+    const double ld = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double K[3], TK = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        K[i] = (lb * cd[i] + lc * db[i]) + ld * bc[i];
+        const double t = (lb * (fabs(pc[2 * i]) + fabs(pc[2 * i + 1])) + lc * (fabs(pd[2 * i]) + fabs(pd[2 * i + 1]))) +
+                         ld * (fabs(pb[2 * i]) + fabs(pb[2 * i + 1]));
+        TK = t > TK ? t : TK;
+    }
+    const double half_inv = 0.5 / O;
+    double M = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        M = fabs(b[i]) > M ? fabs(b[i]) : M;
+        M = fabs(c[i]) > M ? fabs(c[i]) : M;
+        M = fabs(d[i]) > M ? fabs(d[i]) : M;
+    }
+    // The cache (k, e), or no fast test.
+    sphere[0] = sphere[1] = sphere[2] = 0.0;
+    sphere[3] = INFINITY;
+    if (M >= kSphereMinSpan && M <= kSphereMaxSpan) {
+        const double eO = 9.0 * kU * terms + 0x1p-960;
+        const double eK = 13.0 * kU * TK + 0x1p-860;
+        const double den = O - eO;
+        if (den > 0.0) {
+            double k[3], kappa = 0.0;
+            for (int i = 0; i < 3; ++i) {
+                k[i] = 2.0 * (K[i] * half_inv);
+                kappa = fabs(k[i]) > kappa ? fabs(k[i]) : kappa;
             }
-            return;
+            const double e = ((eK + kappa * eO) / den + 4.0 * kU * kappa) * (1.0 + 0x1p-40);
+            if (isfinite(e) && isfinite(kappa)) {
+                sphere[0] = k[0];
+                sphere[1] = k[1];
+                sphere[2] = k[2];
+                sphere[3] = e;
+            }
         }
+    }
+    if (fabs(O) > 1e-3 * terms && isfinite(terms)) {
+        for (int k = 0; k < 3; ++k) centre[k] = K[k] * half_inv;
+        return;
     }
     using namespace dffd::dd;
     DD B[3], C[3], D[3];
@@ -174,26 +265,18 @@ void sphere_dd(const double* v0, const double* v1, const double* v2, const doubl
         r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
         r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
     };
-    DD cd[3], db[3], bc[3];
-    cross(C, D, cd);
-    cross(D, B, db);
-    cross(B, C, bc);
-    const DD O = dot(B, cd);
-    const DD lb = dot(B, B), lc = dot(C, C), ld = dot(D, D);
-    // The size of the determinant's terms, for the cancellation check.
-    const double terms = fabs(B[0].hi) * (fabs(C[1].hi * D[2].hi) + fabs(C[2].hi * D[1].hi)) +
-                         fabs(B[1].hi) * (fabs(C[0].hi * D[2].hi) + fabs(C[2].hi * D[0].hi)) +
-                         fabs(B[2].hi) * (fabs(C[0].hi * D[1].hi) + fabs(C[1].hi * D[0].hi));
-    const bool trusted = fabs(O.hi) > 0x1p-40 * terms && isfinite(terms);
-    const DD twice = add(O, O);
+    DD xcd[3], xdb[3], xbc[3];
+    cross(C, D, xcd);
+    cross(D, B, xdb);
+    cross(B, C, xbc);
+    const DD xO = dot(B, xcd);
+    const DD xlb = dot(B, B), xlc = dot(C, C), xld = dot(D, D);
+    const DD twice = add(xO, xO);
     for (int k = 0; k < 3; ++k) {
-        const DD K = add(add(mul(lb, cd[k]), mul(lc, db[k])), mul(ld, bc[k]));
-        sphere[1 + k] = K.hi + K.lo;
-        const DD c = div(K, twice);
-        centre[k] = c.hi + c.lo;
+        const DD xK = add(add(mul(xlb, xcd[k]), mul(xlc, xdb[k])), mul(xld, xbc[k]));
+        const DD cc = div(xK, twice);
+        centre[k] = cc.hi + cc.lo;
     }
-    sphere[0] = trusted ? O.hi + O.lo : 0.0;
-    if (!trusted) sphere[1] = sphere[2] = sphere[3] = 0.0;
 }
 
 bool limits_valid(const dffd_sibson_limits* l) {
@@ -496,7 +579,7 @@ dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
         sp[0] = sp[1] = sp[2] = sp[3] = 0.0;
         if (v[0] == DFFD_FREE_SLOT || v[3] == INF) continue;
         double rel[3];
-        sphere_dd(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), s->sphere + 4 * (size_t)t, rel);
+        sphere_and_centre(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), s->sphere + 4 * (size_t)t, rel);
         for (int k = 0; k < 3; ++k) c[k] = P(dt, v[0])[k] + rel[k];
         if (!isfinite(c[0]) || !isfinite(c[1]) || !isfinite(c[2])) return DFFD_ERR_NUMERIC;
     }

@@ -18,7 +18,7 @@ endfunction()
 
 dffd_add_suite(core test_core.cpp)
 dffd_add_suite(detmath test_detmath.cpp)
-dffd_add_suite(predicates test_predicates.cpp)
+dffd_add_suite(predicates test_predicates.cpp test_insphere_dynamic.cpp)
 dffd_add_suite(io test_io.cpp)
 dffd_add_suite(delaunay test_delaunay.cpp ref_delaunay.cpp)
 dffd_add_suite(dffd test_dffd.cpp)
@@ -35,6 +35,8 @@ dffd_add_suite(ref_voronoi test_ref_voronoi.cpp ref_voronoi.cpp)
 # long double is double (32-bit ARM), tools/run.sh cross armhf leaves it out by this label.
 set_tests_properties(ref_voronoi PROPERTIES LABELS long_double_reference)
 dffd_add_suite(sibson test_sibson.cpp ref_voronoi.cpp)
+# The query's conflict cavity against exact predicates alone (the cached circumspheres off).
+dffd_add_suite(sibson_exact test_sibson_exact.cpp)
 dffd_add_suite(closest test_closest.cpp)
 dffd_add_suite(align test_align.cpp)
 dffd_add_suite(patches test_patches.cpp)

@@ -1,7 +1,9 @@
 /* dffd: exact geometric predicates with symbolic perturbation.
  *
  * Each predicate first evaluates a floating-point filter (a semi-static error bound, derived in
- * src/predicates_inline.h); when the filter cannot certify the sign, an exact evaluation decides
+ * src/predicates_inline.h; for insphere, where it fails, a second, dynamic one: the bound from
+ * the determinant's permanent, which certifies a fifth point next to one of the four); when the
+ * filters cannot certify the sign, an exact evaluation decides
  * (the doubles' exact binary values in fixed-capacity integer arithmetic, see src/exact_int.h).
  * Results are exact for every finite input (mixed exponents, subnormals, differences that
  * overflow in floating point): no overflow or underflow can change a sign. The same bits on
@@ -46,9 +48,10 @@
  *
  * Counters: when st is not NULL, every call increments exactly one counter: the stage that
  * decided. orient2d/orient3d: orient_filter or orient_exact. insphere and insphere_sos:
- * insphere_filter, or insphere_exact (exact evaluation; for plain insphere this includes an
- * exact 0), or insphere_perturbed (insphere_sos only: the exact determinant was 0). The
- * orient3d evaluations inside the perturbation are not counted separately.
+ * insphere_filter (either filter stage), or insphere_exact (exact evaluation; for plain
+ * insphere this includes an exact 0), or insphere_perturbed (insphere_sos only: the exact
+ * determinant was 0). The orient3d evaluations inside the perturbation are not counted
+ * separately.
  */
 #ifndef DFFD_PREDICATES_H
 #define DFFD_PREDICATES_H
