@@ -444,6 +444,55 @@ dffd_status first_simplex(dffd_delaunay* dt) {
     return DFFD_OK;
 }
 
+// Inserts verts[4..n_points) after first_simplex. A point equal (==) to a vertex already inserted
+// is a duplicate: flagged, its tag set to that vertex, and skipped. Each set of equal points keeps
+// its lowest input index: when the duplicate's index is lower than the kept vertex's, the two
+// records swap their input indices (same coordinates, so nothing geometric changes). The input
+// index is also the vertex's rank in the symbolic perturbation, so the swap is only made while
+// no perturbed decision has been taken in this build (until then every decision was an exact
+// nonzero sign, which no relabelling changes); after one, *relabel is set instead and the caller
+// builds again with the labels fixed.
+dffd_status insert_points(dffd_delaunay* dt, bool* relabel) {
+    const uint32_t n = dt->n_points;
+    for (uint32_t k = 4; k < n; ++k) {
+        const double* p = P(dt, k);
+        uint32_t t = 0;
+        dffd_status s = dffd::dt_locate(dt, p, dt->last_tet, &t, nullptr);
+        if (s != DFFD_OK) return s;
+        const uint32_t* v = T(dt, t);
+        if (v[3] != INF) {
+            uint32_t twin = kNone;
+            for (int i = 0; i < 4; ++i)
+                if (twin == kNone && same_point(p, P(dt, v[i]))) twin = v[i];
+            if (twin != kNone) {
+                dffd_delaunay_vertex* d = dt->verts + k;
+                dffd_delaunay_vertex* w = dt->verts + twin;
+                const uint32_t mine = d->input;
+                d->tag = twin;
+                d->input |= DFFD_DUPLICATE_BIT;
+                dt->n_duplicates++;
+                if (mine < w->input) {
+                    if (dt->stats.predicates.insphere_perturbed == 0) {
+                        d->input = w->input | DFFD_DUPLICATE_BIT;
+                        w->input = mine;
+                    } else {
+                        *relabel = true;
+                    }
+                }
+                continue;
+            }
+        } else {
+            dt->stats.hull_insertions++;
+        }
+        uint32_t nc = 0, nf = 0;
+        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        if (s != DFFD_OK) return s;
+        s = fill_cavity(dt, nc, nf);
+        if (s != DFFD_OK) return s;
+    }
+    return DFFD_OK;
+}
+
 }  // namespace
 
 namespace dffd {
@@ -489,7 +538,9 @@ dffd_status dt_locate(dffd_delaunay* dt, const double* p, uint32_t start, uint32
 }
 
 void dt_reset_tags(dffd_delaunay* dt) {
-    for (uint32_t v = 0; v < dt->n_points; ++v) dt->verts[v].tag = 0;
+    // A duplicate's tag is not scratch: it names the vertex it duplicates.
+    for (uint32_t v = 0; v < dt->n_points; ++v)
+        if (!(dt->verts[v].input & DFFD_DUPLICATE_BIT)) dt->verts[v].tag = 0;
     dt->inf_tag = 0;
     dt->vert_epoch = 1;
 }
@@ -698,28 +749,43 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
     if (dt->limits.max_tets < 5) return DFFD_ERR_CAPACITY;
     dffd_status s = first_simplex(dt);
     if (s != DFFD_OK) return s;
-
-    for (uint32_t k = 4; k < n; ++k) {
-        const double* p = P(dt, k);
-        uint32_t t = 0;
-        s = dffd::dt_locate(dt, p, dt->last_tet, &t, nullptr);
-        if (s != DFFD_OK) return s;
-        const uint32_t* v = T(dt, t);
-        if (v[3] != INF) {
-            if (same_point(p, P(dt, v[0])) || same_point(p, P(dt, v[1])) ||
-                same_point(p, P(dt, v[2])) || same_point(p, P(dt, v[3]))) {
-                dt->verts[k].input |= DFFD_DUPLICATE_BIT;
-                dt->n_duplicates++;
-                continue;
+    bool relabel = false;
+    s = insert_points(dt, &relabel);
+    if (s != DFFD_OK) return s;
+    if (relabel) {
+        // Some set of equal points kept a copy other than its lowest index after a symbolic
+        // perturbation had been used: give every kept copy its set's lowest index (the running
+        // minimum over its duplicates, in insertion order) and build again in the same order,
+        // which finds the same copies first; no label moves a second time.
+        for (uint32_t k = 4; k < n; ++k) {
+            dffd_delaunay_vertex* d = dt->verts + k;
+            if (!(d->input & DFFD_DUPLICATE_BIT)) continue;
+            dffd_delaunay_vertex* w = dt->verts + d->tag;
+            const uint32_t mine = d->input & ~DFFD_DUPLICATE_BIT;
+            if (mine < w->input) {
+                d->input = w->input | DFFD_DUPLICATE_BIT;
+                w->input = mine;
             }
-        } else {
-            dt->stats.hull_insertions++;
         }
-        uint32_t nc = 0, nf = 0;
-        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        for (uint32_t k = 0; k < n; ++k) {
+            dt->verts[k].input &= ~DFFD_DUPLICATE_BIT;
+            dt->verts[k].tag = 0;
+        }
+        memset(&dt->stats, 0, sizeof dt->stats);
+        dt->n_duplicates = 0;
+        dt->n_tets = 0;
+        dt->slots_used = 0;
+        dt->free_head = FREE;
+        dt->free_count = 0;
+        dt->rng = 0x2545f491u;
+        dt->inf_tag = 0;
+        dt->vert_epoch = 0;
+        s = first_simplex(dt);  // the same first four points, already in front
         if (s != DFFD_OK) return s;
-        s = fill_cavity(dt, nc, nf);
+        relabel = false;
+        s = insert_points(dt, &relabel);
         if (s != DFFD_OK) return s;
+        if (relabel) return DFFD_ERR_NUMERIC;  // cannot happen: every kept copy has its minimum
     }
     uint32_t finite = 0;
     for (uint32_t t = 0; t < dt->slots_used; ++t) {

@@ -20,7 +20,7 @@ dffd_add_suite(core test_core.cpp)
 dffd_add_suite(detmath test_detmath.cpp)
 dffd_add_suite(predicates test_predicates.cpp test_insphere_dynamic.cpp)
 dffd_add_suite(io test_io.cpp)
-dffd_add_suite(delaunay test_delaunay.cpp ref_delaunay.cpp)
+dffd_add_suite(delaunay test_delaunay.cpp test_delaunay_duplicates.cpp ref_delaunay.cpp)
 dffd_add_suite(dffd test_dffd.cpp)
 dffd_add_suite(fit test_fit.cpp)
 # The heap accounting of test_fit (tools/heap_count.h): every allocation of the program.

@@ -32,7 +32,21 @@ awk 'NF != 4 || $1 < 0 || $4 > 1486 { bad = 1 } END { exit bad }' "$tmp/tets.txt
 cmp -s "$tmp/tets.txt" "$tmp/tets2.txt" || fail "stdout output differs from -o output"
 
 printf '0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 1 1\n1 0 0\n' >"$tmp/dup.xyz"
-expect 0 'duplicate point skipped: 5=1' -- "$dffd" delaunay "$tmp/dup.xyz" -o "$tmp/dup.tets"
+expect 0 'point 5 duplicates point 1$' -- "$dffd" delaunay "$tmp/dup.xyz" -o "$tmp/dup.tets"
+# Many copies, some before the point they copy would be met in the insertion order: the lowest
+# index of each set of equal points is kept, every other one is reported against it, and no
+# tetrahedron uses a skipped copy.
+# (Over 128 points the insertion order has several rounds, and copies fall into different ones.)
+awk 'BEGIN { for (i = 0; i < 300; i++) { x[i] = i; y[i] = (i * i * 13) % 307; z[i] = (i * 7 + i * i) % 311 }
+             for (i = 0; i < 300; i++) { print x[i], y[i], z[i]; if (i % 10 == 9) { j = (i * 71) % 300; print x[j], y[j], z[j] } } }' >"$tmp/dups.xyz"
+"$dffd" delaunay "$tmp/dups.xyz" -o "$tmp/dups.tets" 2>"$tmp/err" || fail "delaunay with duplicates failed: $(cat "$tmp/err")"
+grep -q '^dffd delaunay: 30 duplicate points skipped' "$tmp/err" || fail "duplicate count: $(cat "$tmp/err")"
+awk 'NR == FNR { k = $1 " " $2 " " $3; if (!(k in first)) first[k] = FNR - 1; idx[FNR - 1] = k; next }
+     /duplicates point/ { n++; j = $4; i = $7; if (i >= j || first[idx[j]] != i) bad = 1; skip[j] = 1 }
+     END { exit !(n == 10 && !bad) }' "$tmp/dups.xyz" "$tmp/err" || fail "duplicate report: $(cat "$tmp/err")"
+grep 'duplicates point' "$tmp/err" | awk '{ print $4 }' >"$tmp/skipped"
+awk 'NR == FNR { s[$1] = 1; next } { for (k = 1; k <= 4; k++) if ($k in s) bad = 1 } END { exit bad }' \
+    "$tmp/skipped" "$tmp/dups.tets" || fail "a tetrahedron uses a skipped duplicate"
 
 # Bad input: exit 3 (input), a message naming the file, no output file.
 printf '0 0 0\n1 0 0\nnan 1 0\n0 0 1\n' >"$tmp/nan.xyz"

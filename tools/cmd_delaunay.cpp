@@ -1,7 +1,10 @@
 // dffd delaunay POINTS [-o TETS] [--stats]: the 3D Delaunay triangulation of a point set.
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "cli.h"
 #include "dffd/delaunay.h"
@@ -18,23 +21,11 @@ const char* kHelp =
     "Triangulates the points of POINTS (an xyz file, or the vertices of an OBJ/OFF/PLY mesh)\n"
     "and writes one line per finite tetrahedron: four 0-based point indices, positively\n"
     "oriented (det[b-a, c-a, d-a] > 0). Without -o the tetrahedra go to standard output.\n"
-    "Duplicate points are reported and skipped.\n"
+    "Of equal points the one of lowest index is kept; each later copy is reported on stderr\n"
+    "('point J duplicates point I') and skipped.\n"
     "\n"
     "  -o TETS    write the tetrahedra to TETS (atomically)\n"
     "  --stats    print 'delaunay: points=N unique=U tets=T build_s=S ...' on stderr\n";
-
-// Finds another point with the same coordinates that was kept, for the duplicate report.
-uint32_t kept_twin(const dffd_delaunay& dt, const double* xyz, uint32_t dup) {
-    for (uint32_t k = 0; k < dt.n_points; ++k) {
-        if (dffd_delaunay_is_duplicate(&dt, k)) continue;
-        const uint32_t idx = dffd_delaunay_input_index(&dt, k);
-        if (xyz[3 * (size_t)idx] == xyz[3 * (size_t)dup] &&
-            xyz[3 * (size_t)idx + 1] == xyz[3 * (size_t)dup + 1] &&
-            xyz[3 * (size_t)idx + 2] == xyz[3 * (size_t)dup + 2])
-            return idx;
-    }
-    return dup;
-}
 
 }  // namespace
 
@@ -98,17 +89,19 @@ int cmd_delaunay(int argc, char** argv) {
         return fail(cmd, exit_code_for(s), why);
     }
     if (dt.n_duplicates > 0) {
-        std::string note = std::to_string(dt.n_duplicates) + " duplicate point" +
-                           (dt.n_duplicates > 1 ? "s" : "") + " skipped:";
-        uint32_t shown = 0;
-        for (uint32_t k = 0; k < dt.n_points && shown < 5; ++k) {
-            if (!dffd_delaunay_is_duplicate(&dt, k)) continue;
-            const uint32_t i = dffd_delaunay_input_index(&dt, k);
-            note += " " + std::to_string(i) + "=" + std::to_string(kept_twin(dt, pts.xyz.data(), i));
-            ++shown;
-        }
-        if (dt.n_duplicates > shown) note += " ...";
-        std::fprintf(stderr, "dffd delaunay: %s\n", note.c_str());
+        // Each skipped copy and the kept point it equals (the lowest index of its set), by index.
+        std::vector<std::pair<uint32_t, uint32_t>> dups;
+        for (uint32_t k = 0; k < dt.n_points; ++k)
+            if (dffd_delaunay_is_duplicate(&dt, k))
+                dups.emplace_back(dffd_delaunay_input_index(&dt, k),
+                                  dffd_delaunay_input_index(&dt, dffd_delaunay_duplicate_of(&dt, k)));
+        std::sort(dups.begin(), dups.end());
+        std::fprintf(stderr, "dffd delaunay: %u duplicate point%s skipped (the lowest index of equal points is kept)\n",
+                     dt.n_duplicates, dt.n_duplicates > 1 ? "s" : "");
+        const size_t kShown = 10;
+        for (size_t i = 0; i < dups.size() && i < kShown; ++i)
+            std::fprintf(stderr, "dffd delaunay: point %u duplicates point %u\n", dups[i].first, dups[i].second);
+        if (dups.size() > kShown) std::fprintf(stderr, "dffd delaunay: ... and %zu more\n", dups.size() - kShown);
     }
 
     // Output: one line per finite tetrahedron.

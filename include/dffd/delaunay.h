@@ -32,7 +32,7 @@ extern "C" {
 
 #define DFFD_INFINITE_VERTEX 0xFFFFFFFFu /* the vertex at infinity: always at slot 3 of a tet */
 #define DFFD_FREE_SLOT 0xFFFFFFFEu       /* vertex 0 of a free slot */
-#define DFFD_DUPLICATE_BIT 0x80000000u   /* in a vertex's input: it duplicated an earlier point */
+#define DFFD_DUPLICATE_BIT 0x80000000u   /* in a vertex's input: a skipped duplicate */
 
 typedef struct dffd_delaunay_limits {
     uint32_t max_points; /* points given to build (at most 2^31 - 1) */
@@ -58,7 +58,8 @@ typedef struct dffd_delaunay_stats {
 typedef struct dffd_delaunay_vertex {
     double xyz[3];
     uint32_t input; /* index in the caller's array, | DFFD_DUPLICATE_BIT for a skipped duplicate */
-    uint32_t tag;   /* scratch of one insertion or query (local numbering) */
+    uint32_t tag;   /* scratch of one insertion or query (local numbering); for a duplicate, the
+                       internal id of the vertex it duplicates (dffd_delaunay_duplicate_of) */
 } dffd_delaunay_vertex;
 
 typedef struct dffd_delaunay {
@@ -80,7 +81,7 @@ typedef struct dffd_delaunay {
 
     uint32_t n_points;     /* points given to the last build */
     uint32_t n_vertices;   /* distinct points inserted */
-    uint32_t n_duplicates; /* points skipped because an earlier point had the same coordinates */
+    uint32_t n_duplicates; /* points skipped because a point of lower index is equal to them */
     uint32_t n_finite_tets;
     uint32_t n_tets;       /* live tetrahedra, finite and infinite */
 
@@ -123,7 +124,11 @@ dffd_status dffd_delaunay_init(dffd_delaunay* dt, dffd_arena* arena,
                                const dffd_delaunay_limits* limits);
 
 /* Triangulates n points (xyz interleaved; copied, the caller may free them afterwards).
- * Duplicates are skipped and counted (and flagged in their vertex record). Errors:
+ * Duplicates: of each set of equal points (equal coordinates by ==, so -0 equals +0) the one of
+ * lowest input index is kept; the others are skipped, counted in n_duplicates and flagged in
+ * their vertex record, and dffd_delaunay_duplicate_of names the kept vertex. The triangulation
+ * is the one of the points with the later copies removed (the same tetrahedra, in input indices:
+ * the symbolic perturbation ranks each kept point by its lowest index). Errors:
  *   DFFD_ERR_INVALID_ARGUMENT  a coordinate is NaN or infinite (nothing is built),
  *   DFFD_ERR_CAPACITY          more than max_points, or max_tets / max_cavity too small,
  *   DFFD_ERR_DEGENERATE        fewer than 4 affinely independent points,
@@ -140,9 +145,14 @@ static inline const double* dffd_delaunay_point(const dffd_delaunay* dt, uint32_
 static inline uint32_t dffd_delaunay_input_index(const dffd_delaunay* dt, uint32_t v) {
     return dt->verts[v].input & ~DFFD_DUPLICATE_BIT;
 }
-/* Nonzero if internal vertex v was skipped as a duplicate of an earlier point. */
+/* Nonzero if internal vertex v was skipped as a duplicate of a point of lower input index. */
 static inline int dffd_delaunay_is_duplicate(const dffd_delaunay* dt, uint32_t v) {
     return (dt->verts[v].input & DFFD_DUPLICATE_BIT) != 0;
+}
+/* The kept vertex equal to internal vertex v: for a duplicate, a vertex of the triangulation whose
+ * input index is the lowest of its set of equal points (below v's); v itself otherwise. */
+static inline uint32_t dffd_delaunay_duplicate_of(const dffd_delaunay* dt, uint32_t v) {
+    return (dt->verts[v].input & DFFD_DUPLICATE_BIT) ? dt->verts[v].tag : v;
 }
 
 /* Vertex i (0..3) of slot t: an internal vertex id or DFFD_INFINITE_VERTEX. */
