@@ -576,7 +576,8 @@ dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
         double* c = s->circumcentre + 3 * (size_t)t;
         c[0] = c[1] = c[2] = 0.0;
         double* sp = s->sphere + 4 * (size_t)t;
-        sp[0] = sp[1] = sp[2] = sp[3] = 0.0;
+        sp[0] = sp[1] = sp[2] = 0.0;
+        sp[3] = INFINITY;  // no fast test (never asked for a free or infinite slot)
         if (v[0] == DFFD_FREE_SLOT || v[3] == INF) continue;
         double rel[3];
         sphere_and_centre(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), s->sphere + 4 * (size_t)t, rel);
