@@ -145,7 +145,7 @@ inline int orient_replaced(dffd_delaunay* dt, uint32_t t, uint32_t i, const doub
 // xa = fl(fl(fl(|x0| |k0|) + fl(|x1| |k1|)) + fl(|x2| |k2|)), l1 = fl(fl(|x0| + |x1|) + |x2|):
 // sums and products of nonnegative numbers, each at least its exact value times (1 - u)^r.
 //   - xx + xa: xx >= (1 - u)^3 sum x_i^2, xa >= (1 - u)^3 sum |x_i| |k_i|; then 8u x, +, +: 8u
-//     (1 - u)^7 >= (1 + u) g_5 / (1 - u)^2 (= 5.0000000000000016 u), which also covers g_4.
+//     (1 - u)^7 >= (1 + u) g_5 / (1 - u)^2 (about 5 (1 + 8u) u), which also covers g_4.
 //   - e l1 >= (1 - u)^5 e sum |x_i| after the two final sums; the build's factor 1 + 2^-40 in e
 //     (src/sibson.cpp) covers (1 + u) / (1 - u)^6.
 //   - Underflow: each of the 6 products of g may carry an absolute error of 2^-1075 instead
