@@ -124,25 +124,59 @@ inline int orient_replaced(dffd_delaunay* dt, uint32_t t, uint32_t i, const doub
     return dffd::pred::orient3d(q[0], q[1], q[2], q[3], &dt->stats.predicates);
 }
 
-// Conflict test with a precomputed circumsphere (O, K) relative to vertex a (see delaunay.h):
-// p is inside iff f = |x|^2 O - x.K < 0, x = p - a. O and K are the exact values rounded to
-// double (computed in double-double, and O = 0 where even that is doubtful), so f carries an
-// error of a few units of 2^-53 of B = |x|^2 |O| + sum |x_i| |K_i|; the sign is taken only when
-// |f| > 1e-9 B, a margin of about 10^5 over that error, and left to the in-sphere predicate
-// otherwise (also when O = 0, or on underflow or overflow, which make the test false).
+// Conflict test with a precomputed circumsphere sp = (k0, k1, k2, e) relative to the slot's vertex
+// a (delaunay.h; built by src/sibson.cpp, which derives the bound |k_i - k*_i| <= e, k* = 2 (c* - a)
+// from the exact circumcentre c*). p is strictly inside iff g* = |X|^2 - X . k* < 0, X = p - a
+// exactly; on the sphere (g* = 0) the symbolic perturbation decides, never this test. Returns
+// true with *inside when the computed g certifies the sign of g*, false to leave the decision to
+// the in-sphere predicate (filter, then exact arithmetic).
+//
+// Forward error bound (u = 2^-53, g_n = n u / (1 - n u), as in predicates_inline.h):
+//     x_i = fl(p_i - a_i) = X_i (1 + d)       (exact when subnormal),
+//     xx = fl(fl(fl(x0 x0) + fl(x1 x1)) + fl(x2 x2)),  xk = fl(fl(fl(x0 k0) + fl(x1 k1)) + fl(x2 k2)),
+//     g = fl(xx - xk).
+// Each X_i^2 reaches xx through 5 factors (1 + d) (the difference twice, the square, 2 sums), so
+// |xx - |X|^2| <= g_5 |X|^2. Each X_i k_i reaches xk through 4, and X_i k_i - X_i k*_i is at most
+// |X_i| e, so |xk - X . k*| <= g_4 sum |X_i| |k_i| + e sum |X_i|. With |X_i| <= |x_i| / (1 - u):
+//     |(xx - xk) - g*| <= (g_5 sum x_i^2 + g_4 sum |x_i| |k_i|) / (1 - u)^2 + e sum |x_i| / (1 - u).
+// The last operation (predicates_inline.h, "key fact"): sign(g) = sign(xx - xk) and
+// |xx - xk| >= |g| / (1 + u), so |g| > (1 + u) x [the bound] certifies sign(g*) = sign(g).
+// The test evaluates E = fl(fl(fl(8u fl(xx + xa)) + fl(e l1)) + 2^-1060) with
+// xa = fl(fl(fl(|x0| |k0|) + fl(|x1| |k1|)) + fl(|x2| |k2|)), l1 = fl(fl(|x0| + |x1|) + |x2|):
+// sums and products of nonnegative numbers, each at least its exact value times (1 - u)^r.
+//   - xx + xa: xx >= (1 - u)^3 sum x_i^2, xa >= (1 - u)^3 sum |x_i| |k_i|; then 8u x, +, +: 8u
+//     (1 - u)^7 >= (1 + u) g_5 / (1 - u)^2 (about 5 (1 + 8u) u), which also covers g_4.
+//   - e l1 >= (1 - u)^5 e sum |x_i| after the two final sums; the build's factor 1 + 2^-40 in e
+//     (src/sibson.cpp) covers (1 + u) / (1 - u)^6.
+//   - Underflow: each of the 6 products of g may carry an absolute error of 2^-1075 instead
+//     (differences and sums are exact in the subnormal range), and the 8 products of E may lose
+//     as much: 2^-1060 > (1 + u) 14 x 2^-1075 / (1 - u).
+//   - Overflow makes E infinite (xx, xa or e l1 infinite) or NaN (inf x 0; the cache's "no fast
+//     test" is e = inf), and |g| > E is then false. Only the last subtraction can overflow with E
+//     finite; the exact xx - xk then exceeds DBL_MAX >= E and has g's sign.
+// The bound is about 8u (|x|^2 + |x| |k|) + e |x|_1 with e about a few hundred u times the
+// tetrahedron's size for a well-shaped one: the cache decides all but the queries within about
+// 10^-13 relative of the sphere, which the predicates then decide.
+constexpr double kSphereRel = 8.0 * 0x1p-53;
+constexpr double kSphereAbs = 0x1p-1060;
 inline bool sphere_decides(const double* sp, const double* a, const double* p, bool* inside) {
     const double x0 = p[0] - a[0], x1 = p[1] - a[1], x2 = p[2] - a[2];
     const double xx = (x0 * x0 + x1 * x1) + x2 * x2;
-    const double f = xx * sp[0] - ((x0 * sp[1] + x1 * sp[2]) + x2 * sp[3]);
-    const double bound = xx * fabs(sp[0]) + ((fabs(x0) * fabs(sp[1]) + fabs(x1) * fabs(sp[2])) + fabs(x2) * fabs(sp[3]));
-    *inside = f < 0.0;
-    return fabs(f) > 1e-9 * bound;
+    const double xk = (x0 * sp[0] + x1 * sp[1]) + x2 * sp[2];
+    const double g = xx - xk;
+    const double ax0 = fabs(x0), ax1 = fabs(x1), ax2 = fabs(x2);
+    const double xa = (ax0 * fabs(sp[0]) + ax1 * fabs(sp[1])) + ax2 * fabs(sp[2]);
+    const double l1 = (ax0 + ax1) + ax2;
+    const double bound = (kSphereRel * (xx + xa) + sp[3] * l1) + kSphereAbs;
+    *inside = g < 0.0;
+    return fabs(g) > bound;
 }
 
-// The rare in-sphere cases the filter cannot decide (exact, then symbolic perturbation).
+// The rare in-sphere cases the semi-static filter cannot decide (the dynamic filter, the exact
+// determinant, then the symbolic perturbation).
 __attribute__((noinline)) bool finite_conflict_slow(dffd_delaunay* dt, const uint32_t* v,
                                                     const double* p, uint32_t p_index) {
-    return dffd::pred::insphere_sos(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), p,
+    return dffd::pred::insphere_sos_unfiltered(P(dt, v[0]), P(dt, v[1]), P(dt, v[2]), P(dt, v[3]), p,
                                     perturbation_index(dt, v[0]), perturbation_index(dt, v[1]),
                                     perturbation_index(dt, v[2]), perturbation_index(dt, v[3]),
                                     p_index, &dt->stats.predicates) > 0;
@@ -410,6 +444,55 @@ dffd_status first_simplex(dffd_delaunay* dt) {
     return DFFD_OK;
 }
 
+// Inserts verts[4..n_points) after first_simplex. A point equal (==) to a vertex already inserted
+// is a duplicate: flagged, its tag set to that vertex, and skipped. Each set of equal points keeps
+// its lowest input index: when the duplicate's index is lower than the kept vertex's, the two
+// records swap their input indices (same coordinates, so nothing geometric changes). The input
+// index is also the vertex's rank in the symbolic perturbation, so the swap is only made while
+// no perturbed decision has been taken in this build (until then every decision was an exact
+// nonzero sign, which no relabelling changes); after one, *relabel is set instead and the caller
+// builds again with the labels fixed.
+dffd_status insert_points(dffd_delaunay* dt, bool* relabel) {
+    const uint32_t n = dt->n_points;
+    for (uint32_t k = 4; k < n; ++k) {
+        const double* p = P(dt, k);
+        uint32_t t = 0;
+        dffd_status s = dffd::dt_locate(dt, p, dt->last_tet, &t, nullptr);
+        if (s != DFFD_OK) return s;
+        const uint32_t* v = T(dt, t);
+        if (v[3] != INF) {
+            uint32_t twin = kNone;
+            for (int i = 0; i < 4; ++i)
+                if (twin == kNone && same_point(p, P(dt, v[i]))) twin = v[i];
+            if (twin != kNone) {
+                dffd_delaunay_vertex* d = dt->verts + k;
+                dffd_delaunay_vertex* w = dt->verts + twin;
+                const uint32_t mine = d->input;
+                d->tag = twin;
+                d->input |= DFFD_DUPLICATE_BIT;
+                dt->n_duplicates++;
+                if (mine < w->input) {
+                    if (dt->stats.predicates.insphere_perturbed == 0) {
+                        d->input = w->input | DFFD_DUPLICATE_BIT;
+                        w->input = mine;
+                    } else {
+                        *relabel = true;
+                    }
+                }
+                continue;
+            }
+        } else {
+            dt->stats.hull_insertions++;
+        }
+        uint32_t nc = 0, nf = 0;
+        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        if (s != DFFD_OK) return s;
+        s = fill_cavity(dt, nc, nf);
+        if (s != DFFD_OK) return s;
+    }
+    return DFFD_OK;
+}
+
 }  // namespace
 
 namespace dffd {
@@ -455,7 +538,9 @@ dffd_status dt_locate(dffd_delaunay* dt, const double* p, uint32_t start, uint32
 }
 
 void dt_reset_tags(dffd_delaunay* dt) {
-    for (uint32_t v = 0; v < dt->n_points; ++v) dt->verts[v].tag = 0;
+    // A duplicate's tag is not scratch: it names the vertex it duplicates.
+    for (uint32_t v = 0; v < dt->n_points; ++v)
+        if (!(dt->verts[v].input & DFFD_DUPLICATE_BIT)) dt->verts[v].tag = 0;
     dt->inf_tag = 0;
     dt->vert_epoch = 1;
 }
@@ -664,28 +749,43 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
     if (dt->limits.max_tets < 5) return DFFD_ERR_CAPACITY;
     dffd_status s = first_simplex(dt);
     if (s != DFFD_OK) return s;
-
-    for (uint32_t k = 4; k < n; ++k) {
-        const double* p = P(dt, k);
-        uint32_t t = 0;
-        s = dffd::dt_locate(dt, p, dt->last_tet, &t, nullptr);
-        if (s != DFFD_OK) return s;
-        const uint32_t* v = T(dt, t);
-        if (v[3] != INF) {
-            if (same_point(p, P(dt, v[0])) || same_point(p, P(dt, v[1])) ||
-                same_point(p, P(dt, v[2])) || same_point(p, P(dt, v[3]))) {
-                dt->verts[k].input |= DFFD_DUPLICATE_BIT;
-                dt->n_duplicates++;
-                continue;
+    bool relabel = false;
+    s = insert_points(dt, &relabel);
+    if (s != DFFD_OK) return s;
+    if (relabel) {
+        // Some set of equal points kept a copy other than its lowest index after a symbolic
+        // perturbation had been used: give every kept copy its set's lowest index (the running
+        // minimum over its duplicates, in insertion order) and build again in the same order,
+        // which finds the same copies first; no label moves a second time.
+        for (uint32_t k = 4; k < n; ++k) {
+            dffd_delaunay_vertex* d = dt->verts + k;
+            if (!(d->input & DFFD_DUPLICATE_BIT)) continue;
+            dffd_delaunay_vertex* w = dt->verts + d->tag;
+            const uint32_t mine = d->input & ~DFFD_DUPLICATE_BIT;
+            if (mine < w->input) {
+                d->input = w->input | DFFD_DUPLICATE_BIT;
+                w->input = mine;
             }
-        } else {
-            dt->stats.hull_insertions++;
         }
-        uint32_t nc = 0, nf = 0;
-        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        for (uint32_t k = 0; k < n; ++k) {
+            dt->verts[k].input &= ~DFFD_DUPLICATE_BIT;
+            dt->verts[k].tag = 0;
+        }
+        memset(&dt->stats, 0, sizeof dt->stats);
+        dt->n_duplicates = 0;
+        dt->n_tets = 0;
+        dt->slots_used = 0;
+        dt->free_head = FREE;
+        dt->free_count = 0;
+        dt->rng = 0x2545f491u;
+        dt->inf_tag = 0;
+        dt->vert_epoch = 0;
+        s = first_simplex(dt);  // the same first four points, already in front
         if (s != DFFD_OK) return s;
-        s = fill_cavity(dt, nc, nf);
+        relabel = false;
+        s = insert_points(dt, &relabel);
         if (s != DFFD_OK) return s;
+        if (relabel) return DFFD_ERR_NUMERIC;  // cannot happen: every kept copy has its minimum
     }
     uint32_t finite = 0;
     for (uint32_t t = 0; t < dt->slots_used; ++t) {
