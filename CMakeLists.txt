@@ -72,6 +72,7 @@ add_library(dffd_core STATIC
   src/fit/assemble.cpp
   src/fit/stiffness.cpp
   src/fit/order.cpp
+  src/fit/levels.cpp
   src/problem.cpp
   src/patches.cpp
   src/align.cpp

@@ -44,6 +44,7 @@
 #include "bench_common.h"
 #include "dffd/align.h"
 #include "dffd/fit.h"
+#include "dffd/levels.h"
 #include "dffd/problem.h"
 #include "fit_problem.h"
 #include "surface_metrics.h"
@@ -209,11 +210,76 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
     return true;
 }
 
+// A method: KERNEL[:LAMBDA][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I], or "paper" (exp:1, the
+// paper's method) or "default" (dffd fit's defaults). With levels, a coarse-to-fine fit
+// (dffd/levels.h): level 0 is the suite's control mesh when N1 is its size, else automatic; each
+// level runs I iterations (default: the defaults' iterations).
 struct Method {
     std::string name;
-    double lambda;
-    uint32_t kernel;
+    uint32_t kernel = DFFD_FIT_KERNEL_EXP;
+    double lambda = 1.0;
+    double lambda_final = 0.0;
+    std::vector<uint32_t> levels;
+    uint32_t its = 0;
 };
+
+bool parse_method(const std::string& name, Method& m, std::string& err) {
+    m = Method{};
+    m.name = name;
+    dffd_fit_options d;
+    dffd_fit_options_default(&d);
+    std::vector<std::string> tok;
+    for (size_t p = 0; p <= name.size();) {
+        const size_t q = std::min(name.find(':', p), name.size());
+        tok.push_back(name.substr(p, q - p));
+        p = q + 1;
+    }
+    if (tok[0] == "paper") {
+        m.kernel = DFFD_FIT_KERNEL_EXP;
+        m.lambda = 1.0;
+    } else if (tok[0] == "default") {
+        m.kernel = d.kernel;
+        m.lambda = d.lambda;
+        m.lambda_final = d.lambda_final;
+    } else if (tok[0] == "none" || tok[0] == "exp" || tok[0] == "robust") {
+        m.kernel = tok[0] == "none" ? DFFD_FIT_KERNEL_NONE : tok[0] == "exp" ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_ROBUST;
+    } else {
+        err = "unknown method '" + name + "'";
+        return false;
+    }
+    for (size_t k = 1; k < tok.size(); ++k) {
+        const std::string& t = tok[k];
+        std::string v = t.substr(t.find('=') + 1);
+        std::replace(v.begin(), v.end(), '/', ',');
+        if (t.rfind("levels=", 0) == 0) m.levels = bench::parse_list(v.c_str());
+        else if (t.rfind("its=", 0) == 0) m.its = (uint32_t)std::atoi(v.c_str());
+        else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
+        else if (k == 1) {
+            const std::vector<double> l = bench::parse_doubles(t.c_str());
+            if (l.size() != 1) {
+                err = "bad lambda in method '" + name + "'";
+                return false;
+            }
+            m.lambda = l[0];
+        } else {
+            err = "bad option '" + t + "' in method '" + name + "'";
+            return false;
+        }
+    }
+    if (m.levels.size() > DFFD_LEVELS_MAX) {
+        err = "too many levels in '" + name + "'";
+        return false;
+    }
+    return true;
+}
+
+void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
+    dffd_fit_options_default(&o);
+    o.lambda = m.lambda;
+    o.kernel = m.kernel;
+    o.lambda_final = m.lambda_final;
+    o.iterations = iterations;
+}
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every
 // iteration.
@@ -258,10 +324,7 @@ bool run_fit(Fit& f, const dffd_io::Mesh& model, const std::vector<double>& cxyz
         st = dffd_freeze(&f.p.binding, &f.p.sibson, model.xyz.data(), pl.max_vertices, model.tri.data(),
                          pl.max_triangles, cxyz.data(), mc, nullptr, nullptr);
     dffd_fit_options o;
-    dffd_fit_options_default(&o);
-    o.lambda = m.lambda;
-    o.kernel = m.kernel;
-    o.iterations = iterations;
+    method_options(m, iterations, o);
     o.progress = on_iteration;
     o.progress_user = &f;
     f.disp.assign(3 * (size_t)f.p.binding.n_controls + 24, 0.0);
@@ -278,6 +341,59 @@ bool run_fit(Fit& f, const dffd_io::Mesh& model, const std::vector<double>& cxyz
         err = std::string("fit (") + m.name + "): " + dffd_status_str(st);
         return false;
     }
+    return true;
+}
+
+// A coarse-to-fine fit (dffd_levels): the vertices after each level in trace, the whole run's
+// time (simplifications, freezes and fits).
+bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, const std::vector<double>& cxyz,
+                const std::vector<uint32_t>& ctri, const std::vector<double>& scan, const Method& m,
+                std::vector<std::vector<double>>& trace, std::vector<uint32_t>& its, double& seconds, std::string& err) {
+    trace.clear();
+    its.clear();
+    dffd_fit_options o;
+    method_options(m, m.its ? m.its : 3, o);
+    dffd_fit_data data;
+    dffd_fit_data_default(&data);
+    data.points = scan.data();
+    data.n_points = (uint32_t)(scan.size() / 3);
+    const uint32_t mc = (uint32_t)(cxyz.size() / 3);
+    std::vector<double> out(model.xyz.size());
+    dffd_levels_report rep;
+    const double t0 = bench::now();
+    for (size_t n = 1; n <= m.levels.size(); ++n) {  // the run with the first n levels
+        dffd_levels_limits l{};
+        l.max_vertices = (uint32_t)model.vertex_count();
+        l.max_triangles = (uint32_t)model.triangle_count();
+        l.n_levels = (uint32_t)n;
+        for (size_t k = 0; k < n; ++k) l.controls[k] = m.levels[k];
+        l.max_observations = data.n_points;
+        l.max_workers = 1;
+        const size_t bytes = dffd_levels_size(&l);
+        if (!bytes) {
+            err = "levels: invalid limits";
+            return false;
+        }
+        if (mem.size() < bytes + DFFD_ARENA_ALIGN) mem.assign(bytes + DFFD_ARENA_ALIGN, 0);
+        const double t1 = bench::now();
+        dffd_arena a;
+        dffd_arena_init(&a, mem.data(), mem.size());
+        dffd_levels lv;
+        const bool given = m.levels[0] == mc;
+        dffd_status st = dffd_levels_init(&lv, &a, &l);
+        if (st == DFFD_OK)
+            st = dffd_levels_run(&lv, model.xyz.data(), l.max_vertices, model.tri.data(), l.max_triangles,
+                                 given ? cxyz.data() : nullptr, given ? mc : 0, given ? ctri.data() : nullptr,
+                                 given ? (uint32_t)(ctri.size() / 3) : 0, &data, &o, nullptr, out.data(), &rep);
+        if (st != DFFD_OK) {
+            err = std::string("levels (") + m.name + "): " + dffd_status_str(st);
+            return false;
+        }
+        if (n == m.levels.size()) seconds = bench::now() - t1;  // the whole run alone
+        trace.push_back(out);
+        its.push_back((uint32_t)n * o.iterations);
+    }
+    (void)t0;
     return true;
 }
 
@@ -419,23 +535,38 @@ int main(int argc, char** argv) {
             return true;
         };
         for (const std::string& mname : methods) {
-            Method m{mname, 1.0, DFFD_FIT_KERNEL_EXP};
-            if (mname == "default") {
-                dffd_fit_options d;
-                dffd_fit_options_default(&d);
-                m.lambda = d.lambda;
-                m.kernel = d.kernel;
-            } else if (mname != "paper") {  // KERNEL:LAMBDA, e.g. none:0.1
-                const size_t colon = mname.find(':');
-                const std::string k = mname.substr(0, colon);
-                m.kernel = k == "none" ? DFFD_FIT_KERNEL_NONE : k == "robust" ? DFFD_FIT_KERNEL_ROBUST : DFFD_FIT_KERNEL_EXP;
-                const std::vector<double> l =
-                    bench::parse_doubles(colon == std::string::npos ? "" : mname.c_str() + colon + 1);
-                if (l.size() != 1 || (k != "none" && k != "exp" && k != "robust")) {
-                    std::fprintf(stderr, "bench_suite: unknown method '%s'\n", mname.c_str());
-                    return 2;
+            Method m;
+            if (!parse_method(mname, m, err)) {
+                std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+                return 2;
+            }
+            auto row = [&](uint32_t it, const std::vector<double>& v, double med, double secs) {
+                double mean, p95, vrms;
+                uint32_t inv;
+                if (!measure(v, mean, p95, vrms, inv)) return false;
+                char secs_s[32] = "", vr[32] = "", med_s[32] = "";
+                if (secs == secs) std::snprintf(secs_s, sizeof secs_s, "%.5f", secs);
+                if (warp) std::snprintf(vr, sizeof vr, "%.6g", vrms);
+                if (med == med) std::snprintf(med_s, sizeof med_s, "%.6g", med);
+                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%u,%s,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
+                            mname.c_str(), it, mean, p95, vr, inv, med_s, secs_s);
+                return true;
+            };
+            if (!m.levels.empty()) {
+                std::vector<std::vector<double>> trace;
+                std::vector<uint32_t> its;
+                double secs = NAN;
+                std::vector<unsigned char> lmem;
+                if (!run_levels(lmem, start, cxyz, ctri, scan, m, trace, its, secs, err)) {
+                    std::fprintf(stderr, "bench_suite: %s, %s %u: %s\n", shape.c_str(), sc.kind.c_str(), sc.n, err.c_str());
+                    return 1;
                 }
-                m.lambda = l[0];
+                write("fit_" + tag + "_" + mname + ".obj", trace.back(), true);
+                if (!row(0, start.xyz, NAN, NAN)) return 1;
+                for (size_t k = 0; k < trace.size(); ++k)
+                    if (!row(its[k], trace[k], NAN, k + 1 == trace.size() ? secs : NAN)) return 1;
+                std::fflush(stdout);
+                continue;
             }
             double secs;
             dffd_fit_report rep;
@@ -453,17 +584,9 @@ int main(int argc, char** argv) {
                 if (!run_fit(fit, start, cxyz, ctri, scan, m, timed_its[k], false, timed[k], r2, err)) return 1;
             }
             for (uint32_t it = 0; it <= iterations; ++it) {
-                double mean, p95, vrms;
-                uint32_t inv;
-                if (!measure(it == 0 ? start.xyz : trace[it - 1], mean, p95, vrms, inv)) return 1;
                 const double med = (it < rep.iterations ? rep.it[it].median_distance : rep.median_final) / L;
-                char secs_s[32] = "";
-                if (it == timed_its[0]) std::snprintf(secs_s, sizeof secs_s, "%.5f", timed[0]);
-                if (it == timed_its[1]) std::snprintf(secs_s, sizeof secs_s, "%.5f", timed[1]);
-                char vr[32] = "";
-                if (warp) std::snprintf(vr, sizeof vr, "%.6g", vrms);
-                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%u,%.6g,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
-                            mname.c_str(), it, mean, p95, vr, inv, med, secs_s);
+                const double t_it = it == timed_its[0] ? timed[0] : it == timed_its[1] ? timed[1] : NAN;
+                if (!row(it, it == 0 ? start.xyz : trace[it - 1], med, t_it)) return 1;
             }
             std::fflush(stdout);
         }

@@ -26,6 +26,9 @@ dffd_add_suite(fit test_fit.cpp)
 # The fit's terms beyond the paper's: robust kernel, per-point weights, mask, normals, landmarks.
 dffd_add_suite(fit_terms test_fit_terms.cpp)
 target_link_libraries(test_fit_terms PRIVATE Eigen3::Eigen)
+# Coarse-to-fine fits by levels of control meshes (dffd/levels.h), with the heap accounting.
+dffd_add_suite(levels test_levels.cpp)
+target_link_libraries(test_levels PRIVATE dffd_heap_count)
 # The heap accounting of test_fit (platform/include/dffd/heap_count.h): every allocation of the program.
 target_link_libraries(test_fit PRIVATE dffd_heap_count)
 # Every module's init and run without a heap allocation (the same accounting).

@@ -1,0 +1,225 @@
+// dffd: coarse-to-fine fits by levels of control meshes (include/dffd/levels.h).
+#include "dffd/levels.h"
+
+#include <string.h>
+
+#include <new>
+
+#include "dffd/simplify.h"
+
+// The working memory: the simplifier, a binding per level, the freeze's Sibson workspace, one fit
+// sized for the largest level, and per level its control mesh and displacements; the current
+// shape between levels.
+struct dffd_levels_work {
+    dffd_simplify simplify;
+    dffd_binding binding[DFFD_LEVELS_MAX];
+    dffd_sibson sibson;
+    dffd_fit fit;
+    double* control[DFFD_LEVELS_MAX];           // 3 per control-mesh vertex
+    uint32_t* control_tri[DFFD_LEVELS_MAX];     // 3 per control triangle (at most the model's)
+    uint32_t n_control_tri[DFFD_LEVELS_MAX];
+    double* displacement[DFFD_LEVELS_MAX];      // 3 per control point (corners included)
+    double* shape;                              // 3 per vertex: the shape a level is frozen to
+    uint32_t levels_run;
+};
+
+namespace {
+
+const uint32_t kCorners = 8;
+const uint64_t kDefaultEntriesPerVertex = 32;
+
+size_t align_up(size_t n) { return (n + (DFFD_ARENA_ALIGN - 1)) & ~(size_t)(DFFD_ARENA_ALIGN - 1); }
+
+uint32_t max_controls(const dffd_levels_limits* l) {
+    uint32_t m = 0;
+    for (uint32_t k = 0; k < l->n_levels; ++k) m = l->controls[k] > m ? l->controls[k] : m;
+    return m;
+}
+
+bool valid(const dffd_levels_limits* l) {
+    if (!l || l->max_vertices < 5 || l->max_triangles == 0 || l->n_levels == 0 || l->n_levels > DFFD_LEVELS_MAX)
+        return false;
+    for (uint32_t k = 0; k < l->n_levels; ++k)
+        if (l->controls[k] < 4 || l->controls[k] > 4096 - kCorners) return false;
+    return true;
+}
+
+dffd_binding_limits binding_limits(const dffd_levels_limits* l, uint32_t level) {
+    const uint64_t e = l->max_entries ? l->max_entries : kDefaultEntriesPerVertex * l->max_vertices;
+    dffd_binding_limits b{l->max_vertices, l->controls[level] + kCorners, e > UINT32_MAX ? UINT32_MAX : (uint32_t)e,
+                          l->max_triangles};
+    return b;
+}
+
+dffd_fit_limits fit_limits(const dffd_levels_limits* l) {
+    dffd_fit_limits f{l->max_vertices, l->max_triangles, max_controls(l) + kCorners, l->max_triangles,
+                      l->max_observations, l->max_observations2d, l->max_cameras, l->max_workers,
+                      l->max_envelope_blocks, l->max_landmarks};
+    return f;
+}
+
+dffd_sibson_limits sibson_limits(const dffd_levels_limits* l) {
+    dffd_binding_limits b = binding_limits(l, 0);
+    b.max_controls = max_controls(l) + kCorners;
+    return dffd_freeze_sibson_limits(&b);
+}
+
+// The levels' own arrays (control meshes, displacements, the shape), in this order.
+dffd_status carve_arrays(dffd_levels_work* w, dffd_arena* a, const dffd_levels_limits* l) {
+    void* p = nullptr;
+    dffd_status st;
+#define DFFD_CARVE(field, type, count)                                   \
+    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), 8, &p);     \
+    if (st != DFFD_OK) return st;                                        \
+    field = (type*)p;
+    for (uint32_t k = 0; k < l->n_levels; ++k) {
+        DFFD_CARVE(w->control[k], double, 3 * (size_t)l->controls[k]);
+        DFFD_CARVE(w->control_tri[k], uint32_t, 3 * (size_t)l->max_triangles);
+        DFFD_CARVE(w->displacement[k], double, 3 * ((size_t)l->controls[k] + kCorners));
+    }
+    DFFD_CARVE(w->shape, double, 3 * (size_t)l->max_vertices);
+#undef DFFD_CARVE
+    return DFFD_OK;
+}
+
+size_t arrays_size(const dffd_levels_limits* l) {
+    dffd_arena m;
+    dffd_arena_init_measure(&m);
+    dffd_levels_work scratch;
+    memset(&scratch, 0, sizeof scratch);
+    return carve_arrays(&scratch, &m, l) == DFFD_OK ? m.high_water : 0;
+}
+
+// Pads the arena to DFFD_ARENA_ALIGN, so that each part is laid out from an aligned base as its
+// own size query assumes: the parts' sizes add up exactly.
+dffd_status align_arena(dffd_arena* a) {
+    void* unused = nullptr;
+    return dffd_arena_carve(a, 0, DFFD_ARENA_ALIGN, &unused);
+}
+
+}  // namespace
+
+extern "C" {
+
+size_t dffd_levels_size(const dffd_levels_limits* l) {
+    if (!valid(l)) return 0;
+    const dffd_simplify_limits sl{l->max_vertices, l->max_triangles};
+    const dffd_sibson_limits sib = sibson_limits(l);
+    const dffd_fit_limits fl = fit_limits(l);
+    size_t parts[3 + DFFD_LEVELS_MAX] = {dffd_simplify_size(&sl), dffd_sibson_size(&sib), dffd_fit_size(&fl)};
+    for (uint32_t k = 0; k < l->n_levels; ++k) {
+        const dffd_binding_limits bl = binding_limits(l, k);
+        parts[3 + k] = dffd_binding_size(&bl);
+    }
+    // In the order dffd_levels_init carves them, each from an aligned base; the fit comes last.
+    const size_t arrays = arrays_size(l);
+    size_t total = align_up(sizeof(dffd_levels_work)) + align_up(arrays);
+    for (uint32_t k = 0; k < 3 + l->n_levels; ++k)
+        if (parts[k] == 0 || parts[k] > SIZE_MAX / 16) return 0;
+    total += align_up(parts[0]);
+    for (uint32_t k = 0; k < l->n_levels; ++k) total += align_up(parts[3 + k]);
+    total += align_up(parts[1]) + parts[2];
+    return arrays ? total : 0;
+}
+
+dffd_status dffd_levels_init(dffd_levels* lv, dffd_arena* arena, const dffd_levels_limits* l) {
+    if (!lv || !arena || !valid(l) || !dffd_levels_size(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    memset(lv, 0, sizeof *lv);
+    if (arena->measuring) return DFFD_ERR_INVALID_ARGUMENT;  // dffd_levels_size is the query
+    const size_t mark = dffd_arena_mark(arena);
+    void* p = nullptr;
+    dffd_status st = align_arena(arena);
+    if (st == DFFD_OK) st = dffd_arena_carve(arena, sizeof(dffd_levels_work), DFFD_ARENA_ALIGN, &p);
+    dffd_levels_work* w = st == DFFD_OK ? new (p) dffd_levels_work : nullptr;
+    if (w) memset(w, 0, sizeof *w);
+    if (st == DFFD_OK) st = align_arena(arena);
+    if (st == DFFD_OK) st = carve_arrays(w, arena, l);
+    const dffd_simplify_limits sl{l->max_vertices, l->max_triangles};
+    const dffd_sibson_limits sib = sibson_limits(l);
+    const dffd_fit_limits fl = fit_limits(l);
+    if (st == DFFD_OK) st = align_arena(arena);
+    if (st == DFFD_OK) st = dffd_simplify_init(&w->simplify, arena, &sl);
+    for (uint32_t k = 0; k < l->n_levels && st == DFFD_OK; ++k) {
+        const dffd_binding_limits bl = binding_limits(l, k);
+        st = align_arena(arena);
+        if (st == DFFD_OK) st = dffd_binding_init(&w->binding[k], arena, &bl);
+    }
+    if (st == DFFD_OK) st = align_arena(arena);
+    if (st == DFFD_OK) st = dffd_sibson_init(&w->sibson, arena, &sib);
+    if (st == DFFD_OK) st = align_arena(arena);
+    if (st == DFFD_OK) st = dffd_fit_init(&w->fit, arena, &fl);
+    if (st != DFFD_OK) {
+        dffd_arena_release(arena, mark);
+        memset(lv, 0, sizeof *lv);
+        return st;
+    }
+    lv->limits = *l;
+    lv->work = w;
+    return DFFD_OK;
+}
+
+dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_vertices, const uint32_t* triangles,
+                            uint32_t n_triangles, const double* control, uint32_t n_control,
+                            const uint32_t* control_triangles, uint32_t n_control_triangles,
+                            const dffd_fit_data* data, const dffd_fit_options* options,
+                            const dffd_freeze_options* freeze, double* vertices, dffd_levels_report* report) {
+    if (!lv || !model || !triangles || !data || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!lv->work) return DFFD_ERR_STATE;
+    if ((!control && n_control) || (!control_triangles && n_control_triangles)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd_levels_work* w = lv->work;
+    const dffd_levels_limits& l = lv->limits;
+    memset(report, 0, sizeof *report);
+    w->levels_run = 0;
+    if (n_vertices > l.max_vertices || n_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
+    if (control && (n_control > l.controls[0] || n_control_triangles > l.max_triangles)) return DFFD_ERR_CAPACITY;
+    dffd_fit_options defaults;
+    dffd_fit_options_default(&defaults);
+    const dffd_fit_options* o = options ? options : &defaults;
+    memcpy(w->shape, model, sizeof(double) * 3 * (size_t)n_vertices);
+    report->n_levels = l.n_levels;
+    for (uint32_t k = 0; k < l.n_levels; ++k) {
+        // The level's control mesh: the caller's (level 0), or simplified from the current shape.
+        uint32_t m = 0;
+        if (k == 0 && control) {
+            m = n_control;
+            memcpy(w->control[0], control, sizeof(double) * 3 * (size_t)m);
+            memcpy(w->control_tri[0], control_triangles, sizeof(uint32_t) * 3 * (size_t)n_control_triangles);
+            w->n_control_tri[0] = n_control_triangles;
+        } else {
+            dffd_simplify_options so = dffd_simplify_default_options(l.controls[k]);
+            const dffd_status st = dffd_simplify_run(&w->simplify, w->shape, n_vertices, triangles, n_triangles, &so);
+            if (st != DFFD_OK) return st;
+            m = w->simplify.n_out_vertices;
+            if (m > l.controls[k] || w->simplify.n_out_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
+            memcpy(w->control[k], w->simplify.out_xyz, sizeof(double) * 3 * (size_t)m);
+            memcpy(w->control_tri[k], w->simplify.out_tri, sizeof(uint32_t) * 3 * (size_t)w->simplify.n_out_triangles);
+            w->n_control_tri[k] = w->simplify.n_out_triangles;
+        }
+        report->controls[k] = m;
+        dffd_status st = dffd_freeze(&w->binding[k], &w->sibson, w->shape, n_vertices, triangles, n_triangles,
+                                     w->control[k], m, freeze, nullptr);
+        if (st != DFFD_OK) return st;
+        st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, o,
+                          w->displacement[k], w->shape, &report->level[k]);
+        if (st != DFFD_OK) return st;
+        w->levels_run = k + 1;
+    }
+    memcpy(vertices, w->shape, sizeof(double) * 3 * (size_t)n_vertices);
+    return DFFD_OK;
+}
+
+const dffd_binding* dffd_levels_binding(const dffd_levels* lv, uint32_t level) {
+    return lv && lv->work && level < lv->work->levels_run ? &lv->work->binding[level] : nullptr;
+}
+
+const uint32_t* dffd_levels_control_triangles(const dffd_levels* lv, uint32_t level, uint32_t* n_triangles) {
+    if (!lv || !lv->work || level >= lv->work->levels_run) return nullptr;
+    if (n_triangles) *n_triangles = lv->work->n_control_tri[level];
+    return lv->work->control_tri[level];
+}
+
+const double* dffd_levels_displacements(const dffd_levels* lv, uint32_t level) {
+    return lv && lv->work && level < lv->work->levels_run ? lv->work->displacement[level] : nullptr;
+}
+
+}  // extern "C"

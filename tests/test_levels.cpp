@@ -1,0 +1,189 @@
+// Coarse-to-fine fits (dffd/levels.h): one level is the plain fit bit for bit; each level is the
+// fit of its own binding frozen to the shape before it; the final model is the rest plus every
+// level's deformation; the size query is exact and the run allocates nothing.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "dffd/heap_count.h"
+#include "dffd/levels.h"
+#include "dffd/problem.h"
+#include "fit_fixture.h"
+#include "test_util.h"
+
+using namespace fit_fixture;
+using test_util::Rng;
+
+namespace {
+
+std::vector<double> warped(const Model& m, double L, double amp) {
+    std::vector<double> out = m.xyz;
+    for (size_t i = 0; i < out.size(); i += 3) {
+        out[i] += amp * L * std::sin(4.0 * m.xyz[i + 1] / L + 0.3);
+        out[i + 2] += amp * L * 0.5 * std::cos(3.0 * m.xyz[i] / L);
+    }
+    return out;
+}
+
+struct Levels {
+    test_util::ArenaBuffer mem;
+    dffd_levels lv;
+    dffd_levels_limits l{};
+};
+
+void make_levels(Levels& L, std::initializer_list<uint32_t> controls, uint32_t n_obs) {
+    L.l.max_vertices = 1487;
+    L.l.max_triangles = 2918;
+    L.l.n_levels = (uint32_t)controls.size();
+    uint32_t k = 0;
+    for (uint32_t c : controls) L.l.controls[k++] = c;
+    L.l.max_observations = n_obs;
+    L.l.max_workers = 1;
+    const size_t bytes = dffd_levels_size(&L.l);
+    REQUIRE(bytes > 0);
+    L.mem.assign(bytes, 0);
+    dffd_arena a;
+    dffd_arena_init(&a, L.mem.data(), L.mem.size());
+    REQUIRE(dffd_levels_init(&L.lv, &a, &L.l) == DFFD_OK);
+    CHECK(a.high_water == bytes);  // the size query is exact
+}
+
+}  // namespace
+
+TEST_CASE("levels: one level with the caller's control mesh is the plain fit, bit for bit") {
+    const Model head = load_head();
+    const Model ctrl = control_mesh(head, 60);
+    const double L = diagonal(head.xyz);
+    Rng r{7};
+    const std::vector<double> pts = sample(warped(head, L, 0.02), head.tri, 6000, r);
+    const uint32_t n = (uint32_t)(pts.size() / 3), m = (uint32_t)(ctrl.xyz.size() / 3),
+                   nct = (uint32_t)(ctrl.tri.size() / 3);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_ROBUST;
+    dffd_fit_data d = fit_data(pts);
+    // The plain fit in one problem.
+    dffd_problem_limits pl{};
+    pl.max_vertices = 1487;
+    pl.max_triangles = 2918;
+    pl.max_controls = m;
+    pl.max_control_triangles = 2918;
+    pl.max_observations = n;
+    pl.max_workers = 1;
+    test_util::ArenaBuffer pmem(dffd_problem_size(&pl));
+    dffd_arena a;
+    dffd_arena_init(&a, pmem.data(), pmem.size());
+    dffd_problem p;
+    REQUIRE(dffd_problem_init(&p, &a, &pl) == DFFD_OK);
+    REQUIRE(dffd_freeze(&p.binding, &p.sibson, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, nullptr,
+                        nullptr) == DFFD_OK);
+    std::vector<double> dP(3 * (size_t)p.binding.n_controls), plain(3 * 1487);
+    dffd_fit_report rep;
+    REQUIRE(dffd_fit_run(&p.fit, &p.binding, ctrl.tri.data(), nct, &d, &o, dP.data(), plain.data(), &rep) == DFFD_OK);
+    // The same through the levels.
+    Levels lv;
+    make_levels(lv, {m}, n);
+    std::vector<double> out(3 * 1487);
+    dffd_levels_report lrep;
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, ctrl.tri.data(),
+                            nct, &d, &o, nullptr, out.data(), &lrep) == DFFD_OK);
+    CHECK(std::memcmp(out.data(), plain.data(), sizeof(double) * out.size()) == 0);
+    CHECK(std::memcmp(dffd_levels_displacements(&lv.lv, 0), dP.data(), sizeof(double) * dP.size()) == 0);
+    CHECK(lrep.level[0].rms_final == rep.rms_final);
+    CHECK(dffd_levels_binding(&lv.lv, 1) == nullptr);
+}
+
+TEST_CASE("levels: each level frozen to the shape before it; the model is the rest plus every level's deformation") {
+    const Model head = load_head();
+    const double L = diagonal(head.xyz);
+    Rng r{9};
+    const std::vector<double> truth = warped(head, L, 0.03);
+    std::vector<double> pts = sample(truth, head.tri, 8000, r);
+    for (int k = 0; k < 800; ++k)
+        for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * L);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_ROBUST;
+    o.iterations = 2;
+    dffd_fit_data d = fit_data(pts);
+    Levels lv;
+    make_levels(lv, {30, 60, 240}, n);
+    std::vector<double> out(3 * 1487);
+    dffd_levels_report rep;
+    const long h0 = (long)dffd_platform_heap_allocations();
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, &o, nullptr,
+                            out.data(), &rep) == DFFD_OK);
+    CHECK((long)dffd_platform_heap_allocations() == h0);  // nothing allocated in the run
+    REQUIRE(rep.n_levels == 3);
+    CHECK(rep.controls[0] == 30);
+    CHECK(rep.controls[2] == 240);
+    // Level l's binding rests on the shape level l-1 fitted, which its binding and displacements
+    // give again (to rounding: the fit's vertices come from its normalised state); the model is
+    // the rest plus every level's deformation.
+    CHECK(std::memcmp(dffd_levels_binding(&lv.lv, 0)->rest, head.xyz.data(), sizeof(double) * head.xyz.size()) == 0);
+    std::vector<double> next(3 * 1487), sum(3 * 1487, 0.0);
+    double worst_rest = 0, worst_sum = 0;
+    for (uint32_t k = 0; k < 3; ++k) {
+        const dffd_binding* b = dffd_levels_binding(&lv.lv, k);
+        REQUIRE(b != nullptr);
+        REQUIRE(dffd_deform(b, dffd_levels_displacements(&lv.lv, k), next.data()) == DFFD_OK);
+        const double* following = k < 2 ? dffd_levels_binding(&lv.lv, k + 1)->rest : out.data();
+        for (size_t i = 0; i < sum.size(); ++i) {
+            worst_rest = std::fmax(worst_rest, std::fabs(next[i] - following[i]));
+            sum[i] += next[i] - b->rest[i];
+        }
+    }
+    for (size_t i = 0; i < sum.size(); ++i) worst_sum = std::fmax(worst_sum, std::fabs(head.xyz[i] + sum[i] - out[i]));
+    CAPTURE(worst_rest);
+    CAPTURE(worst_sum);
+    CHECK(worst_rest <= 1e-13 * L);
+    CHECK(worst_sum <= 1e-13 * L);
+    // Finer levels fit better here (a smooth warp the coarse mesh cannot follow).
+    const double e0 = rms(head.xyz, truth) / L, e1 = rms(out, truth) / L;
+    MESSAGE("vertex RMS / L: start " << e0 << ", after levels 30/60/240 " << e1 << "; level RMS distances "
+                                     << rep.level[0].rms_final << ", " << rep.level[1].rms_final << ", "
+                                     << rep.level[2].rms_final);
+    CHECK(e1 < 0.5 * e0);
+}
+
+TEST_CASE("levels: bad limits, a caller's control mesh too large, one byte too few") {
+    dffd_levels_limits l{};
+    l.max_vertices = 1487;
+    l.max_triangles = 2918;
+    l.n_levels = 0;
+    l.max_observations = 10;
+    CHECK(dffd_levels_size(&l) == 0);
+    l.n_levels = DFFD_LEVELS_MAX + 1;
+    CHECK(dffd_levels_size(&l) == 0);
+    l.n_levels = 2;
+    l.controls[0] = 30;
+    l.controls[1] = 3;  // too few
+    CHECK(dffd_levels_size(&l) == 0);
+    l.controls[1] = 60;
+    const size_t bytes = dffd_levels_size(&l);
+    REQUIRE(bytes > 0);
+    test_util::ArenaBuffer mem(bytes - 1);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    dffd_levels lv;
+    CHECK(dffd_levels_init(&lv, &a, &l) == DFFD_ERR_CAPACITY);
+    CHECK(lv.work == nullptr);
+    const Model head = load_head();
+    const Model ctrl = control_mesh(head, 60);
+    test_util::ArenaBuffer ok(bytes);
+    dffd_arena_init(&a, ok.data(), ok.size());
+    REQUIRE(dffd_levels_init(&lv, &a, &l) == DFFD_OK);
+    const std::vector<double> pts(30, 1.0);
+    dffd_fit_data d = fit_data(pts);
+    std::vector<double> out(3 * 1487);
+    dffd_levels_report rep;
+    CHECK(dffd_levels_run(&lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(),
+                          (uint32_t)(ctrl.xyz.size() / 3), ctrl.tri.data(), (uint32_t)(ctrl.tri.size() / 3), &d, nullptr,
+                          nullptr, out.data(), &rep) == DFFD_ERR_CAPACITY);  // 60 controls for a level of 30
+    dffd_levels never{};
+    CHECK(dffd_levels_run(&never, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, nullptr,
+                          nullptr, out.data(), &rep) == DFFD_ERR_STATE);
+}
