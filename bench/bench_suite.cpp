@@ -210,7 +210,7 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
     return true;
 }
 
-// A method: KERNEL[:LAMBDA][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I], or "paper" (exp:1, the
+// A method: KERNEL[:LAMBDA][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I][:guard], or "paper" (exp:1, the
 // paper's method) or "default" (dffd fit's defaults). With levels, a coarse-to-fine fit
 // (dffd/levels.h): level 0 is the suite's control mesh when N1 is its size, else automatic; each
 // level runs I iterations (default: the defaults' iterations).
@@ -221,6 +221,7 @@ struct Method {
     double lambda_final = 0.0;
     std::vector<uint32_t> levels;
     uint32_t its = 0;
+    bool fold_guard = false;
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -241,6 +242,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         m.kernel = d.kernel;
         m.lambda = d.lambda;
         m.lambda_final = d.lambda_final;
+        m.fold_guard = d.fold_guard != 0;
     } else if (tok[0] == "none" || tok[0] == "exp" || tok[0] == "robust") {
         m.kernel = tok[0] == "none" ? DFFD_FIT_KERNEL_NONE : tok[0] == "exp" ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_ROBUST;
     } else {
@@ -254,6 +256,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         if (t.rfind("levels=", 0) == 0) m.levels = bench::parse_list(v.c_str());
         else if (t.rfind("its=", 0) == 0) m.its = (uint32_t)std::atoi(v.c_str());
         else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
+        else if (t == "guard") m.fold_guard = true;
         else if (k == 1) {
             const std::vector<double> l = bench::parse_doubles(t.c_str());
             if (l.size() != 1) {
@@ -279,6 +282,7 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     o.kernel = m.kernel;
     o.lambda_final = m.lambda_final;
     o.iterations = iterations;
+    o.fold_guard = m.fold_guard ? 1 : 0;
 }
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every

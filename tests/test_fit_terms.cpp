@@ -419,3 +419,34 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     CHECK(rep.p90_final == doctest::Approx(lower_kth(d, (size_t)((uint64_t)(n - 1) * 90 / 100))).epsilon(1e-12));
     CHECK(rep.median_final == doctest::Approx(lower_kth(d, (n - 1) / 2)).epsilon(1e-12));
 }
+
+TEST_CASE("fold guard: an unweighted fit to outliers folds triangles; with the guard none turns over") {
+    Setup S;
+    make_setup(S, 60, 6000);
+    Rng r{61};
+    std::vector<double> pts = sample(warped(S.head, S.L, 0.03), S.head.tri, 3000, r);
+    for (int k = 0; k < 1000; ++k)
+        for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * S.L);
+    uint32_t inverted[2];
+    for (int guard = 0; guard < 2; ++guard) {
+        dffd_fit_options o;
+        dffd_fit_options_default(&o);
+        o.kernel = DFFD_FIT_KERNEL_NONE;
+        o.lambda = 0.05;
+        o.iterations = 4;
+        o.fold_guard = guard;
+        std::vector<double> fitted;
+        dffd_fit_report rep;
+        REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
+        inverted[guard] = rep.inverted_final;
+        uint32_t halvings = 0;
+        for (uint32_t k = 0; k < rep.iterations; ++k) {
+            if (guard) CHECK(rep.it[k].inverted == 0);  // each iteration starts without a fold
+            halvings += rep.it[k].fold_halvings;
+        }
+        if (guard) CHECK(halvings > 0);
+    }
+    MESSAGE("inverted triangles without the guard " << inverted[0] << ", with it " << inverted[1]);
+    CHECK(inverted[0] > 0);  // the case folds: the guard has something to prevent
+    CHECK(inverted[1] == 0);
+}

@@ -161,6 +161,13 @@ typedef struct dffd_fit_options {
                                  (default): lambda throughout */
     double landmark_weight;   /* weight of the landmark term; default 1 */
     double normal_max_angle;  /* degrees, for dffd_fit_data.point_normals; default 60 */
+    int fold_guard;           /* nonzero: a step that would turn a model triangle over (more than
+                                 90 degrees from its rest normal, or to no area) is halved until
+                                 it does not (at most 12 times, else not taken): the fit never
+                                 inverts a triangle that was not inverted at the iteration's
+                                 start. The whole step shrinks, so a fold anywhere slows the fit
+                                 everywhere (see the README's accuracy suite). 0 (default): the
+                                 paper's unguarded steps */
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -192,6 +199,7 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
     double lambda;             /* the stiffness weight used (lambda_final: the schedule's) */
     uint32_t inverted;         /* model triangles whose normal turned by more than 90 degrees
                                   from the rest pose (or lost its area), at the attachment */
+    uint32_t fold_halvings;    /* steps halved by the fold guard in this iteration */
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {

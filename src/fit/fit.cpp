@@ -185,6 +185,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     pr.landmarks = data->landmarks;
     pr.n_landmarks = n_landmarks;
     pr.landmark_w = o->landmark_weight;
+    pr.fold_guard = o->fold_guard != 0;
     f->m = pr.m;
     // The triangles attractors attach to: every one, or the mask's, compacted.
     pr.attach_tri = b->triangles;
@@ -261,6 +262,7 @@ struct InnerProblem {
     const double* S0;
     double* S;
     double smax;  // the step's largest component
+    uint32_t halvings;  // by the fold guard
 
     bool start(double* cost) {
         *cost = cost_at(*pr, S0, S);
@@ -317,9 +319,24 @@ struct InnerProblem {
 
     double step_norm() const { return smax; }
 
+    // The fold guard: the step halved until the model it gives turns no more triangles over
+    // than the iteration started with (f->verts is free during the steps: the attachments are
+    // assembled, and the next iteration deforms it again).
     bool trial(double* cost) {
         dffd_fit_work* f = pr->w;
         for (uint32_t r = 0; r < pr->n3; ++r) f->candidate[r] = S[r] + f->step[r];
+        if (pr->fold_guard) {
+            for (uint32_t k = 0;; ++k) {
+                deform(f, pr->b, f->candidate, f->verts);
+                if (inverted_triangles(*pr) <= pr->folds_allowed) break;
+                if (k == 12) return false;
+                ++halvings;
+                for (uint32_t r = 0; r < pr->n3; ++r) {
+                    f->step[r] *= 0.5;
+                    f->candidate[r] = S[r] + f->step[r];
+                }
+            }
+        }
         *cost = cost_at(*pr, S0, f->candidate);
         return true;
     }
@@ -367,6 +384,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->lambda_final = 0.0;
     o->landmark_weight = 1.0;
     o->normal_max_angle = 60.0;
+    o->fold_guard = 0;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) {
@@ -482,7 +500,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         rep.assemble_seconds = t_assembled - t_attached;
         // Levenberg-Marquardt on the linearised problem, from S0 = S.
         memcpy(f->lin_point, S, sizeof(double) * n3);
-        InnerProblem inner{&pr, f->lin_point, S, 0.0};
+        pr.folds_allowed = rep.inverted;
+        InnerProblem inner{&pr, f->lin_point, S, 0.0, 0};
         const dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
         rep.solve_seconds = tick() - t_assembled;
         rep.cost_before = sum.initial_cost;
@@ -490,6 +509,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         rep.lm_steps = sum.iterations;
         rep.lm_accepted = sum.accepted;
         rep.termination = fit_termination(sum.termination);
+        rep.fold_halvings = inner.halvings;
         report->iterations = it + 1;
         report->cost_final = sum.final_cost;
         if (o->progress) o->progress(o->progress_user, it, &rep);

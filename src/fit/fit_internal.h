@@ -151,6 +151,8 @@ struct FitRun {
     const dffd_fit_landmark* landmarks;
     uint32_t n_landmarks;
     double landmark_w;    // the options' landmark_weight
+    bool fold_guard;      // the options'
+    uint32_t folds_allowed;  // inverted triangles at the outer iteration's start
     double E0;      // sum w r0^2 at the linearisation point
     Workers workers;  // the caller's, at most w->workers
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in w->edge_hits)
