@@ -210,8 +210,10 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
     return true;
 }
 
-// A method: KERNEL[:LAMBDA][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I][:guard], or "paper" (exp:1, the
-// paper's method) or "default" (dffd fit's defaults). With levels, a coarse-to-fine fit
+// A method: KERNEL[:LAMBDA|auto][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I1/I2/..][:guard], or
+// "paper" (exp:1, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
+// the core's kernel, dffd_levels_default's levels and iterations, dffd_fit_lambda_default's
+// lambda). "auto" lambda: dffd_fit_lambda_default of the scan's size. With levels, a coarse-to-fine fit
 // (dffd/levels.h): level 0 is the suite's control mesh when N1 is its size, else automatic; each
 // level runs I iterations (default: the defaults' iterations).
 struct Method {
@@ -220,8 +222,10 @@ struct Method {
     double lambda = 1.0;
     double lambda_final = 0.0;
     std::vector<uint32_t> levels;
-    uint32_t its = 0;
+    std::vector<uint32_t> its;  // per level (one value: every level)
     bool fold_guard = false;
+    bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
+    bool auto_levels = false;   // dffd_levels_default of the control mesh
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -238,11 +242,12 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
     if (tok[0] == "paper") {
         m.kernel = DFFD_FIT_KERNEL_EXP;
         m.lambda = 1.0;
-    } else if (tok[0] == "default") {
+    } else if (tok[0] == "default") {  // dffd fit's defaults: the core's kernel, levels and lambda
         m.kernel = d.kernel;
-        m.lambda = d.lambda;
         m.lambda_final = d.lambda_final;
         m.fold_guard = d.fold_guard != 0;
+        m.auto_lambda = true;
+        m.auto_levels = true;
     } else if (tok[0] == "none" || tok[0] == "exp" || tok[0] == "robust") {
         m.kernel = tok[0] == "none" ? DFFD_FIT_KERNEL_NONE : tok[0] == "exp" ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_ROBUST;
     } else {
@@ -254,9 +259,10 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         std::string v = t.substr(t.find('=') + 1);
         std::replace(v.begin(), v.end(), '/', ',');
         if (t.rfind("levels=", 0) == 0) m.levels = bench::parse_list(v.c_str());
-        else if (t.rfind("its=", 0) == 0) m.its = (uint32_t)std::atoi(v.c_str());
+        else if (t.rfind("its=", 0) == 0) m.its = bench::parse_list(v.c_str());
         else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
         else if (t == "guard") m.fold_guard = true;
+        else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
             const std::vector<double> l = bench::parse_doubles(t.c_str());
             if (l.size() != 1) {
@@ -356,7 +362,10 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
     trace.clear();
     its.clear();
     dffd_fit_options o;
-    method_options(m, m.its ? m.its : 3, o);
+    method_options(m, 3, o);
+    std::vector<uint32_t> per(m.levels.size(), 3);
+    for (size_t k = 0; k < per.size(); ++k)
+        if (!m.its.empty()) per[k] = m.its[k < m.its.size() ? k : m.its.size() - 1];
     dffd_fit_data data;
     dffd_fit_data_default(&data);
     data.points = scan.data();
@@ -388,14 +397,17 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
         if (st == DFFD_OK)
             st = dffd_levels_run(&lv, model.xyz.data(), l.max_vertices, model.tri.data(), l.max_triangles,
                                  given ? cxyz.data() : nullptr, given ? mc : 0, given ? ctri.data() : nullptr,
-                                 given ? (uint32_t)(ctri.size() / 3) : 0, &data, &o, nullptr, out.data(), &rep);
+                                 given ? (uint32_t)(ctri.size() / 3) : 0, &data, &o, per.data(), nullptr, out.data(),
+                                 &rep);
         if (st != DFFD_OK) {
             err = std::string("levels (") + m.name + "): " + dffd_status_str(st);
             return false;
         }
         if (n == m.levels.size()) seconds = bench::now() - t1;  // the whole run alone
         trace.push_back(out);
-        its.push_back((uint32_t)n * o.iterations);
+        uint32_t total = 0;
+        for (size_t k = 0; k < n; ++k) total += per[k];
+        its.push_back(total);
     }
     (void)t0;
     return true;
@@ -543,6 +555,13 @@ int main(int argc, char** argv) {
             if (!parse_method(mname, m, err)) {
                 std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
                 return 2;
+            }
+            if (m.auto_lambda) m.lambda = dffd_fit_lambda_default(sc.n);
+            if (m.auto_levels) {
+                uint32_t lv[DFFD_LEVELS_MAX], its[DFFD_LEVELS_MAX];
+                const uint32_t k = dffd_levels_default((uint32_t)start.vertex_count(), (uint32_t)(cxyz.size() / 3), lv, its);
+                m.levels.assign(lv, lv + k);
+                m.its.assign(its, its + k);
             }
             auto row = [&](uint32_t it, const std::vector<double>& v, double med, double secs) {
                 double mean, p95, vrms;

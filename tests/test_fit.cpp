@@ -199,15 +199,22 @@ TEST_CASE("recovery: smooth non-DFFD warp, noise, outliers, the back missing; we
         for (int a = 0; a < 3; ++a) pts.push_back(lo[a] + (hi[a] - lo[a]) * r.uniform());
     // lambda 0.1 and 10 iterations: the best of a sweep over lambda in [0.01, 3] and 3 to 10
     // iterations on these data (the default lambda 1 and 3 iterations give about 3.6x).
+    // The paper's kernel (the default is the robust one: below).
     dffd_fit_options o;
     dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_EXP;
     o.lambda = 0.1;
     o.iterations = 10;
-    std::vector<double> fitted, fitted_none;
-    dffd_fit_report rep, rep_none;
+    std::vector<double> fitted, fitted_none, fitted_robust;
+    dffd_fit_report rep, rep_none, rep_robust;
     REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
     o.kernel = DFFD_FIT_KERNEL_NONE;
     REQUIRE(run(S, pts, o, fitted_none, rep_none) == DFFD_OK);
+    // The robust kernel at the default lambda for this many points (dffd/levels.h) and its 3
+    // iterations.
+    dffd_fit_options_default(&o);
+    o.lambda = (double)(pts.size() / 3) / 10000.0;
+    REQUIRE(run(S, pts, o, fitted_robust, rep_robust) == DFFD_OK);
     // The error where there are data (the front), and over the whole head.
     auto front_rms = [&](const std::vector<double>& a) {
         double ss = 0;
@@ -219,12 +226,16 @@ TEST_CASE("recovery: smooth non-DFFD warp, noise, outliers, the back missing; we
             }
         return std::sqrt(ss / (double)n);
     };
-    const double before = front_rms(S.head.xyz), after = front_rms(fitted), after_none = front_rms(fitted_none);
+    const double before = front_rms(S.head.xyz), after = front_rms(fitted), after_none = front_rms(fitted_none),
+                 after_robust = front_rms(fitted_robust);
     CAPTURE(before / S.L);
     CAPTURE(after / S.L);
     CAPTURE(after_none / S.L);
+    CAPTURE(after_robust / S.L);
     CHECK(after * 5 < before);
     CHECK(after < 0.85 * after_none);
+    CHECK(after_robust * 4 < before);
+    CHECK(after_robust < 0.85 * after_none);
     for (double v : fitted) CHECK(std::isfinite(v));
 }
 

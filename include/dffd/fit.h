@@ -140,7 +140,7 @@ typedef struct dffd_fit_options {
     double lambda;            /* regulariser weight (dimensionless); default 1 */
     uint32_t iterations;      /* outer iterations (attach, weight, solve, deform); default 3 */
     uint32_t max_lm_steps;    /* LM steps tried per outer iteration; default 20 */
-    uint32_t kernel;          /* dffd_fit_kernel; default EXP */
+    uint32_t kernel;          /* dffd_fit_kernel; default ROBUST (EXP: the paper's) */
     double weight2d;          /* weight of the 2D term relative to the 3D term; default 1 */
     double cost_tolerance;    /* LM stops when a step lowers the cost by at most this fraction; 1e-12 */
     double step_tolerance;    /* ... or when a step is at most this (its largest component, in

@@ -73,8 +73,8 @@ dffd_status dffd_levels_init(dffd_levels* lv, dffd_arena* arena, const dffd_leve
 /* Fits the model (vertices, triangles) to the data level by level. control / control_triangles:
  * level 0's control mesh (the caller's, as dffd_fit takes it), or NULL and 0 for an automatic
  * one of limits.controls[0] vertices; the later levels are simplified from the fitted shape.
- * options: each level's fit (its iterations are per level, and the progress callback's iteration
- * numbers start again at each level). freeze: the freezes' options (NULL: the defaults). On
+ * options: each level's fit (the progress callback's iteration numbers start again at each
+ * level); iterations: each level's outer iterations (NULL: options' iterations at every level). freeze: the freezes' options (NULL: the defaults). On
  * success vertices (3 per model vertex) hold the fitted model, and the report each level's fit.
  * Errors: those of dffd_simplify_run, dffd_freeze and dffd_fit_run, and DFFD_ERR_CAPACITY when
  * the caller's control mesh exceeds controls[0]. */
@@ -82,7 +82,21 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
                             uint32_t n_triangles, const double* control, uint32_t n_control,
                             const uint32_t* control_triangles, uint32_t n_control_triangles,
                             const dffd_fit_data* data, const dffd_fit_options* options,
-                            const dffd_freeze_options* freeze, double* vertices, dffd_levels_report* report);
+                            const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
+                            dffd_levels_report* report);
+
+/* The defaults of `dffd fit` (and of the Python module and the one-call fit), chosen by the
+ * accuracy suite (bench/bench_suite.cpp, the README's "Accuracy"): two levels, the caller's
+ * control mesh of control_vertices and an automatic one of four times as many (at most a sixth of
+ * the model's vertices; one level when that is not finer), with 2 and then 1 outer iterations.
+ * Fills controls and iterations (DFFD_LEVELS_MAX each) and returns the number of levels. */
+uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
+                             uint32_t* iterations);
+
+/* The default stiffness for n_observations 3D attractors: the paper's lambda, 1, at 10^4 of them,
+ * in proportion to their number (the data term is a sum over them, so the balance of data and
+ * regulariser stays the same: 0.1 at 10^3, 10 at 10^5), and not below 10^-3. */
+double dffd_fit_lambda_default(uint32_t n_observations);
 
 /* After a run: level l's binding (frozen to the shape the levels before it fitted), its control
  * mesh (its vertices are the binding's first n_mesh_controls control points) and its control

@@ -371,7 +371,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->lambda = 1.0;
     o->iterations = 3;
     o->max_lm_steps = 20;
-    o->kernel = DFFD_FIT_KERNEL_EXP;
+    o->kernel = DFFD_FIT_KERNEL_ROBUST;
     o->weight2d = 1.0;
     o->cost_tolerance = 1e-12;
     o->step_tolerance = 1e-12;

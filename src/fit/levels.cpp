@@ -162,7 +162,8 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
                             uint32_t n_triangles, const double* control, uint32_t n_control,
                             const uint32_t* control_triangles, uint32_t n_control_triangles,
                             const dffd_fit_data* data, const dffd_fit_options* options,
-                            const dffd_freeze_options* freeze, double* vertices, dffd_levels_report* report) {
+                            const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
+                            dffd_levels_report* report) {
     if (!lv || !model || !triangles || !data || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
     if (!lv->work) return DFFD_ERR_STATE;
     if ((!control && n_control) || (!control_triangles && n_control_triangles)) return DFFD_ERR_INVALID_ARGUMENT;
@@ -199,13 +200,35 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
         dffd_status st = dffd_freeze(&w->binding[k], &w->sibson, w->shape, n_vertices, triangles, n_triangles,
                                      w->control[k], m, freeze, nullptr);
         if (st != DFFD_OK) return st;
-        st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, o,
+        dffd_fit_options ok = *o;
+        if (iterations) ok.iterations = iterations[k];
+        st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
                           w->displacement[k], w->shape, &report->level[k]);
         if (st != DFFD_OK) return st;
         w->levels_run = k + 1;
     }
     memcpy(vertices, w->shape, sizeof(double) * 3 * (size_t)n_vertices);
     return DFFD_OK;
+}
+
+uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
+                             uint32_t* iterations) {
+    controls[0] = control_vertices;
+    iterations[0] = 2;
+    const uint64_t finer = 4ull * control_vertices, cap = model_vertices / 6;
+    const uint64_t c = finer < cap ? finer : cap;
+    if (c <= control_vertices || c + kCorners > 4096) {
+        iterations[0] = 3;  // one level: the single fit's iterations
+        return 1;
+    }
+    controls[1] = (uint32_t)c;
+    iterations[1] = 1;
+    return 2;
+}
+
+double dffd_fit_lambda_default(uint32_t n_observations) {
+    const double l = (double)n_observations / 10000.0;
+    return l > 1e-3 ? l : 1e-3;
 }
 
 const dffd_binding* dffd_levels_binding(const dffd_levels* lv, uint32_t level) {
