@@ -431,6 +431,71 @@ int main(int argc, char** argv) {
         rep.plot(p, "accuracy_controls.svg");
     }
 
+    // ---- the accuracy suite (bench_suite: accuracy_<shape>.csv) -----------------------------
+    {
+        static const char* kShapes[] = {"warp", "bumps", "head_man", "lion_head", "devil", "nefertiti"};
+        std::vector<Table> suite;
+        for (const char* shp : kShapes) {
+            Table t = load(rep.dir, std::string("accuracy_") + shp);
+            if (t.loaded) suite.push_back(t);
+        }
+        md += "## Accuracy suite: held-out shapes\n\n";
+        if (suite.empty()) {
+            md += "Not run (bench_suite).\n\n";
+        } else {
+            md += "The generic head (1487 vertices, a 60-vertex control mesh) fitted to scans of shapes it was not "
+                  "made from (`bench_suite`, one CSV per shape): two smooth warps of itself that no coarse DFFD "
+                  "reproduces, and other real heads (a man's, a lion's, a horned mannequin's; a face mask), each "
+                  "sampled with noise 0.005 L, 20% outliers and the back missing ('clean': no noise, no outliers). "
+                  "Mean and 95th percentile of the symmetric surface distance over the region the data cover, in "
+                  "thousandths of L (the start's bounding-box diagonal); inv: inverted model triangles; time: the "
+                  "whole fit, freeze(s) included, one thread. **paper**: lambda 1, weights exp, 3 iterations, one "
+                  "level (the paper's method); **robust**: the robust kernel at the default lambda (n / 10^4), 3 "
+                  "iterations, one level; **default** (`dffd fit`'s): the robust kernel, the default lambda, "
+                  "coarse to fine (the 60-vertex mesh, 2 iterations, then its subdivision, 1 iteration).\n\n";
+            md += "| shape | scan | points | start | paper: mean / p95, inv, time | robust | default | paper / default "
+                  "|\n|---|---|---|---|---|---|---|---|\n";
+            auto cell = [&](const Table& t, const std::vector<size_t>& r) {
+                if (r.empty()) return std::string("-");
+                const size_t i = r.back();
+                return fmt("%.2f", 1000 * t.num(i, "surf_mean_over_L")) + " / " +
+                       fmt("%.1f", 1000 * t.num(i, "surf_p95_over_L")) + ", " + t.str(i, "inverted") + ", " +
+                       fmt("%.1f ms", 1000 * t.num(i, "seconds"));
+            };
+            for (const Table& t : suite) {
+                std::vector<std::pair<std::string, std::string>> cases;  // (scan, points), in order
+                for (size_t r = 0; r < t.rows.size(); ++r) {
+                    const std::pair<std::string, std::string> c{t.str(r, "scan"), t.str(r, "points")};
+                    if (std::find(cases.begin(), cases.end(), c) == cases.end()) cases.push_back(c);
+                }
+                for (const auto& c : cases) {
+                    const auto rows = [&](const char* m, const char* it) {
+                        std::vector<std::pair<const char*, std::string>> w{{"scan", c.first}, {"points", c.second},
+                                                                           {"method", m}};
+                        if (it) w.push_back({"iteration", it});
+                        std::vector<size_t> r = select(t, w);
+                        if (!it) {  // the last row (the whole fit)
+                            std::vector<size_t> timed;
+                            for (size_t i : r)
+                                if (!t.str(i, "seconds").empty()) timed.push_back(i);
+                            return timed;
+                        }
+                        return r;
+                    };
+                    const std::vector<size_t> p = rows("paper", "3"), rb = rows("robust:auto", "3"),
+                                              d = rows("default", nullptr), s0 = rows("paper", "0");
+                    std::string ratio = "-";
+                    if (!p.empty() && !d.empty())
+                        ratio = fmt("%.2fx", t.num(p.back(), "surf_mean_over_L") / t.num(d.back(), "surf_mean_over_L"));
+                    md += "| " + t.str(0, "shape") + " | " + c.first + " | " + c.second + " | " +
+                          (s0.empty() ? "-" : fmt("%.2f", 1000 * t.num(s0[0], "surf_mean_over_L"))) + " | " +
+                          cell(t, p) + " | " + cell(t, rb) + " | " + cell(t, d) + " | " + ratio + " |\n";
+                }
+            }
+            md += "\n";
+        }
+    }
+
     // ---- memory -----------------------------------------------------------------------------
     // memory.csv: every case's arena high-water mark; the bytes per unit are the increments between
     // consecutive cases of one experiment (what one more vertex, observation or control point costs).

@@ -226,6 +226,7 @@ struct Method {
     bool fold_guard = false;
     bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
     bool auto_levels = false;   // dffd_levels_default of the control mesh
+    uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -262,6 +263,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t.rfind("its=", 0) == 0) m.its = bench::parse_list(v.c_str());
         else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
         else if (t == "guard") m.fold_guard = true;
+        else if (t == "sub") m.refine = DFFD_LEVELS_SUBDIVIDE;
         else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
             const std::vector<double> l = bench::parse_doubles(t.c_str());
@@ -382,6 +384,7 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
         for (size_t k = 0; k < n; ++k) l.controls[k] = m.levels[k];
         l.max_observations = data.n_points;
         l.max_workers = 1;
+        l.refine = m.refine;
         const size_t bytes = dffd_levels_size(&l);
         if (!bytes) {
             err = "levels: invalid limits";
@@ -559,7 +562,8 @@ int main(int argc, char** argv) {
             if (m.auto_lambda) m.lambda = dffd_fit_lambda_default(sc.n);
             if (m.auto_levels) {
                 uint32_t lv[DFFD_LEVELS_MAX], its[DFFD_LEVELS_MAX];
-                const uint32_t k = dffd_levels_default((uint32_t)start.vertex_count(), (uint32_t)(cxyz.size() / 3), lv, its);
+                const uint32_t k = dffd_levels_default((uint32_t)start.vertex_count(), (uint32_t)(cxyz.size() / 3), lv, its,
+                                                       &m.refine);
                 m.levels.assign(lv, lv + k);
                 m.its.assign(its, its + k);
             }

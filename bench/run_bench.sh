@@ -99,6 +99,14 @@ main() {
     run delaunay "$delaunay" "${quick[@]}"
     # 6. Accuracy against the number of control points.
     run accuracy_controls "$bin/bench_accuracy" --experiment controls "${quick[@]}"
+    # 7. The accuracy suite: held-out shapes, the paper's method, the robust kernel, the default.
+    if [ ${#quick[@]} -gt 0 ]; then
+        run accuracy_warp "$bin/bench_suite" --shape warp --quick --methods paper,robust:auto,default
+    else
+        for shape in warp bumps head_man lion_head devil nefertiti; do
+            run "accuracy_$shape" "$bin/bench_suite" --shape "$shape" --methods paper,robust:auto,default
+        done
+    fi
     # Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
     run sibson "$sibson" "${quick[@]}"
     run closest "$bin/bench_closest" "${quick[@]}"

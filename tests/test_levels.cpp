@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -186,4 +187,71 @@ TEST_CASE("levels: bad limits, a caller's control mesh too large, one byte too f
     dffd_levels never{};
     CHECK(dffd_levels_run(&never, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, nullptr,
                           nullptr, nullptr, out.data(), &rep) == DFFD_ERR_STATE);
+}
+
+TEST_CASE("levels: subdivision refines the fitted control mesh: V + E points, 4 T triangles, midpoints of the moved edges") {
+    const Model head = load_head();
+    const Model ctrl = control_mesh(head, 60);
+    const double L = diagonal(head.xyz);
+    Rng r{13};
+    const std::vector<double> pts = sample(warped(head, L, 0.02), head.tri, 6000, r);
+    const uint32_t m = (uint32_t)(ctrl.xyz.size() / 3), nct = (uint32_t)(ctrl.tri.size() / 3);
+    uint32_t controls[DFFD_LEVELS_MAX], its[DFFD_LEVELS_MAX], refine = 99;
+    REQUIRE(dffd_levels_default(1487, m, controls, its, &refine) == 2);
+    CHECK(refine == DFFD_LEVELS_SUBDIVIDE);
+    CHECK(controls[1] == 4 * m);
+    CHECK(its[0] == 2);
+    CHECK(its[1] == 1);
+    CHECK(dffd_levels_default(1487, 100, controls, its, &refine) == 1);  // 400 > 1487 / 6
+    Levels lv;
+    lv.l.refine = DFFD_LEVELS_SUBDIVIDE;
+    make_levels(lv, {m, 4 * m}, (uint32_t)(pts.size() / 3));
+    const dffd_fit_data d = fit_data(pts);
+    std::vector<double> out(3 * 1487);
+    dffd_levels_report rep;
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, ctrl.tri.data(),
+                            nct, &d, nullptr, its, nullptr, out.data(), &rep) == DFFD_OK);
+    // Edges of the control mesh, counted by brute force.
+    std::vector<std::pair<uint32_t, uint32_t>> edges;
+    for (uint32_t t = 0; t < nct; ++t)
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = ctrl.tri[3 * t + e], b = ctrl.tri[3 * t + (e + 1) % 3];
+            edges.push_back({std::min(a, b), std::max(a, b)});
+        }
+    std::sort(edges.begin(), edges.end());
+    edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+    CHECK(rep.controls[1] == m + edges.size());
+    uint32_t nt1 = 0;
+    const uint32_t* t1 = dffd_levels_control_triangles(&lv.lv, 1, &nt1);
+    REQUIRE(t1 != nullptr);
+    CHECK(nt1 == 4 * nct);
+    // The new points are the midpoints of level 0's control edges moved by its fit.
+    const dffd_binding* b0 = dffd_levels_binding(&lv.lv, 0);
+    const dffd_binding* b1 = dffd_levels_binding(&lv.lv, 1);
+    const double* d0 = dffd_levels_displacements(&lv.lv, 0);
+    double worst = 0;
+    std::vector<bool> seen(rep.controls[1], false);
+    for (uint32_t i = 0; i < m; ++i)
+        for (int a = 0; a < 3; ++a)
+            worst = std::max(worst, std::fabs(b1->control_rest[3 * i + a] - (b0->control_rest[3 * i + a] + d0[3 * i + a])));
+    for (const auto& e : edges) {
+        // Its midpoint is one of the new points (found by brute force).
+        double best = INFINITY;
+        uint32_t at = 0;
+        for (uint32_t j = m; j < rep.controls[1]; ++j) {
+            double dd = 0;
+            for (int a = 0; a < 3; ++a) {
+                const double mid = 0.5 * ((b0->control_rest[3 * e.first + a] + d0[3 * e.first + a]) +
+                                          (b0->control_rest[3 * e.second + a] + d0[3 * e.second + a]));
+                dd += (b1->control_rest[3 * j + a] - mid) * (b1->control_rest[3 * j + a] - mid);
+            }
+            if (dd < best) best = dd, at = j;
+        }
+        worst = std::max(worst, std::sqrt(best));
+        CHECK_FALSE(seen[at]);
+        seen[at] = true;
+    }
+    CHECK(worst <= 1e-12 * L);
+    for (uint32_t t = 0; t < nt1; ++t)
+        for (int v = 0; v < 3; ++v) CHECK(t1[3 * t + v] < rep.controls[1]);
 }

@@ -50,7 +50,18 @@ typedef struct dffd_levels_limits {
                                        (0: 32 per vertex) */
     uint64_t max_envelope_blocks;   /* as dffd_fit_limits' (0: the whole lower triangle of the
                                        largest level) */
+    uint32_t refine;                /* how a level's control mesh comes from the level before:
+                                       dffd_levels_refine */
 } dffd_levels_limits;
+
+typedef enum dffd_levels_refine {
+    /* Simplify the shape fitted so far to controls[l] vertices (dffd_simplify). */
+    DFFD_LEVELS_SIMPLIFY = 0,
+    /* Subdivide the previous level's fitted control mesh (its control points moved by its fit),
+     * each triangle into four at its edges' midpoints: V + E vertices, about four times as many,
+     * with no simplification to run. controls[l] must be at least that many (4 V is enough). */
+    DFFD_LEVELS_SUBDIVIDE = 1
+} dffd_levels_refine;
 
 typedef struct dffd_levels_report {
     uint32_t n_levels;
@@ -87,11 +98,13 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
 
 /* The defaults of `dffd fit` (and of the Python module and the one-call fit), chosen by the
  * accuracy suite (bench/bench_suite.cpp, the README's "Accuracy"): two levels, the caller's
- * control mesh of control_vertices and an automatic one of four times as many (at most a sixth of
- * the model's vertices; one level when that is not finer), with 2 and then 1 outer iterations.
- * Fills controls and iterations (DFFD_LEVELS_MAX each) and returns the number of levels. */
+ * control mesh of control_vertices and its subdivision (DFFD_LEVELS_SUBDIVIDE: about four times
+ * as many control points, bounded by 4 control_vertices), with 2 and then 1 outer iterations; one
+ * level of 3 iterations when four times the control mesh would be more than a sixth of the
+ * model's vertices. Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
+ * the number of levels. */
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
-                             uint32_t* iterations);
+                             uint32_t* iterations, uint32_t* refine);
 
 /* The default stiffness for n_observations 3D attractors: the paper's lambda, 1, at 10^4 of them,
  * in proportion to their number (the data term is a sum over them, so the balance of data and

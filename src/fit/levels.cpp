@@ -20,6 +20,12 @@ struct dffd_levels_work {
     uint32_t n_control_tri[DFFD_LEVELS_MAX];
     double* displacement[DFFD_LEVELS_MAX];      // 3 per control point (corners included)
     double* shape;                              // 3 per vertex: the shape a level is frozen to
+    // Subdivision's scratch: per vertex the head of its list of edges to higher vertices, per
+    // half-edge the next in the list, the other end and the edge's midpoint vertex.
+    uint32_t* edge_head;
+    uint32_t* edge_next;
+    uint32_t* edge_other;
+    uint32_t* edge_mid;
     uint32_t levels_run;
 };
 
@@ -41,7 +47,7 @@ bool valid(const dffd_levels_limits* l) {
         return false;
     for (uint32_t k = 0; k < l->n_levels; ++k)
         if (l->controls[k] < 4 || l->controls[k] > 4096 - kCorners) return false;
-    return true;
+    return l->refine <= DFFD_LEVELS_SUBDIVIDE;
 }
 
 dffd_binding_limits binding_limits(const dffd_levels_limits* l, uint32_t level) {
@@ -78,6 +84,12 @@ dffd_status carve_arrays(dffd_levels_work* w, dffd_arena* a, const dffd_levels_l
         DFFD_CARVE(w->displacement[k], double, 3 * ((size_t)l->controls[k] + kCorners));
     }
     DFFD_CARVE(w->shape, double, 3 * (size_t)l->max_vertices);
+    if (l->refine == DFFD_LEVELS_SUBDIVIDE) {
+        DFFD_CARVE(w->edge_head, uint32_t, max_controls(l));
+        DFFD_CARVE(w->edge_next, uint32_t, 3 * (size_t)l->max_triangles);
+        DFFD_CARVE(w->edge_other, uint32_t, 3 * (size_t)l->max_triangles);
+        DFFD_CARVE(w->edge_mid, uint32_t, 3 * (size_t)l->max_triangles);
+    }
 #undef DFFD_CARVE
     return DFFD_OK;
 }
@@ -95,6 +107,48 @@ size_t arrays_size(const dffd_levels_limits* l) {
 dffd_status align_arena(dffd_arena* a) {
     void* unused = nullptr;
     return dffd_arena_carve(a, 0, DFFD_ARENA_ALIGN, &unused);
+}
+
+// Level k's control mesh from level k - 1's, fitted: its control points moved by their
+// displacements, each triangle split into four at its edges' midpoints (orientation kept). The
+// new vertices: the old ones, then one per edge in order of first use.
+dffd_status subdivide(dffd_levels_work* w, const dffd_levels_limits& l, uint32_t k, uint32_t* m_out) {
+    const dffd_binding& pb = w->binding[k - 1];
+    const uint32_t mp = pb.n_mesh_controls, ntp = w->n_control_tri[k - 1];
+    const uint32_t* tp = w->control_tri[k - 1];
+    double* x = w->control[k];
+    if (mp > l.controls[k] || 4ull * ntp > l.max_triangles) return DFFD_ERR_CAPACITY;
+    for (uint32_t i = 0; i < mp; ++i)
+        for (int a = 0; a < 3; ++a) x[3 * i + a] = pb.control_rest[3 * i + a] + w->displacement[k - 1][3 * i + a];
+    for (uint32_t i = 0; i < mp; ++i) w->edge_head[i] = 0xffffffffu;
+    uint32_t m = mp, half = 0;
+    uint32_t* out = w->control_tri[k];
+    for (uint32_t t = 0; t < ntp; ++t) {
+        uint32_t mid[3];
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a0 = tp[3 * t + e], b0 = tp[3 * t + (e + 1) % 3];
+            const uint32_t lo = a0 < b0 ? a0 : b0, hi = a0 < b0 ? b0 : a0;
+            uint32_t h = w->edge_head[lo];
+            while (h != 0xffffffffu && w->edge_other[h] != hi) h = w->edge_next[h];
+            if (h == 0xffffffffu) {  // a new edge: its midpoint is a new control point
+                if (m >= l.controls[k]) return DFFD_ERR_CAPACITY;
+                h = half++;
+                w->edge_other[h] = hi;
+                w->edge_next[h] = w->edge_head[lo];
+                w->edge_head[lo] = h;
+                w->edge_mid[h] = m;
+                for (int a = 0; a < 3; ++a) x[3 * (size_t)m + a] = 0.5 * (x[3 * (size_t)lo + a] + x[3 * (size_t)hi + a]);
+                ++m;
+            }
+            mid[e] = w->edge_mid[h];
+        }
+        const uint32_t a = tp[3 * t], b = tp[3 * t + 1], c = tp[3 * t + 2];
+        const uint32_t nt[12] = {a, mid[0], mid[2], mid[0], b, mid[1], mid[2], mid[1], c, mid[0], mid[1], mid[2]};
+        for (int q = 0; q < 12; ++q) out[12 * (size_t)t + q] = nt[q];
+    }
+    w->n_control_tri[k] = 4 * ntp;
+    *m_out = m;
+    return DFFD_OK;
 }
 
 }  // namespace
@@ -186,6 +240,9 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
             memcpy(w->control[0], control, sizeof(double) * 3 * (size_t)m);
             memcpy(w->control_tri[0], control_triangles, sizeof(uint32_t) * 3 * (size_t)n_control_triangles);
             w->n_control_tri[0] = n_control_triangles;
+        } else if (k > 0 && l.refine == DFFD_LEVELS_SUBDIVIDE) {
+            const dffd_status st = subdivide(w, l, k, &m);
+            if (st != DFFD_OK) return st;
         } else {
             dffd_simplify_options so = dffd_simplify_default_options(l.controls[k]);
             const dffd_status st = dffd_simplify_run(&w->simplify, w->shape, n_vertices, triangles, n_triangles, &so);
@@ -212,16 +269,16 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
 }
 
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
-                             uint32_t* iterations) {
+                             uint32_t* iterations, uint32_t* refine) {
     controls[0] = control_vertices;
-    iterations[0] = 2;
-    const uint64_t finer = 4ull * control_vertices, cap = model_vertices / 6;
-    const uint64_t c = finer < cap ? finer : cap;
-    if (c <= control_vertices || c + kCorners > 4096) {
+    *refine = DFFD_LEVELS_SUBDIVIDE;
+    const uint64_t finer = 4ull * control_vertices;
+    if (finer > model_vertices / 6 || finer + kCorners > 4096) {
         iterations[0] = 3;  // one level: the single fit's iterations
         return 1;
     }
-    controls[1] = (uint32_t)c;
+    iterations[0] = 2;
+    controls[1] = (uint32_t)finer;
     iterations[1] = 1;
     return 2;
 }
