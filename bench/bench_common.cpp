@@ -185,7 +185,9 @@ bool control_mesh(const dffd_io::Mesh& model, uint32_t target, std::vector<doubl
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_simplify simp;
-    const dffd_simplify_options so = dffd_simplify_default_options(target);
+    dffd_simplify_options so;
+    dffd_simplify_options_default(&so);
+    so.target_vertices = target;
     dffd_status st = dffd_simplify_init(&simp, &a, &sl);
     if (st == DFFD_OK) st = dffd_simplify_run(&simp, model.xyz.data(), n, model.tri.data(), nt, &so);
     if (st != DFFD_OK) {

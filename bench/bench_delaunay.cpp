@@ -33,7 +33,8 @@ struct OurRun {
 OurRun run_ours(const std::vector<double>& xyz) {
     OurRun r;
     const uint32_t n = (uint32_t)(xyz.size() / 3);
-    const dffd_delaunay_limits l = dffd_delaunay_default_limits(n);
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, n);
     r.arena_bytes = dffd_delaunay_size(&l);
     void* mem = std::aligned_alloc(16, (r.arena_bytes + 15) / 16 * 16);
     if (!mem) {

@@ -80,7 +80,7 @@ struct Binder {
     void size(const Case& c, uint64_t entries) {
         bl = dffd_binding_limits{(uint32_t)c.model->vertex_count(), (uint32_t)(c.control.size() / 3) + 8,
                                  (uint32_t)entries, (uint32_t)c.model->triangle_count()};
-        sl = dffd_freeze_sibson_limits(&bl);
+        dffd_freeze_sibson_limits(&sl, &bl);
         mem.assign(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN, 0);
     }
     // Counts the entries with an untimed freeze (growing the guess), then sizes exactly.

@@ -86,7 +86,7 @@ struct Ours {
 // allocations). Returns the seconds.
 double build_ours(Ours& o, const std::vector<double>& sites) {
     const uint32_t n = (uint32_t)(sites.size() / 3);
-    o.limits = dffd_sibson_default_limits(n);
+    dffd_sibson_limits_default(&o.limits, n);
     o.bytes = dffd_sibson_size(&o.limits);
     std::vector<unsigned char>().swap(o.mem);
     const double t0 = bench::now();

@@ -21,7 +21,9 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
     dffd_arena a;
     dffd_arena_init(&a, smem.data(), smem.size());
     dffd_simplify simp;
-    dffd_simplify_options so = dffd_simplify_default_options(controls);
+    dffd_simplify_options so;
+    dffd_simplify_options_default(&so);
+    so.target_vertices = controls;
     if (dffd_simplify_init(&simp, &a, &sl) != DFFD_OK ||
         dffd_simplify_run(&simp, s.model.xyz.data(), n, s.model.tri.data(), nt, &so) != DFFD_OK) {
         err = "control mesh failed";
@@ -32,9 +34,10 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
     s.control_tri.assign(simp.out_tri, simp.out_tri + 3 * (size_t)simp.n_out_triangles);
 
     dffd_binding_limits bl{n, m + 8, 0, nt};
-    dffd_sibson_limits sib_l = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sib_l;
+    dffd_freeze_sibson_limits(&sib_l, &bl);
     bl.max_entries = n * sib_l.max_neighbors;
-    sib_l = dffd_freeze_sibson_limits(&bl);
+    dffd_freeze_sibson_limits(&sib_l, &bl);
     std::vector<unsigned char> tmp(dffd_sibson_size(&sib_l) + DFFD_ARENA_ALIGN);
     s.binding_mem.resize(dffd_binding_size(&bl) + DFFD_ARENA_ALIGN);
     dffd_arena ab, as;

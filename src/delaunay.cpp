@@ -671,13 +671,11 @@ dffd_status dt_conflict_cavity(dffd_delaunay* dt, const double* p, uint32_t p_in
 
 extern "C" {
 
-dffd_delaunay_limits dffd_delaunay_default_limits(uint32_t n_points) {
-    dffd_delaunay_limits l;
-    l.max_points = n_points;
+void dffd_delaunay_limits_default(dffd_delaunay_limits* l, uint32_t n_points) {
+    l->max_points = n_points;
     const uint64_t t = 7ull * n_points + 64;
-    l.max_tets = t > kMaxTets ? kMaxTets : (uint32_t)t;
-    l.max_cavity = l.max_tets < 4096 ? l.max_tets : 4096;
-    return l;
+    l->max_tets = t > kMaxTets ? kMaxTets : (uint32_t)t;
+    l->max_cavity = l->max_tets < 4096 ? l->max_tets : 4096;
 }
 
 size_t dffd_delaunay_size(const dffd_delaunay_limits* limits) {

@@ -91,8 +91,8 @@ dffd_status dffd_binding_init(dffd_binding* b, dffd_arena* arena, const dffd_bin
     return DFFD_OK;
 }
 
-dffd_sibson_limits dffd_freeze_sibson_limits(const dffd_binding_limits* limits) {
-    return dffd_sibson_default_limits(limits ? limits->max_controls : 0);
+void dffd_freeze_sibson_limits(dffd_sibson_limits* l, const dffd_binding_limits* binding) {
+    dffd_sibson_limits_default(l, binding ? binding->max_controls : 0);
 }
 
 dffd_status dffd_freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_t n,

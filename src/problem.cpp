@@ -26,39 +26,56 @@ dffd_status align_arena(dffd_arena* a) {
 
 extern "C" {
 
-dffd_binding_limits dffd_problem_binding_limits(const dffd_problem_limits* l) {
-    dffd_binding_limits b{0, 0, 0, 0};
-    if (!valid(l)) return b;
+void dffd_problem_binding_limits(dffd_binding_limits* b, const dffd_problem_limits* l) {
+    *b = dffd_binding_limits{0, 0, 0, 0};
+    if (!valid(l)) return;
     const uint64_t e = l->max_entries ? l->max_entries : kDefaultEntriesPerVertex * l->max_vertices;
-    b.max_vertices = l->max_vertices;
-    b.max_controls = l->max_controls + kCorners;
-    b.max_entries = e > UINT32_MAX ? UINT32_MAX : (uint32_t)e;
-    b.max_triangles = l->max_triangles;
-    return b;
+    b->max_vertices = l->max_vertices;
+    b->max_controls = l->max_controls + kCorners;
+    b->max_entries = e > UINT32_MAX ? UINT32_MAX : (uint32_t)e;
+    b->max_triangles = l->max_triangles;
 }
 
-dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* l) {
-    dffd_fit_limits f{0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    if (!valid(l)) return f;
-    f.max_vertices = l->max_vertices;
-    f.max_triangles = l->max_triangles;
-    f.max_controls = l->max_controls + kCorners;
-    f.max_control_triangles = l->max_control_triangles;
-    f.max_observations = l->max_observations;
-    f.max_observations2d = l->max_observations2d;
-    f.max_cameras = l->max_cameras;
-    f.max_workers = l->max_workers;
-    f.max_envelope_blocks = l->max_envelope_blocks;
-    f.max_landmarks = l->max_landmarks;
-    return f;
+void dffd_problem_fit_limits(dffd_fit_limits* f, const dffd_problem_limits* l) {
+    memset(f, 0, sizeof *f);
+    if (!valid(l)) return;
+    f->max_vertices = l->max_vertices;
+    f->max_triangles = l->max_triangles;
+    f->max_controls = l->max_controls + kCorners;
+    f->max_control_triangles = l->max_control_triangles;
+    f->max_observations = l->max_observations;
+    f->max_observations2d = l->max_observations2d;
+    f->max_cameras = l->max_cameras;
+    f->max_workers = l->max_workers;
+    f->max_envelope_blocks = l->max_envelope_blocks;
+    f->max_landmarks = l->max_landmarks;
 }
+
+}  // extern "C"
+
+namespace {
+
+// The limits of the three parts.
+struct Parts {
+    dffd_binding_limits binding;
+    dffd_sibson_limits sibson;
+    dffd_fit_limits fit;
+    explicit Parts(const dffd_problem_limits* l) {
+        dffd_problem_binding_limits(&binding, l);
+        dffd_freeze_sibson_limits(&sibson, &binding);
+        dffd_problem_fit_limits(&fit, l);
+    }
+};
+
+}  // namespace
+
+extern "C" {
 
 size_t dffd_problem_size(const dffd_problem_limits* l) {
     if (!valid(l)) return 0;
-    const dffd_binding_limits bl = dffd_problem_binding_limits(l);
-    const dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
-    const dffd_fit_limits fl = dffd_problem_fit_limits(l);
-    const size_t b = dffd_binding_size(&bl), s = dffd_sibson_size(&sl), f = dffd_fit_size(&fl);
+    const Parts parts(l);
+    const size_t b = dffd_binding_size(&parts.binding), s = dffd_sibson_size(&parts.sibson),
+                 f = dffd_fit_size(&parts.fit);
     if (!b || !s || !f) return 0;
     if (b > SIZE_MAX / 4 || s > SIZE_MAX / 4 || f > SIZE_MAX / 4) return 0;
     return align_up(b) + align_up(s) + f;
@@ -69,15 +86,13 @@ dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_pro
     // Cleared first: a part that a failure left uninitialised is refused by the calls that use it
     // (DFFD_ERR_STATE), never read as garbage.
     memset(p, 0, sizeof *p);
-    const dffd_binding_limits bl = dffd_problem_binding_limits(l);
-    const dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
-    const dffd_fit_limits fl = dffd_problem_fit_limits(l);
+    const Parts parts(l);
     dffd_status st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_binding_init(&p->binding, arena, &bl);
+    if (st == DFFD_OK) st = dffd_binding_init(&p->binding, arena, &parts.binding);
     if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_sibson_init(&p->sibson, arena, &sl);
+    if (st == DFFD_OK) st = dffd_sibson_init(&p->sibson, arena, &parts.sibson);
     if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_fit_init(&p->fit, arena, &fl);
+    if (st == DFFD_OK) st = dffd_fit_init(&p->fit, arena, &parts.fit);
     return st;
 }
 

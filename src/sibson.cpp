@@ -529,14 +529,13 @@ dffd_status stolen_volumes(dffd_sibson* s, const double* q, uint32_t nc, uint32_
 
 extern "C" {
 
-dffd_sibson_limits dffd_sibson_default_limits(uint32_t n_sites) {
-    const dffd_delaunay_limits d = dffd_delaunay_default_limits(n_sites);
-    dffd_sibson_limits l;
-    l.max_sites = n_sites;
-    l.max_tets = d.max_tets;
-    l.max_cavity = d.max_cavity;
-    l.max_neighbors = n_sites < 128 ? (n_sites ? n_sites : 1) : 128;
-    return l;
+void dffd_sibson_limits_default(dffd_sibson_limits* l, uint32_t n_sites) {
+    dffd_delaunay_limits d;
+    dffd_delaunay_limits_default(&d, n_sites);
+    l->max_sites = n_sites;
+    l->max_tets = d.max_tets;
+    l->max_cavity = d.max_cavity;
+    l->max_neighbors = n_sites < 128 ? (n_sites ? n_sites : 1) : 128;
 }
 
 size_t dffd_sibson_size(const dffd_sibson_limits* limits) {

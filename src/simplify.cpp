@@ -806,14 +806,12 @@ const char* dffd_simplify_issue_str(dffd_simplify_issue issue) {
     return "unknown issue";
 }
 
-dffd_simplify_options dffd_simplify_default_options(uint32_t target_vertices) {
-    dffd_simplify_options o;
-    o.target_vertices = target_vertices;
-    o.min_angle_deg = 15.0;
-    o.max_normal_turn_deg = 90.0;
-    o.boundary_weight = 100.0;
-    o.endpoints_only = 0;
-    return o;
+void dffd_simplify_options_default(dffd_simplify_options* o) {
+    o->target_vertices = 0;
+    o->min_angle_deg = 15.0;
+    o->max_normal_turn_deg = 90.0;
+    o->boundary_weight = 100.0;
+    o->endpoints_only = 0;
 }
 
 size_t dffd_simplify_size(const dffd_simplify_limits* limits) {

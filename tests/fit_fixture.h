@@ -36,7 +36,9 @@ inline Model control_mesh(const Model& head, uint32_t n) {
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_simplify s;
     REQUIRE(dffd_simplify_init(&s, &a, &sl) == DFFD_OK);
-    dffd_simplify_options o = dffd_simplify_default_options(n);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = n;
     REQUIRE(dffd_simplify_run(&s, head.xyz.data(), sl.max_vertices, head.tri.data(), sl.max_triangles, &o) == DFFD_OK);
     Model c;
     c.xyz.assign(s.out_xyz, s.out_xyz + 3 * (size_t)s.n_out_vertices);
@@ -100,7 +102,8 @@ inline void make_setup(Setup& S, uint32_t controls, uint32_t max_points, uint32_
     S.L = diagonal(S.head.xyz);
     const uint32_t n = 1487, nt = (uint32_t)(S.head.tri.size() / 3), m = (uint32_t)(S.ctrl.xyz.size() / 3);
     dffd_binding_limits bl{n, m + 8, n * 128, nt};
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     S.bmem.assign(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 64, 0);
     dffd_arena a;
     dffd_arena_init(&a, S.bmem.data(), S.bmem.size());

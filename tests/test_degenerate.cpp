@@ -101,7 +101,8 @@ std::vector<Flat> flat_sets() {
 
 dffd_status delaunay_of(const std::vector<double>& p) {
     const uint32_t n = (uint32_t)(p.size() / 3);
-    dffd_delaunay_limits l = dffd_delaunay_default_limits(n);
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, n);
     test_util::ArenaBuffer mem(dffd_delaunay_size(&l));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
@@ -112,7 +113,8 @@ dffd_status delaunay_of(const std::vector<double>& p) {
 
 dffd_status sibson_of(const std::vector<double>& p) {
     const uint32_t n = (uint32_t)(p.size() / 3);
-    dffd_sibson_limits l = dffd_sibson_default_limits(n);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, n);
     test_util::ArenaBuffer mem(dffd_sibson_size(&l));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());
@@ -134,7 +136,8 @@ struct Frozen {
 void freeze(Frozen& f, const Mesh& model, const std::vector<double>& controls, bool corners) {
     const uint32_t m = (uint32_t)(controls.size() / 3);
     dffd_binding_limits bl{model.n(), m + 8 > 4 ? m + 8 : 4, 0, model.nt()};
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     bl.max_entries = model.n() * sl.max_neighbors;
     f.mem.assign(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN, 0);
     dffd_arena a;
@@ -511,7 +514,9 @@ TEST_CASE("simplify and closest: models of no size or no area give finite result
         dffd_arena_init(&a, mem.data(), mem.size());
         dffd_simplify s;
         REQUIRE(dffd_simplify_init(&s, &a, &sl) == DFFD_OK);
-        dffd_simplify_options o = dffd_simplify_default_options(4);
+        dffd_simplify_options o;
+        dffd_simplify_options_default(&o);
+        o.target_vertices = 4;
         const dffd_status st = dffd_simplify_run(&s, m->xyz.data(), m->n(), m->tri.data(), m->nt(), &o);
         CHECK((st == DFFD_OK || st == DFFD_ERR_DEGENERATE));
         if (st == DFFD_OK) CHECK(finite(s.out_xyz, 3 * (size_t)s.n_out_vertices));

@@ -32,8 +32,14 @@ void build(Built& b, const std::vector<double>& xyz, dffd_delaunay_limits l) {
     b.status = dffd_delaunay_build(&b.dt, xyz.data(), (uint32_t)(xyz.size() / 3));
 }
 
+dffd_delaunay_limits default_limits(uint32_t n) {
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, n);
+    return l;
+}
+
 void build(Built& b, const std::vector<double>& xyz) {
-    build(b, xyz, dffd_delaunay_default_limits((uint32_t)(xyz.size() / 3)));
+    build(b, xyz, default_limits((uint32_t)(xyz.size() / 3)));
 }
 
 std::vector<ref::Tet> sorted_tets(const dffd_delaunay& dt) {
@@ -291,7 +297,8 @@ TEST_CASE("tet capacity sweep: every capacity below the need fails cleanly, the 
         const uint64_t hash = tets_hash(ample.dt);
         const uint32_t cavity_need = ample.dt.stats.max_cavity_seen;
         for (uint32_t cap = 1; cap <= need; ++cap) {
-            dffd_delaunay_limits l = dffd_delaunay_default_limits(n);
+            dffd_delaunay_limits l;
+            dffd_delaunay_limits_default(&l, n);
             l.max_tets = cap;
             Built b;
             build(b, xyz, l);
@@ -304,7 +311,8 @@ TEST_CASE("tet capacity sweep: every capacity below the need fails cleanly, the 
             }
         }
         for (uint32_t cav = 1; cav <= cavity_need; ++cav) {
-            dffd_delaunay_limits l = dffd_delaunay_default_limits(n);
+            dffd_delaunay_limits l;
+            dffd_delaunay_limits_default(&l, n);
             l.max_cavity = cav;
             Built b;
             build(b, xyz, l);
@@ -315,7 +323,8 @@ TEST_CASE("tet capacity sweep: every capacity below the need fails cleanly, the 
 }
 
 TEST_CASE("arena sweep: every buffer smaller than the size query fails at init") {
-    const dffd_delaunay_limits l = dffd_delaunay_default_limits(20);
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, 20);
     const size_t need = dffd_delaunay_size(&l);
     test_util::ArenaBuffer mem(need);
     for (size_t bytes = 0; bytes <= need; bytes += (bytes < need - 64 ? 97 : 1)) {
@@ -379,7 +388,7 @@ TEST_CASE("determinism: same input, same bits; shuffled input, same triangulatio
 TEST_CASE("degenerate and invalid input get a status, not a crash") {
     auto status_of = [](const std::vector<double>& xyz) {
         Built b;
-        build(b, xyz, dffd_delaunay_default_limits(64));
+        build(b, xyz, default_limits(64));
         return b.status;
     };
     CHECK(status_of({}) == DFFD_ERR_DEGENERATE);
@@ -404,7 +413,8 @@ TEST_CASE("degenerate and invalid input get a status, not a crash") {
     std::memset(&dt, 0, sizeof dt);
     CHECK(dffd_delaunay_build(&dt, bad.data(), 4) == DFFD_ERR_STATE);
     CHECK(dffd_delaunay_build(nullptr, bad.data(), 4) == DFFD_ERR_INVALID_ARGUMENT);
-    dffd_delaunay_limits l = dffd_delaunay_default_limits(0);
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, 0);
     CHECK(dffd_delaunay_size(&l) == 0);
     dffd_arena a;
     dffd_arena_init(&a, nullptr, 0);
@@ -412,7 +422,7 @@ TEST_CASE("degenerate and invalid input get a status, not a crash") {
     // A triangulation can be rebuilt with other points after a failure.
     Built b;
     std::vector<double> ok = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0.2, 0.2, 0.2};
-    build(b, bad, dffd_delaunay_default_limits(64));
+    build(b, bad, default_limits(64));
     CHECK(b.status == DFFD_ERR_INVALID_ARGUMENT);
     CHECK(dffd_delaunay_build(&b.dt, ok.data(), 5) == DFFD_OK);
     CHECK(ref::check_triangulation(&b.dt, ok, true, nullptr) == "");

@@ -32,7 +32,8 @@ struct Tri {
 };
 
 void build(Tri& b, const std::vector<double>& xyz) {
-    dffd_delaunay_limits l = dffd_delaunay_default_limits((uint32_t)(xyz.size() / 3));
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, (uint32_t)(xyz.size() / 3));
     l.max_tets *= 4;  // lattices need more than 7 n slots
     l.max_cavity = l.max_tets;
     b.mem.assign(dffd_delaunay_size(&l), 0);
@@ -187,7 +188,8 @@ TEST_CASE("duplicates: a Sibson query on a duplicated site gives weight 1 to the
     const uint32_t n = (uint32_t)(sites.size() / 3);
     std::map<Key, uint32_t> lowest;
     for (uint32_t i = 0; i < n; ++i) lowest.emplace(key(sites, i), i);
-    dffd_sibson_limits l = dffd_sibson_default_limits(n);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, n);
     test_util::ArenaBuffer mem(dffd_sibson_size(&l));
     dffd_arena a;
     dffd_arena_init(&a, mem.data(), mem.size());

@@ -47,7 +47,8 @@ void freeze(Frozen& f, const Model& m, const std::vector<double>& ctrl, const df
     bl.max_vertices = n;
     bl.max_controls = mc + 8;
     bl.max_triangles = (uint32_t)(m.tri.size() / 3);
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     bl.max_entries = entries ? entries : n * sl.max_neighbors;
     f.mem.assign(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN, 0);
     dffd_arena a;

@@ -68,10 +68,12 @@ TEST_CASE("no heap allocation: Delaunay, Sibson, freeze, deform, binding save an
     for (int i = 0; i < 60; ++i)
         for (int k = 0; k < 3; ++k) sites.push_back(lo[k] + (hi[k] - lo[k]) * r.uniform());
 
-    const dffd_delaunay_limits dl = dffd_delaunay_default_limits(h.n());
+    dffd_delaunay_limits dl;
+    dffd_delaunay_limits_default(&dl, h.n());
     Buffer dmem(dffd_delaunay_size(&dl));
     const dffd_binding_limits bl{h.n(), 68, h.n() * 68, h.nt()};
-    const dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     Buffer bmem(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + DFFD_ARENA_ALIGN);
     std::vector<double> dP(3 * 68), out(h.xyz.size());
     for (size_t i = 0; i < dP.size(); ++i) dP[i] = 0.01 * r.normal();
@@ -153,7 +155,9 @@ TEST_CASE("no heap allocation: the automatic control mesh") {
     const Head h = load_head();
     const dffd_simplify_limits sl{h.n(), h.nt()};
     Buffer mem(dffd_simplify_size(&sl));
-    const dffd_simplify_options so = dffd_simplify_default_options(60);
+    dffd_simplify_options so;
+    dffd_simplify_options_default(&so);
+    so.target_vertices = 60;
     const uint64_t before = count();
     dffd_simplify s;
     REQUIRE(dffd_simplify_init(&s, &mem.a, &sl) == DFFD_OK);

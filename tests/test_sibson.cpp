@@ -67,7 +67,8 @@ void build(Sib& b, const std::vector<double>& sites, const dffd_sibson_limits& l
 // them all); degenerate sets may need more tetrahedron slots: doubled until the build fits.
 void build(Sib& b, const std::vector<double>& sites) {
     const uint32_t n = (uint32_t)(sites.size() / 3);
-    dffd_sibson_limits l = dffd_sibson_default_limits(n);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, n);
     l.max_neighbors = std::min<uint32_t>(n, 1024);
     for (int attempt = 0; attempt < 6; ++attempt) {
         build(b, sites, l);
@@ -894,7 +895,8 @@ TEST_CASE("outside or on the hull boundary: DFFD_ERR_OUTSIDE, count 0") {
 
 TEST_CASE("invalid queries and state: NaN / Inf, NULL pointers, before build") {
     const std::vector<double> sites = random_sites(4101);
-    const dffd_sibson_limits l = dffd_sibson_default_limits(68);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, 68);
     Sib b;
     init_only(b, l);
     b.n = 68;
@@ -999,14 +1001,16 @@ TEST_CASE("capacity sweep: max_neighbors, max_cavity and the query's capacity") 
     };
     for (uint32_t nb = 1; nb <= need_nb; ++nb) {
         CAPTURE(nb);
-        dffd_sibson_limits l = dffd_sibson_default_limits(68);
+        dffd_sibson_limits l;
+        dffd_sibson_limits_default(&l, 68);
         l.max_neighbors = nb;
         CHECK(sweep(l, nb < need_nb));
     }
     uint32_t built_from = 0;
     for (uint32_t cav = 1; cav <= need_cav; ++cav) {
         CAPTURE(cav);
-        dffd_sibson_limits l = dffd_sibson_default_limits(68);
+        dffd_sibson_limits l;
+        dffd_sibson_limits_default(&l, 68);
         l.max_cavity = cav;
         const bool built = sweep(l, cav < need_cav);
         if (built && !built_from) built_from = cav;
@@ -1028,7 +1032,8 @@ TEST_CASE("capacity sweep: max_neighbors, max_cavity and the query's capacity") 
 
 TEST_CASE("arena: the size query is exact, smaller buffers and failed carves fail at init") {
     const std::vector<double> sites = random_sites(5101);
-    const dffd_sibson_limits l = dffd_sibson_default_limits(68);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, 68);
     const size_t need = dffd_sibson_size(&l);
     REQUIRE(need > 0);
     // Buffers one byte larger than needed so that a misaligned start can be tried too.

@@ -75,7 +75,8 @@ struct Sib {
 };
 
 dffd_status build(Sib& b, const double* sites, uint32_t n) {
-    dffd_sibson_limits l = dffd_sibson_default_limits(n);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, n);
     l.max_neighbors = n;
     l.max_tets = 4 * l.max_tets;  // cospherical sets need more than 7 n slots
     l.max_cavity = l.max_tets;
@@ -379,7 +380,8 @@ TEST_CASE("exact cavity: freeze of models whose vertices sit on or next to the c
         bl.max_controls = m + 8;
         bl.max_entries = n * (m + 8);
         bl.max_triangles = 1;
-        dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+        dffd_sibson_limits sl;
+        dffd_freeze_sibson_limits(&sl, &bl);
         sl.max_neighbors = m + 8;
         sl.max_tets *= 4;
         sl.max_cavity = sl.max_tets;

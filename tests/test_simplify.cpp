@@ -61,8 +61,15 @@ void run(Run& r, const Mesh& m, const dffd_simplify_options& opt) {
     r.out.tri.assign(r.s.out_tri, r.s.out_tri + 3 * (size_t)r.s.n_out_triangles);
 }
 
+dffd_simplify_options options_for(uint32_t target) {
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = target;
+    return o;
+}
+
 void run(Run& r, const Mesh& m, uint32_t target) {
-    run(r, m, dffd_simplify_default_options(target));
+    run(r, m, options_for(target));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -574,7 +581,9 @@ TEST_CASE("shape guard: from a good input no triangle below the bound is created
     const Mesh sphere = icosphere(3);  // min angle about 52 degrees
     for (double bound : {15.0, 30.0}) {
         CAPTURE(bound);
-        dffd_simplify_options o = dffd_simplify_default_options(80);
+        dffd_simplify_options o;
+        dffd_simplify_options_default(&o);
+        o.target_vertices = 80;
         o.min_angle_deg = bound;
         Run r;
         run(r, sphere, o);
@@ -658,7 +667,9 @@ TEST_CASE("quadrics: a cube asked for 8 vertices keeps its 8 corners") {
 TEST_CASE("no legal collapse left: a distinct outcome, not an error") {
     // An icosahedron whose every collapse would make an angle below 50 degrees.
     const Mesh ico = icosphere(0);
-    dffd_simplify_options o = dffd_simplify_default_options(4);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = 4;
     o.min_angle_deg = 50;
     Run r;
     run(r, ico, o);
@@ -702,7 +713,9 @@ TEST_CASE("memory: the size query is exact, smaller arenas and failed carves giv
     CHECK(a.used == need);
     const uint32_t carves = a.carves;
     CHECK(carves > 10);
-    const dffd_simplify_options o = dffd_simplify_default_options(8);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = 8;
     for (uint32_t k = 1; k <= carves; ++k) {
         dffd_arena f;
         dffd_arena_init(&f, mem, sizeof mem);
@@ -740,8 +753,7 @@ TEST_CASE("determinism: same input, same bytes; the object can be run again") {
     CHECK(a.out.xyz == b.out.xyz);
     CHECK(a.out.tri == b.out.tri);
     // Rerun on the same object, after a different run.
-    const dffd_simplify_options o30 = dffd_simplify_default_options(30),
-                                o60 = dffd_simplify_default_options(60);
+    const dffd_simplify_options o30 = options_for(30), o60 = options_for(60);
     REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o30) == DFFD_OK);
     CHECK(a.s.n_out_vertices == 30);
     REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o60) == DFFD_OK);
@@ -781,7 +793,9 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
         dffd_arena a;
         dffd_arena_init(&a, r.mem.data(), r.mem.size());
         REQUIRE(dffd_simplify_init(&r.s, &a, &l) == DFFD_OK);
-        const dffd_simplify_options o = dffd_simplify_default_options(target);
+        dffd_simplify_options o;
+        dffd_simplify_options_default(&o);
+        o.target_vertices = target;
         const dffd_status st = dffd_simplify_run(&r.s, m.xyz.empty() ? nullptr : m.xyz.data(), m.nv(),
                                                  m.tri.empty() ? nullptr : m.tri.data(), m.nt(), &o);
         CHECK(st == want);
@@ -815,7 +829,9 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
         dffd_arena a;
         dffd_arena_init(&a, r.mem.data(), r.mem.size());
         REQUIRE(dffd_simplify_init(&r.s, &a, &l) == DFFD_OK);
-        const dffd_simplify_options o = dffd_simplify_default_options(8);
+        dffd_simplify_options o;
+        dffd_simplify_options_default(&o);
+        o.target_vertices = 8;
         const uint32_t dummy = 0;
         CHECK(dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), &dummy, 0, &o) == DFFD_ERR_INVALID_ARGUMENT);
         CHECK(r.s.issue == DFFD_SIMPLIFY_ISSUE_EMPTY);
@@ -867,7 +883,9 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
         attempt(m, 4, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE);
     }
     {  // options out of range
-        const dffd_simplify_options good = dffd_simplify_default_options(8);
+        dffd_simplify_options good;
+        dffd_simplify_options_default(&good);
+        good.target_vertices = 8;
         for (int k = 0; k < 7; ++k) {
             CAPTURE(k);
             dffd_simplify_options o = good;
@@ -914,7 +932,9 @@ TEST_CASE("scale invariance: the head scaled by 1e-6 and 1e6 and moved gives the
 
 TEST_CASE("endpoints only: every control vertex is a model vertex; the optimum lowers the error") {
     const Mesh head = load(DFFD_DATA_DIR "/head_cgal.obj");
-    dffd_simplify_options o = dffd_simplify_default_options(60);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = 60;
     o.endpoints_only = 1;
     Run snap, opt;
     run(snap, head, o);
@@ -947,7 +967,9 @@ TEST_CASE("several components: a tetrahedron and a lone triangle survive whole b
     const Topology in = topology(m);
     REQUIRE(in.error == "");
     REQUIRE(in.euler == 5);
-    dffd_simplify_options o = dffd_simplify_default_options(4);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = 4;
     o.min_angle_deg = 0;  // let the sphere go as far as topology allows
     Run r;
     run(r, m, o);
@@ -1016,7 +1038,9 @@ TEST_CASE("near-singular quadrics fall back to endpoints and midpoints on a plan
 
 TEST_CASE("orientation guard alone (shape guard off) keeps the bunny unfolded") {
     const Mesh bunny = load(DFFD_DATA_DIR "/bunny.obj");
-    dffd_simplify_options o = dffd_simplify_default_options(100);
+    dffd_simplify_options o;
+    dffd_simplify_options_default(&o);
+    o.target_vertices = 100;
     o.min_angle_deg = 0;
     Run r;
     run(r, bunny, o);

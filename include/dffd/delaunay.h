@@ -41,10 +41,11 @@ typedef struct dffd_delaunay_limits {
     uint32_t max_cavity; /* most tetrahedra in one conflict cavity */
 } dffd_delaunay_limits;
 
-/* Limits that fit the usual inputs: max_tets = 7 n + 64 (uniform points need about 6.8 n),
- * max_cavity = min(max_tets, 4096). Degenerate inputs (cospherical, points on a curve) can
- * need more; build then returns DFFD_ERR_CAPACITY and the caller retries with larger limits. */
-dffd_delaunay_limits dffd_delaunay_default_limits(uint32_t n_points);
+/* Fills *l with limits for n points that fit the usual inputs: max_points = n, max_tets =
+ * 7 n + 64 (uniform points need about 6.8 n), max_cavity = min(max_tets, 4096). Degenerate inputs
+ * (cospherical, points on a curve) can need more; build then returns DFFD_ERR_CAPACITY and the
+ * caller retries with larger limits. */
+void dffd_delaunay_limits_default(dffd_delaunay_limits* l, uint32_t n_points);
 
 typedef struct dffd_delaunay_stats {
     dffd_predicate_stats predicates;

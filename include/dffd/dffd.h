@@ -64,8 +64,9 @@ typedef struct dffd_binding {
 size_t dffd_binding_size(const dffd_binding_limits* limits);
 dffd_status dffd_binding_init(dffd_binding* b, dffd_arena* arena, const dffd_binding_limits* limits);
 
-/* Sibson limits that fit a freeze with these binding limits (sites = max_controls). */
-dffd_sibson_limits dffd_freeze_sibson_limits(const dffd_binding_limits* limits);
+/* Fills *l with Sibson limits that fit a freeze with these binding limits: those of
+ * dffd_sibson_limits_default for max_controls sites (0 sites for a NULL binding). */
+void dffd_freeze_sibson_limits(dffd_sibson_limits* l, const dffd_binding_limits* binding);
 
 /* Freezes the control points to the model. `s` is an initialised Sibson object whose limits
  * cover m (+ 8 with corners) sites; it is rebuilt here and left built on the control points

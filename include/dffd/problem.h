@@ -43,9 +43,9 @@ typedef struct dffd_problem {
     dffd_fit fit;
 } dffd_problem;
 
-/* The limits each part gets (max_entries resolved). */
-dffd_binding_limits dffd_problem_binding_limits(const dffd_problem_limits* limits);
-dffd_fit_limits dffd_problem_fit_limits(const dffd_problem_limits* limits);
+/* Fill *l with the limits each part gets (max_entries resolved; all zero for invalid limits). */
+void dffd_problem_binding_limits(dffd_binding_limits* l, const dffd_problem_limits* limits);
+void dffd_problem_fit_limits(dffd_fit_limits* l, const dffd_problem_limits* limits);
 
 /* Exact arena bytes dffd_problem_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the
  * limits are invalid (a zero vertex, triangle or control count, or a part's limits invalid). */

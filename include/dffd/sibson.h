@@ -36,9 +36,9 @@ typedef struct dffd_sibson_limits {
     uint32_t max_neighbors; /* most natural neighbours of one query (at most 1024) */
 } dffd_sibson_limits;
 
-/* Limits for n sites that fit the usual inputs (triangulation limits as in
- * dffd_delaunay_default_limits, max_neighbors = min(n, 128)). */
-dffd_sibson_limits dffd_sibson_default_limits(uint32_t n_sites);
+/* Fills *l with limits for n sites that fit the usual inputs (max_sites = n, the triangulation's
+ * limits as dffd_delaunay_limits_default sets them, max_neighbors = min(n, 128), at least 1). */
+void dffd_sibson_limits_default(dffd_sibson_limits* l, uint32_t n_sites);
 
 typedef struct dffd_sibson_stats {
     uint64_t queries;

@@ -63,7 +63,8 @@ typedef struct dffd_simplify_limits {
 } dffd_simplify_limits;
 
 typedef struct dffd_simplify_options {
-    uint32_t target_vertices;   /* stop at this many vertices: 4 .. (used input vertices - 1) */
+    uint32_t target_vertices;   /* stop at this many vertices: 4 .. (used input vertices - 1);
+                                   required (the default, 0, is refused) */
     double min_angle_deg;       /* shape guard, [0, 50]; default 15 */
     double max_normal_turn_deg; /* orientation guard, (0, 180]; default 90 (no flip) */
     double boundary_weight;     /* weight of the boundary planes, [0, 1e12]; default 100 */
@@ -72,8 +73,8 @@ typedef struct dffd_simplify_options {
                                    points exactly on the model, at a higher error) */
 } dffd_simplify_options;
 
-/* The defaults above, with this target. */
-dffd_simplify_options dffd_simplify_default_options(uint32_t target_vertices);
+/* The defaults above, target_vertices 0: set it before a run. */
+void dffd_simplify_options_default(dffd_simplify_options* o);
 
 typedef enum dffd_simplify_outcome {
     DFFD_SIMPLIFY_NOT_RUN = 0,

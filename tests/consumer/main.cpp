@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
         return 1;
     }
     const double xyz[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 1, 1, 1, 1};
-    const dffd_delaunay_limits l = dffd_delaunay_default_limits(8);
+    dffd_delaunay_limits l;
+    dffd_delaunay_limits_default(&l, 8);
     // The size query assumes a DFFD_ARENA_ALIGN-aligned buffer; a vector is only as aligned as
     // malloc (8 bytes on 32-bit ARM), so it gets the slack.
     std::vector<unsigned char> mem(dffd_delaunay_size(&l) + DFFD_ARENA_ALIGN);

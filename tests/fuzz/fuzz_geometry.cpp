@@ -461,7 +461,8 @@ void freeze(const double* model, uint32_t nm, const double* controls, uint32_t m
     bl.max_controls = m + 8 < 4 ? 4 : m + 8;
     bl.max_triangles = nm >= 3 ? nm - 2 : 0;
     const dffd_delaunay_limits dl = worst_case_limits(m + 8);
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     sl.max_tets = dl.max_tets;
     sl.max_cavity = dl.max_cavity;
     sl.max_neighbors = std::min<uint32_t>(bl.max_controls, 1024);

@@ -63,7 +63,9 @@ int cmd_controls(int argc, char** argv) {
     if (!parse_u32(args.get("-n"), target))
         return fail(cmd, kExitUsage, "-n: '" + args.get("-n") + "' is not a vertex count");
     if (target < 4) return fail(cmd, kExitUsage, "-n: " + args.get("-n") + " is below 4");
-    dffd_simplify_options opt = dffd_simplify_default_options(target);
+    dffd_simplify_options opt;
+    dffd_simplify_options_default(&opt);
+    opt.target_vertices = target;
     if (args.has("--min-angle")) {
         double deg = 0;
         if (!parse_double(args.get("--min-angle"), deg) || deg < 0 || deg > 50)

@@ -51,7 +51,8 @@ int cmd_delaunay(int argc, char** argv) {
 
     // Default limits; on a capacity error (degenerate inputs can need more tetrahedra or a
     // larger cavity than the default guess) retry with larger ones.
-    dffd_delaunay_limits limits = dffd_delaunay_default_limits(n);
+    dffd_delaunay_limits limits;
+    dffd_delaunay_limits_default(&limits, n);
     dffd_delaunay dt;
     dffd_status s = DFFD_OK;
     ArenaMemory mem;

@@ -210,7 +210,8 @@ int cmd_fit(int argc, char** argv) {
 
     // The binding: loaded, or frozen here.
     dffd_binding_limits bl{n, m + 8, 0, nt};
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     bl.max_entries = n * sl.max_neighbors;
     Buffer bmem(dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN);
     if (!bmem.data) return fail(cmd, kExitCapacity, "cannot allocate the binding");

@@ -62,7 +62,8 @@ int cmd_freeze(int argc, char** argv) {
     bl.max_vertices = n;
     bl.max_controls = m + (opt.add_corners ? 8 : 0);
     bl.max_triangles = nt;
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     const uint64_t entries = (uint64_t)n * sl.max_neighbors;
     bl.max_entries = entries > 0x7fffffff ? 0x7fffffff : (uint32_t)entries;
     const size_t bytes = dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN;

@@ -46,7 +46,8 @@ int cmd_sibson(int argc, char** argv) {
         return fail(cmd, kExitCapacity, args.positional[0] + ": too many points");
     const uint32_t k = (uint32_t)controls.vertex_count();
 
-    dffd_sibson_limits limits = dffd_sibson_default_limits(k);
+    dffd_sibson_limits limits;
+    dffd_sibson_limits_default(&limits, k);
     dffd_sibson sib;
     ArenaMemory mem;
     size_t arena_bytes = 0;
