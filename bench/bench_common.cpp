@@ -189,7 +189,7 @@ bool control_mesh(const dffd_io::Mesh& model, uint32_t target, std::vector<doubl
     dffd_simplify_options_default(&so);
     so.target_vertices = target;
     dffd_status st = dffd_simplify_init(&simp, &a, &sl);
-    if (st == DFFD_OK) st = dffd_simplify_run(&simp, model.xyz.data(), n, model.tri.data(), nt, &so);
+    if (st == DFFD_OK) st = dffd_simplify_run(&simp, model.xyz.data(), n, model.tri.data(), nt, &so, nullptr);
     if (st != DFFD_OK) {
         err = std::string("control mesh of ") + std::to_string(target) + " vertices: " + dffd_status_str(st);
         return false;

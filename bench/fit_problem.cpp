@@ -25,7 +25,7 @@ bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_
     dffd_simplify_options_default(&so);
     so.target_vertices = controls;
     if (dffd_simplify_init(&simp, &a, &sl) != DFFD_OK ||
-        dffd_simplify_run(&simp, s.model.xyz.data(), n, s.model.tri.data(), nt, &so) != DFFD_OK) {
+        dffd_simplify_run(&simp, s.model.xyz.data(), n, s.model.tri.data(), nt, &so, nullptr) != DFFD_OK) {
         err = "control mesh failed";
         return false;
     }

@@ -28,6 +28,7 @@
 #include <string.h>
 
 #include "dffd/dffd.h"
+#include "error.h"
 
 namespace {
 
@@ -45,14 +46,31 @@ uint64_t pad8(uint64_t x) { return (x + 7) & ~(uint64_t)7; }
 
 bool short_indices(uint32_t n, uint32_t m) { return n <= 0xffffu && m <= 0xffffu; }
 
-// Total stream size for these counts (64-bit: no overflow for 32-bit counts).
-uint64_t stream_size(const Counts& c) {
-    const uint64_t w = (c.flags & kFlagShort) ? 2 : 4;
-    uint64_t s = kHeader + 4ull * ((uint64_t)c.n + 1) + w * c.e;
-    s = pad8(s);
-    s += 8ull * c.e + 24ull * c.n + 24ull * c.m + 3 * w * c.t;
-    s = pad8(s);
-    return s + 8;
+// Where each section of a stream with these counts starts (64-bit: no overflow for 32-bit counts).
+struct Offsets {
+    uint64_t index_bytes;  // of a column or a triangle's vertex: 2 or 4
+    uint64_t rows, cols, weights, rest, control_rest, triangles, checksum, size;
+    explicit Offsets(const Counts& c) {
+        index_bytes = (c.flags & kFlagShort) ? 2 : 4;
+        rows = kHeader;
+        cols = rows + 4ull * ((uint64_t)c.n + 1);
+        weights = pad8(cols + index_bytes * c.e);
+        rest = weights + 8ull * c.e;
+        control_rest = rest + 24ull * c.n;
+        triangles = control_rest + 24ull * c.m;
+        checksum = pad8(triangles + 3 * index_bytes * c.t);
+        size = checksum + 8;
+    }
+};
+
+// Total stream size for these counts.
+uint64_t stream_size(const Counts& c) { return Offsets(c).size; }
+
+// Header fields (offsets in the stream).
+constexpr uint64_t kAtVersion = 8, kAtFlags = 12, kAtCounts = 16, kAtReserved = 36, kAtBoxScale = 40;
+
+dffd_status corrupt(dffd_error* err, const char* why, uint64_t offset) {
+    return dffd::fail(err, DFFD_ERR_CORRUPT, why, DFFD_ITEM_OFFSET, offset);
 }
 
 uint64_t fnv1a(const unsigned char* p, size_t n) {
@@ -121,20 +139,11 @@ struct Reader {
     }
 };
 
-dffd_status read_header(const unsigned char* data, size_t size, Counts* c, const char** why) {
-    if (!data || size < kHeader + 8) {
-        *why = "truncated: shorter than the header";
-        return DFFD_ERR_CORRUPT;
-    }
-    if (memcmp(data, kMagic, 8) != 0) {
-        *why = "not a dffd binding (bad magic)";
-        return DFFD_ERR_CORRUPT;
-    }
-    Reader r{data + 8};
-    if (r.u32() != kVersion) {
-        *why = "unknown binding version";
-        return DFFD_ERR_CORRUPT;
-    }
+dffd_status read_header(const unsigned char* data, size_t size, Counts* c, dffd_error* err) {
+    if (!data || size < kHeader + 8) return corrupt(err, "truncated: shorter than the header", data ? size : 0);
+    if (memcmp(data, kMagic, 8) != 0) return corrupt(err, "not a dffd binding (bad magic)", 0);
+    Reader r{data + kAtVersion};
+    if (r.u32() != kVersion) return corrupt(err, "unknown binding version", kAtVersion);
     c->flags = r.u32();
     c->n = r.u32();
     c->m = r.u32();
@@ -143,15 +152,69 @@ dffd_status read_header(const unsigned char* data, size_t size, Counts* c, const
     c->t = r.u32();
     const uint32_t reserved = r.u32();
     c->box_scale = r.f64();
-    if (reserved != 0 || (c->flags & ~(kFlagCorners | kFlagTriangles | kFlagShort)) != 0) {
-        *why = "unknown header fields";
-        return DFFD_ERR_CORRUPT;
+    if (reserved != 0 || (c->flags & ~(kFlagCorners | kFlagTriangles | kFlagShort)) != 0)
+        return corrupt(err, "unknown header fields", reserved != 0 ? kAtReserved : kAtFlags);
+    const uint64_t want = stream_size(*c);
+    if (want > size) return corrupt(err, "truncated: shorter than its counts say", size);
+    if (want < size) return corrupt(err, "longer than its counts say", want);
+    return DFFD_OK;
+}
+
+// The checks of a load after the header: the checksum, the counts' consistency and the limits,
+// then the content (read into b).
+dffd_status load(dffd_binding* b, const unsigned char* data, size_t size, Counts& c, dffd_error* err) {
+    dffd_status st = read_header(data, size, &c, err);
+    if (st != DFFD_OK) return st;
+    const Offsets at(c);
+    if (fnv1a(data, size - 8) != Reader{data + size - 8}.u64())
+        return dffd::fail(err, DFFD_ERR_CORRUPT, "checksum mismatch (the file is corrupt)");  // somewhere
+    const bool corners = (c.flags & kFlagCorners) != 0;
+    if (c.n == 0 || c.m < 4 || c.mesh_m > c.m || (corners ? c.m - c.mesh_m != 8 : c.m != c.mesh_m) ||
+        ((c.flags & kFlagTriangles) != 0) != (c.t != 0) ||
+        ((c.flags & kFlagShort) != 0) != short_indices(c.n, c.m))
+        return corrupt(err, "inconsistent counts in the header", kAtFlags);
+    if (!(corners ? c.box_scale > 1.0 && isfinite(c.box_scale) : c.box_scale == 0.0))
+        return corrupt(err, "inconsistent counts in the header", kAtBoxScale);
+    if (c.n > b->limits.max_vertices || c.m > b->limits.max_controls || c.e > b->limits.max_entries ||
+        c.t > b->limits.max_triangles)
+        return dffd::fail(err, DFFD_ERR_CAPACITY, "larger than the binding's limits", DFFD_ITEM_OFFSET, kAtCounts);
+    Reader r{data + kHeader};
+    for (uint32_t k = 0; k <= c.n; ++k) b->row_start[k] = r.u32();
+    const bool shorts = (c.flags & kFlagShort) != 0;
+    for (uint32_t e = 0; e < c.e; ++e) b->col[e] = shorts ? r.u16() : r.u32();
+    const uint64_t pad1 = at.cols + at.index_bytes * c.e;
+    const bool zero1 = r.pad(data);
+    for (uint32_t e = 0; e < c.e; ++e) b->weight[e] = r.f64();
+    for (size_t i = 0; i < 3 * (size_t)c.n; ++i) b->rest[i] = r.f64();
+    for (size_t i = 0; i < 3 * (size_t)c.m; ++i) b->control_rest[i] = r.f64();
+    for (size_t i = 0; i < 3 * (size_t)c.t; ++i) b->triangles[i] = shorts ? r.u16() : r.u32();
+    const uint64_t pad2 = at.triangles + 3 * at.index_bytes * c.t;
+    const bool zero2 = r.pad(data);
+    if (!zero1 || !zero2) return corrupt(err, "nonzero padding bytes", zero1 ? pad2 : pad1);
+    // Content checks: a stream with a valid checksum may still come from a buggy writer.
+    if (b->row_start[0] != 0 || b->row_start[c.n] != c.e)
+        return corrupt(err, "row starts do not span the entries", at.rows + (b->row_start[0] != 0 ? 0 : 4ull * c.n));
+    for (uint32_t k = 0; k < c.n; ++k) {
+        const uint32_t a = b->row_start[k], z = b->row_start[k + 1];
+        if (z < a || z > c.e) return corrupt(err, "row starts out of order", at.rows + 4ull * (k + 1));
+        double sum = 0.0;
+        for (uint32_t e = a; e < z; ++e) {
+            if (b->col[e] >= c.m || (e > a && b->col[e] <= b->col[e - 1]))
+                return corrupt(err, "column out of range or out of order", at.cols + at.index_bytes * e);
+            if (!(b->weight[e] >= 0.0) || !(b->weight[e] <= 1.0))
+                return corrupt(err, "weight not in [0, 1]", at.weights + 8ull * e);
+            sum += b->weight[e];
+        }
+        if (!(fabs(sum - 1.0) <= 1e-9)) return corrupt(err, "a row's weights do not sum to 1", at.weights + 8ull * a);
     }
-    if (stream_size(*c) != size) {
-        *why = stream_size(*c) > size ? "truncated: shorter than its counts say"
-                                      : "longer than its counts say";
-        return DFFD_ERR_CORRUPT;
-    }
+    for (size_t i = 0; i < 3 * (size_t)c.n; ++i)
+        if (!isfinite(b->rest[i])) return corrupt(err, "non-finite rest position", at.rest + 8ull * i);
+    for (size_t i = 0; i < 3 * (size_t)c.m; ++i)
+        if (!isfinite(b->control_rest[i]))
+            return corrupt(err, "non-finite control position", at.control_rest + 8ull * i);
+    for (size_t i = 0; i < 3 * (size_t)c.t; ++i)
+        if (b->triangles[i] >= c.n)
+            return corrupt(err, "triangle index out of range", at.triangles + at.index_bytes * i);
     return DFFD_OK;
 }
 
@@ -203,16 +266,12 @@ dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t 
 }
 
 dffd_status dffd_binding_peek(const unsigned char* data, size_t size, dffd_binding_limits* needed,
-                              const char** detail) {
-    if (detail) *detail = "ok";
-    if (!needed) return DFFD_ERR_INVALID_ARGUMENT;
+                              dffd_error* err) {
+    dffd::error_clear(err);
+    if (!needed) return dffd::error_finish(err, dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer"));
     Counts c;
-    const char* why = nullptr;
-    const dffd_status st = read_header(data, size, &c, &why);
-    if (st != DFFD_OK) {
-        if (detail) *detail = why;
-        return st;
-    }
+    const dffd_status st = read_header(data, size, &c, err);
+    if (st != DFFD_OK) return dffd::error_finish(err, st);
     needed->max_vertices = c.n;
     needed->max_controls = c.m;
     needed->max_entries = c.e;
@@ -220,100 +279,16 @@ dffd_status dffd_binding_peek(const unsigned char* data, size_t size, dffd_bindi
     return DFFD_OK;
 }
 
-dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t size,
-                              const char** detail) {
-    const char* why = "ok";
-    if (detail) *detail = why;
-    if (!b) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!b->row_start) return DFFD_ERR_STATE;
+dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t size, dffd_error* err) {
+    dffd::error_clear(err);
+    if (!b) return dffd::error_finish(err, dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer"));
+    if (!b->row_start) return dffd::error_finish(err, DFFD_ERR_STATE);
     b->n_vertices = b->n_controls = b->n_mesh_controls = b->n_entries = b->n_triangles = 0;
     Counts c;
-    dffd_status st = read_header(data, size, &c, &why);
-    if (st == DFFD_OK && fnv1a(data, size - 8) != Reader{data + size - 8}.u64()) {
-        why = "checksum mismatch (the file is corrupt)";
-        st = DFFD_ERR_CORRUPT;
-    }
-    if (st == DFFD_OK) {
-        const bool corners = (c.flags & kFlagCorners) != 0;
-        if (c.n == 0 || c.m < 4 || c.mesh_m > c.m || (corners ? c.m - c.mesh_m != 8 : c.m != c.mesh_m) ||
-            ((c.flags & kFlagTriangles) != 0) != (c.t != 0) ||
-            ((c.flags & kFlagShort) != 0) != short_indices(c.n, c.m) ||
-            !(corners ? c.box_scale > 1.0 && isfinite(c.box_scale) : c.box_scale == 0.0)) {
-            why = "inconsistent counts in the header";
-            st = DFFD_ERR_CORRUPT;
-        }
-    }
-    if (st == DFFD_OK && (c.n > b->limits.max_vertices || c.m > b->limits.max_controls ||
-                          c.e > b->limits.max_entries || c.t > b->limits.max_triangles)) {
-        why = "larger than the binding's limits";
-        st = DFFD_ERR_CAPACITY;
-    }
-    if (st == DFFD_OK) {
-        Reader r{data + kHeader};
-        for (uint32_t k = 0; k <= c.n; ++k) b->row_start[k] = r.u32();
-        const bool shorts = (c.flags & kFlagShort) != 0;
-        for (uint32_t e = 0; e < c.e; ++e) b->col[e] = shorts ? r.u16() : r.u32();
-        bool zero_padding = r.pad(data);
-        for (uint32_t e = 0; e < c.e; ++e) b->weight[e] = r.f64();
-        for (size_t i = 0; i < 3 * (size_t)c.n; ++i) b->rest[i] = r.f64();
-        for (size_t i = 0; i < 3 * (size_t)c.m; ++i) b->control_rest[i] = r.f64();
-        for (size_t i = 0; i < 3 * (size_t)c.t; ++i) b->triangles[i] = shorts ? r.u16() : r.u32();
-        zero_padding &= r.pad(data);
-        if (!zero_padding) {
-            why = "nonzero padding bytes";
-            st = DFFD_ERR_CORRUPT;
-        }
-        // Content checks: a stream with a valid checksum may still come from a buggy writer.
-        if (st == DFFD_OK && (b->row_start[0] != 0 || b->row_start[c.n] != c.e)) {
-            why = "row starts do not span the entries";
-            st = DFFD_ERR_CORRUPT;
-        }
-        for (uint32_t k = 0; k < c.n && st == DFFD_OK; ++k) {
-            const uint32_t a = b->row_start[k], z = b->row_start[k + 1];
-            if (z < a || z > c.e) {
-                why = "row starts out of order";
-                st = DFFD_ERR_CORRUPT;
-                break;
-            }
-            double sum = 0.0;
-            for (uint32_t e = a; e < z; ++e) {
-                if (b->col[e] >= c.m || (e > a && b->col[e] <= b->col[e - 1])) {
-                    why = "column out of range or out of order";
-                    st = DFFD_ERR_CORRUPT;
-                    break;
-                }
-                if (!(b->weight[e] >= 0.0) || !(b->weight[e] <= 1.0)) {
-                    why = "weight not in [0, 1]";
-                    st = DFFD_ERR_CORRUPT;
-                    break;
-                }
-                sum += b->weight[e];
-            }
-            if (st == DFFD_OK && !(fabs(sum - 1.0) <= 1e-9)) {
-                why = "a row's weights do not sum to 1";
-                st = DFFD_ERR_CORRUPT;
-            }
-        }
-        for (size_t i = 0; i < 3 * (size_t)c.n && st == DFFD_OK; ++i)
-            if (!isfinite(b->rest[i])) {
-                why = "non-finite rest position";
-                st = DFFD_ERR_CORRUPT;
-            }
-        for (size_t i = 0; i < 3 * (size_t)c.m && st == DFFD_OK; ++i)
-            if (!isfinite(b->control_rest[i])) {
-                why = "non-finite control position";
-                st = DFFD_ERR_CORRUPT;
-            }
-        for (size_t i = 0; i < 3 * (size_t)c.t && st == DFFD_OK; ++i)
-            if (b->triangles[i] >= c.n) {
-                why = "triangle index out of range";
-                st = DFFD_ERR_CORRUPT;
-            }
-    }
+    const dffd_status st = load(b, data, size, c, err);
     if (st != DFFD_OK) {
-        if (detail) *detail = why;
         b->row_start[0] = 0;
-        return st;
+        return dffd::error_finish(err, st);
     }
     b->n_vertices = c.n;
     b->n_controls = c.m;

@@ -2,6 +2,7 @@
 #include "dffd/dffd.h"
 
 #include "deform.h"
+#include "error.h"
 
 #include <math.h>
 #include <string.h>
@@ -44,6 +45,113 @@ void clear(dffd_binding* b) {
     b->flags = 0;
     b->box_scale = 0.0;
     if (b->row_start) b->row_start[0] = 0;
+}
+
+// What a Sibson query's status means for the model vertex it was asked for.
+const char* vertex_failure(dffd_status st) {
+    switch (st) {
+        case DFFD_ERR_OUTSIDE: return "vertex outside the control points' convex hull";
+        case DFFD_ERR_CAPACITY: return "the binding's entries or the Sibson limits are too small for a vertex";
+        case DFFD_ERR_NUMERIC: return "the Sibson coordinates of a vertex cannot be computed accurately";
+        default: return dffd_status_str(st);
+    }
+}
+
+dffd_status freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_t n,
+                   const uint32_t* triangles, uint32_t n_triangles, const double* controls, uint32_t m,
+                   const dffd_freeze_options* options, dffd_error* err) {
+    if (!b || !s || (!model && n) || (!controls && m) || (!triangles && n_triangles))
+        return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
+    if (!b->row_start || !s->circumcentre) return DFFD_ERR_STATE;
+    clear(b);
+    dffd_freeze_options defaults;
+    dffd_freeze_options_default(&defaults);
+    const dffd_freeze_options* o = options ? options : &defaults;
+    if (!(o->box_scale > 1.0) || !isfinite(o->box_scale))
+        return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "box_scale not a finite number above 1");
+    if (n == 0) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "no model vertices");
+    for (uint32_t k = 0; k < n; ++k)
+        if (!all_finite(model + 3 * (size_t)k, 3))
+            return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "non-finite vertex coordinate", DFFD_ITEM_VERTEX, k);
+    for (uint32_t i = 0; i < m; ++i)
+        if (!all_finite(controls + 3 * (size_t)i, 3))
+            return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "non-finite control point coordinate",
+                              DFFD_ITEM_POINT, i);
+    for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
+        if (triangles[i] >= n)
+            return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "vertex index out of range", DFFD_ITEM_TRIANGLE,
+                              i / 3, DFFD_ITEM_VALUE, triangles[i]);
+    const uint32_t corners = o->add_corners ? kCorners : 0;
+    if (n > b->limits.max_vertices || (uint64_t)m + corners > b->limits.max_controls ||
+        n_triangles > b->limits.max_triangles)
+        return dffd::fail(err, DFFD_ERR_CAPACITY, "more vertices, control points or triangles than the binding's limits");
+
+    const uint32_t nc = m + corners;
+    memcpy(b->control_rest, controls, sizeof(double) * 3 * (size_t)m);
+    if (corners) {
+        // The box of model and controls, scaled about its centre. An axis much thinner than the
+        // others is widened to a tenth of the largest half-extent, so the corners never span a
+        // flat box (whose slivers would ruin the coordinates' precision).
+        double lo[3], hi[3];
+        for (int k = 0; k < 3; ++k) lo[k] = hi[k] = model[k];
+        for (size_t i = 0; i < (size_t)n + m; ++i) {
+            const double* p = i < n ? model + 3 * i : controls + 3 * (i - n);
+            for (int k = 0; k < 3; ++k) {
+                if (p[k] < lo[k]) lo[k] = p[k];
+                if (p[k] > hi[k]) hi[k] = p[k];
+            }
+        }
+        double c[3], h[3], hmax = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            c[k] = 0.5 * (lo[k] + hi[k]);
+            h[k] = 0.5 * (hi[k] - lo[k]);
+            if (h[k] > hmax) hmax = h[k];
+        }
+        if (!(hmax > 0.0))
+            return dffd::fail(err, DFFD_ERR_DEGENERATE, "every vertex and control point at the same place");
+        for (int k = 0; k < 3; ++k) {
+            if (h[k] < 0.1 * hmax) h[k] = 0.1 * hmax;
+            h[k] *= o->box_scale;
+        }
+        for (uint32_t i = 0; i < kCorners; ++i) {
+            double* q = b->control_rest + 3 * ((size_t)m + i);
+            q[0] = c[0] + ((i & 1u) ? h[0] : -h[0]);
+            q[1] = c[1] + ((i & 2u) ? h[1] : -h[1]);
+            q[2] = c[2] + ((i & 4u) ? h[2] : -h[2]);
+        }
+    }
+    dffd_status st = dffd_sibson_build(s, b->control_rest, nc);
+    if (st == DFFD_ERR_DEGENERATE)
+        return dffd::fail(err, st, "the control points span no volume (coplanar, collinear or identical)");
+    if (st == DFFD_ERR_CAPACITY) return dffd::fail(err, st, "more control points than the Sibson limits allow");
+    if (st == DFFD_ERR_NUMERIC) return dffd::fail(err, st, "a circumcentre of the control points is not finite");
+    if (st != DFFD_OK) return st;
+
+    uint32_t entries = 0;
+    b->row_start[0] = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        const uint32_t room = b->limits.max_entries - entries;
+        uint32_t count = 0;
+        double volume = 0.0;
+        st = dffd_sibson_query(s, model + 3 * (size_t)k, b->col + entries, b->weight + entries,
+                               room, &count, &volume);
+        if (st != DFFD_OK) {
+            clear(b);
+            return dffd::fail(err, st, vertex_failure(st), DFFD_ITEM_VERTEX, k);
+        }
+        entries += count;
+        b->row_start[k + 1] = entries;
+    }
+    memcpy(b->rest, model, sizeof(double) * 3 * (size_t)n);
+    if (n_triangles) memcpy(b->triangles, triangles, sizeof(uint32_t) * 3 * (size_t)n_triangles);
+    b->n_vertices = n;
+    b->n_controls = nc;
+    b->n_mesh_controls = m;
+    b->n_entries = entries;
+    b->n_triangles = n_triangles;
+    b->flags = corners ? DFFD_BINDING_CORNERS : 0;
+    b->box_scale = corners ? o->box_scale : 0.0;
+    return DFFD_OK;
 }
 
 }  // namespace
@@ -97,88 +205,9 @@ void dffd_freeze_sibson_limits(dffd_sibson_limits* l, const dffd_binding_limits*
 
 dffd_status dffd_freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_t n,
                         const uint32_t* triangles, uint32_t n_triangles, const double* controls,
-                        uint32_t m, const dffd_freeze_options* options, uint32_t* bad_vertex) {
-    if (bad_vertex) *bad_vertex = 0;
-    if (!b || !s || (!model && n) || (!controls && m) || (!triangles && n_triangles))
-        return DFFD_ERR_INVALID_ARGUMENT;
-    if (!b->row_start || !s->circumcentre) return DFFD_ERR_STATE;
-    clear(b);
-    dffd_freeze_options defaults;
-    dffd_freeze_options_default(&defaults);
-    const dffd_freeze_options* o = options ? options : &defaults;
-    if (!(o->box_scale > 1.0) || !isfinite(o->box_scale)) return DFFD_ERR_INVALID_ARGUMENT;
-    if (n == 0) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!all_finite(model, 3 * (size_t)n) || !all_finite(controls, 3 * (size_t)m))
-        return DFFD_ERR_INVALID_ARGUMENT;
-    for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
-        if (triangles[i] >= n) return DFFD_ERR_INVALID_ARGUMENT;
-    const uint32_t corners = o->add_corners ? kCorners : 0;
-    if (n > b->limits.max_vertices || (uint64_t)m + corners > b->limits.max_controls ||
-        n_triangles > b->limits.max_triangles)
-        return DFFD_ERR_CAPACITY;
-
-    const uint32_t nc = m + corners;
-    memcpy(b->control_rest, controls, sizeof(double) * 3 * (size_t)m);
-    if (corners) {
-        // The box of model and controls, scaled about its centre. An axis much thinner than the
-        // others is widened to a tenth of the largest half-extent, so the corners never span a
-        // flat box (whose slivers would ruin the coordinates' precision).
-        double lo[3], hi[3];
-        for (int k = 0; k < 3; ++k) lo[k] = hi[k] = model[k];
-        for (size_t i = 0; i < (size_t)n + m; ++i) {
-            const double* p = i < n ? model + 3 * i : controls + 3 * (i - n);
-            for (int k = 0; k < 3; ++k) {
-                if (p[k] < lo[k]) lo[k] = p[k];
-                if (p[k] > hi[k]) hi[k] = p[k];
-            }
-        }
-        double c[3], h[3], hmax = 0.0;
-        for (int k = 0; k < 3; ++k) {
-            c[k] = 0.5 * (lo[k] + hi[k]);
-            h[k] = 0.5 * (hi[k] - lo[k]);
-            if (h[k] > hmax) hmax = h[k];
-        }
-        if (!(hmax > 0.0)) return DFFD_ERR_DEGENERATE;  // a single point
-        for (int k = 0; k < 3; ++k) {
-            if (h[k] < 0.1 * hmax) h[k] = 0.1 * hmax;
-            h[k] *= o->box_scale;
-        }
-        for (uint32_t i = 0; i < kCorners; ++i) {
-            double* q = b->control_rest + 3 * ((size_t)m + i);
-            q[0] = c[0] + ((i & 1u) ? h[0] : -h[0]);
-            q[1] = c[1] + ((i & 2u) ? h[1] : -h[1]);
-            q[2] = c[2] + ((i & 4u) ? h[2] : -h[2]);
-        }
-    }
-    dffd_status st = dffd_sibson_build(s, b->control_rest, nc);
-    if (st != DFFD_OK) return st;
-
-    uint32_t entries = 0;
-    b->row_start[0] = 0;
-    for (uint32_t k = 0; k < n; ++k) {
-        const uint32_t room = b->limits.max_entries - entries;
-        uint32_t count = 0;
-        double volume = 0.0;
-        st = dffd_sibson_query(s, model + 3 * (size_t)k, b->col + entries, b->weight + entries,
-                               room, &count, &volume);
-        if (st != DFFD_OK) {
-            if (bad_vertex) *bad_vertex = k;
-            clear(b);
-            return st;
-        }
-        entries += count;
-        b->row_start[k + 1] = entries;
-    }
-    memcpy(b->rest, model, sizeof(double) * 3 * (size_t)n);
-    if (n_triangles) memcpy(b->triangles, triangles, sizeof(uint32_t) * 3 * (size_t)n_triangles);
-    b->n_vertices = n;
-    b->n_controls = nc;
-    b->n_mesh_controls = m;
-    b->n_entries = entries;
-    b->n_triangles = n_triangles;
-    b->flags = corners ? DFFD_BINDING_CORNERS : 0;
-    b->box_scale = corners ? o->box_scale : 0.0;
-    return DFFD_OK;
+                        uint32_t m, const dffd_freeze_options* options, dffd_error* err) {
+    dffd::error_clear(err);
+    return dffd::error_finish(err, freeze(b, s, model, n, triangles, n_triangles, controls, m, options, err));
 }
 
 dffd_status dffd_deform(const dffd_binding* b, const double* dP, double* out) {

@@ -20,6 +20,7 @@
 // re-heapified) into at most (live edges) entries.
 #include "dffd/simplify.h"
 #include "dffd/detmath.h"
+#include "error.h"
 
 #include <math.h>
 #include <string.h>
@@ -529,18 +530,10 @@ bool collapse(dffd_simplify* s, uint32_t a, uint32_t b, const double* p, int kin
 // ---------------------------------------------------------------------------------------------
 // Input checks.
 
-dffd_status refuse(dffd_simplify* s, dffd_status st, dffd_simplify_issue issue, uint32_t item,
-                   uint32_t item2) {
-    s->issue = issue;
-    s->issue_item = item;
-    s->issue_item2 = item2;
-    return st;
-}
-
 // Every edge in at most two triangles; every vertex link one fan (a closed fan, or an open one
 // whose ends are the only two boundary neighbours); no two triangles on the same vertices.
 // Marks the boundary vertices. mark2 holds, per one-ring vertex, the triangles of the edge.
-dffd_status check_manifold(dffd_simplify* s) {
+dffd_status check_manifold(dffd_simplify* s, dffd_error* err) {
     uint32_t* count = s->mark2;
     for (uint32_t a = 0; a < s->n_vertices; ++a) {
         if (!(s->vflags[a] & kAlive)) continue;
@@ -564,8 +557,8 @@ dffd_status check_manifold(dffd_simplify* s) {
                 if (s->mark[w] != st) continue;
                 s->mark[w] = st + 1;  // once per neighbour
                 if (count[w] > 2)
-                    return refuse(s, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_EDGE, a < w ? a : w,
-                                  a < w ? w : a);
+                    return dffd::fail(err, DFFD_ERR_DEGENERATE, "non-manifold edge", DFFD_ITEM_VERTEX,
+                                      a < w ? a : w, DFFD_ITEM_VERTEX, a < w ? w : a);
                 if (count[w] == 1) {
                     if (boundary_nb == 0) {
                         start = c;
@@ -576,7 +569,7 @@ dffd_status check_manifold(dffd_simplify* s) {
             }
         }
         if (boundary_nb != 0 && boundary_nb != 2)
-            return refuse(s, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX, a, 0);
+            return dffd::fail(err, DFFD_ERR_DEGENERATE, "non-manifold vertex", DFFD_ITEM_VERTEX, a);
         if (boundary_nb) s->vflags[a] |= kBoundary;
         // Walk the fan from start (entered through start_in) and count its triangles.
         const uint32_t fst = face_stamp(s);
@@ -594,20 +587,25 @@ dffd_status check_manifold(dffd_simplify* s) {
                 }
             if (g == kNone || s->fmark[g / 3] == fst) break;  // closed fan
             if (third(s, g, w_out) == w_in)
-                return refuse(s, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE, c / 3, g / 3);
+                return dffd::fail(err, DFFD_ERR_DEGENERATE, "duplicate triangle", DFFD_ITEM_TRIANGLE, c / 3,
+                                  DFFD_ITEM_TRIANGLE, g / 3);
             c = g;
             w_in = w_out;
         }
         if (visited != degree)
-            return refuse(s, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX, a, 0);
+            return dffd::fail(err, DFFD_ERR_DEGENERATE, "non-manifold vertex", DFFD_ITEM_VERTEX, a);
     }
     return DFFD_OK;
 }
 
-bool options_valid(const dffd_simplify_options* o) {
-    return o->min_angle_deg >= 0.0 && o->min_angle_deg <= 50.0 && o->max_normal_turn_deg > 0.0 &&
-           o->max_normal_turn_deg <= 180.0 && o->boundary_weight >= 0.0 && o->boundary_weight <= 1e12 &&
-           (o->endpoints_only == 0 || o->endpoints_only == 1);
+// The option out of range, named (NULL: all are valid).
+const char* bad_option(const dffd_simplify_options* o) {
+    if (!(o->min_angle_deg >= 0.0 && o->min_angle_deg <= 50.0)) return "min_angle_deg not in [0, 50]";
+    if (!(o->max_normal_turn_deg > 0.0 && o->max_normal_turn_deg <= 180.0))
+        return "max_normal_turn_deg not in (0, 180]";
+    if (!(o->boundary_weight >= 0.0 && o->boundary_weight <= 1e12)) return "boundary_weight not in [0, 1e12]";
+    if (!(o->endpoints_only == 0 || o->endpoints_only == 1)) return "endpoints_only not 0 or 1";
+    return nullptr;
 }
 
 // Planes of the triangles (area-weighted) and of the boundary edges (perpendicular to their
@@ -776,36 +774,6 @@ void write_output(dffd_simplify* s, const double* xyz) {
 
 extern "C" {
 
-const char* dffd_simplify_issue_str(dffd_simplify_issue issue) {
-    switch (issue) {
-        case DFFD_SIMPLIFY_ISSUE_NONE:
-            return "no issue";
-        case DFFD_SIMPLIFY_ISSUE_NULL_POINTER:
-            return "null pointer";
-        case DFFD_SIMPLIFY_ISSUE_EMPTY:
-            return "empty mesh";
-        case DFFD_SIMPLIFY_ISSUE_TOO_LARGE:
-            return "mesh larger than the limits";
-        case DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX:
-            return "non-finite vertex coordinate";
-        case DFFD_SIMPLIFY_ISSUE_INDEX_OUT_OF_RANGE:
-            return "vertex index out of range";
-        case DFFD_SIMPLIFY_ISSUE_BAD_OPTION:
-            return "option out of range";
-        case DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE:
-            return "target vertex count out of range";
-        case DFFD_SIMPLIFY_ISSUE_REPEATED_VERTEX:
-            return "triangle with a repeated vertex";
-        case DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_EDGE:
-            return "non-manifold edge";
-        case DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX:
-            return "non-manifold vertex";
-        case DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE:
-            return "duplicate triangle";
-    }
-    return "unknown issue";
-}
-
 void dffd_simplify_options_default(dffd_simplify_options* o) {
     o->target_vertices = 0;
     o->min_angle_deg = 15.0;
@@ -838,44 +806,44 @@ dffd_status dffd_simplify_init(dffd_simplify* s, dffd_arena* arena, const dffd_s
     return DFFD_OK;
 }
 
-dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_vertices, const uint32_t* tri,
-                              uint32_t n_triangles, const dffd_simplify_options* options) {
-    if (!s) return DFFD_ERR_INVALID_ARGUMENT;
+}  // extern "C"
+
+namespace {
+
+dffd_status run(dffd_simplify* s, const double* xyz, uint32_t n_vertices, const uint32_t* tri, uint32_t n_triangles,
+                const dffd_simplify_options* options, dffd_error* err) {
+    if (!s) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
     if (!s->initialised) return DFFD_ERR_STATE;
     memset(&s->report, 0, sizeof s->report);
     s->n_out_vertices = s->n_out_triangles = 0;
-    s->issue = DFFD_SIMPLIFY_ISSUE_NONE;
-    s->issue_item = s->issue_item2 = 0;
-    if (!xyz || !tri || !options)
-        return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_NULL_POINTER, 0, 0);
-    if (n_vertices == 0 || n_triangles == 0)
-        return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_EMPTY, n_vertices, n_triangles);
+    if (!xyz || !tri || !options) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
+    if (n_vertices == 0 || n_triangles == 0) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "empty mesh");
     if (n_vertices > s->limits.max_vertices || n_triangles > s->limits.max_triangles)
-        return refuse(s, DFFD_ERR_CAPACITY, DFFD_SIMPLIFY_ISSUE_TOO_LARGE, n_vertices, n_triangles);
-    if (!options_valid(options))
-        return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_BAD_OPTION, 0, 0);
+        return dffd::fail(err, DFFD_ERR_CAPACITY, "mesh larger than the limits");
+    if (const char* why = bad_option(options)) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, why);
     for (uint32_t v = 0; v < n_vertices; ++v)
         for (int k = 0; k < 3; ++k)
             if (!isfinite(xyz[3 * (size_t)v + k]))
-                return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX, v, 0);
+                return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "non-finite vertex coordinate", DFFD_ITEM_VERTEX, v);
     memset(s->vflags, 0, n_vertices);
     for (uint32_t t = 0; t < n_triangles; ++t) {
         const uint32_t* v = tri + 3 * (size_t)t;
         for (int k = 0; k < 3; ++k) {
             if (v[k] >= n_vertices)
-                return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_INDEX_OUT_OF_RANGE, t, v[k]);
+                return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "vertex index out of range", DFFD_ITEM_TRIANGLE, t,
+                                  DFFD_ITEM_VALUE, v[k]);
             s->vflags[v[k]] = kAlive;
         }
     }
     uint32_t n_used = 0;
     for (uint32_t v = 0; v < n_vertices; ++v) n_used += s->vflags[v] ? 1u : 0u;
     if (options->target_vertices < 4 || options->target_vertices >= n_used)
-        return refuse(s, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE,
-                      options->target_vertices, n_used);
+        return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "target vertex count out of range", DFFD_ITEM_VALUE,
+                          options->target_vertices, DFFD_ITEM_COUNT, n_used);
     for (uint32_t t = 0; t < n_triangles; ++t) {
         const uint32_t* v = tri + 3 * (size_t)t;
         if (v[0] == v[1] || v[1] == v[2] || v[2] == v[0])
-            return refuse(s, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_REPEATED_VERTEX, t, 0);
+            return dffd::fail(err, DFFD_ERR_DEGENERATE, "triangle with a repeated vertex", DFFD_ITEM_TRIANGLE, t);
     }
     s->n_vertices = n_vertices;
     s->n_triangles = n_triangles;
@@ -923,7 +891,7 @@ dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_ve
         s->corner_next[c] = s->head[s->tri[c]];
         s->head[s->tri[c]] = c;
     }
-    dffd_status st = check_manifold(s);
+    dffd_status st = check_manifold(s, err);
     if (st != DFFD_OK) return st;
     memset(s->mark2, 0, sizeof(uint32_t) * n_vertices);  // held edge counts, not stamps
     s->stamp2 = 0;
@@ -1003,4 +971,11 @@ dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_ve
     return DFFD_OK;
 }
 
-}  // extern "C"
+}  // namespace
+
+extern "C" dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_vertices,
+                                         const uint32_t* tri, uint32_t n_triangles,
+                                         const dffd_simplify_options* options, dffd_error* err) {
+    dffd::error_clear(err);
+    return dffd::error_finish(err, run(s, xyz, n_vertices, tri, n_triangles, options, err));
+}

@@ -1,4 +1,4 @@
-// dffd: names of the status codes.
+// dffd: names of the status codes and of the error items.
 #include "dffd/status.h"
 
 extern "C" const char* dffd_status_str(dffd_status s) {
@@ -13,4 +13,16 @@ extern "C" const char* dffd_status_str(dffd_status s) {
         case DFFD_ERR_STATE: return "call out of order";
     }
     return "unknown status";
+}
+
+extern "C" const char* dffd_error_item_str(uint32_t item) {
+    switch (item) {
+        case DFFD_ITEM_VERTEX: return "vertex";
+        case DFFD_ITEM_TRIANGLE: return "triangle";
+        case DFFD_ITEM_POINT: return "point";
+        case DFFD_ITEM_OFFSET: return "byte";
+        case DFFD_ITEM_VALUE: return "value";
+        case DFFD_ITEM_COUNT: return "count";
+    }
+    return "";
 }

@@ -39,7 +39,7 @@ inline Model control_mesh(const Model& head, uint32_t n) {
     dffd_simplify_options o;
     dffd_simplify_options_default(&o);
     o.target_vertices = n;
-    REQUIRE(dffd_simplify_run(&s, head.xyz.data(), sl.max_vertices, head.tri.data(), sl.max_triangles, &o) == DFFD_OK);
+    REQUIRE(dffd_simplify_run(&s, head.xyz.data(), sl.max_vertices, head.tri.data(), sl.max_triangles, &o, nullptr) == DFFD_OK);
     Model c;
     c.xyz.assign(s.out_xyz, s.out_xyz + 3 * (size_t)s.n_out_vertices);
     c.tri.assign(s.out_tri, s.out_tri + 3 * (size_t)s.n_out_triangles);

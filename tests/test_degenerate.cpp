@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "dffd/align.h"
@@ -128,7 +129,7 @@ struct Frozen {
     dffd_binding b;
     dffd_sibson s;
     dffd_status status = DFFD_ERR_STATE;
-    uint32_t bad = 0;
+    dffd_error err;
 };
 
 // Freezes controls (at least 1 point) to the model, with or without the corners. The limits
@@ -148,7 +149,7 @@ void freeze(Frozen& f, const Mesh& model, const std::vector<double>& controls, b
     dffd_freeze_options_default(&o);
     o.add_corners = corners ? 1 : 0;
     f.status = dffd_freeze(&f.b, &f.s, model.xyz.data(), model.n(), model.tri.data(), model.nt(), controls.data(), m,
-                           &o, &f.bad);
+                           &o, &f.err);
 }
 
 // Every row of a frozen binding: finite weights in [0, 1] that sum to 1; and a deform by a
@@ -262,7 +263,9 @@ TEST_CASE("freeze without the corners: controls spanning no volume, fewer than 4
     Mesh small = icosahedron(0.3);
     freeze(f, model, small.xyz, false);
     CHECK(f.status == DFFD_ERR_OUTSIDE);
-    CHECK(f.bad == 0);
+    CHECK(f.err.item == DFFD_ITEM_VERTEX);
+    CHECK(f.err.index == 0);
+    CHECK(std::string(f.err.message) == "vertex outside the control points' convex hull");
     CHECK(f.b.n_vertices == 0);
     // A model vertex exactly on the hull is outside too (the hull must hold it strictly).
     Mesh cube;
@@ -517,7 +520,7 @@ TEST_CASE("simplify and closest: models of no size or no area give finite result
         dffd_simplify_options o;
         dffd_simplify_options_default(&o);
         o.target_vertices = 4;
-        const dffd_status st = dffd_simplify_run(&s, m->xyz.data(), m->n(), m->tri.data(), m->nt(), &o);
+        const dffd_status st = dffd_simplify_run(&s, m->xyz.data(), m->n(), m->tri.data(), m->nt(), &o, nullptr);
         CHECK((st == DFFD_OK || st == DFFD_ERR_DEGENERATE));
         if (st == DFFD_OK) CHECK(finite(s.out_xyz, 3 * (size_t)s.n_out_vertices));
         // Closest facets of degenerate triangles: finite distances.

@@ -37,7 +37,7 @@ struct Frozen {
     dffd_binding b;
     dffd_sibson s;
     dffd_status status = DFFD_ERR_STATE;
-    uint32_t bad = 0;
+    dffd_error err;
 };
 
 void freeze(Frozen& f, const Model& m, const std::vector<double>& ctrl, const dffd_freeze_options* o,
@@ -56,7 +56,7 @@ void freeze(Frozen& f, const Model& m, const std::vector<double>& ctrl, const df
     REQUIRE(dffd_binding_init(&f.b, &a, &bl) == DFFD_OK);
     REQUIRE(dffd_sibson_init(&f.s, &a, &sl) == DFFD_OK);
     f.status = dffd_freeze(&f.b, &f.s, m.xyz.data(), n, m.tri.data(), (uint32_t)(m.tri.size() / 3),
-                           ctrl.data(), mc, o, &f.bad);
+                           ctrl.data(), mc, o, &f.err);
 }
 
 std::vector<unsigned char> save(const dffd_binding& b) {
@@ -203,8 +203,10 @@ TEST_CASE("binding: save, load, identical rows; the same freeze gives the same b
     dffd_arena_init(&a, mem.data(), mem.size());
     dffd_binding h;
     REQUIRE(dffd_binding_init(&h, &a, &need) == DFFD_OK);
-    const char* why = nullptr;
-    REQUIRE(dffd_binding_load(&h, bytes.data(), bytes.size(), &why) == DFFD_OK);
+    dffd_error e;
+    REQUIRE(dffd_binding_load(&h, bytes.data(), bytes.size(), &e) == DFFD_OK);
+    CHECK(e.status == DFFD_OK);
+    CHECK(std::string(e.message) == "ok");
     CHECK(h.n_vertices == f.b.n_vertices);
     CHECK(h.n_controls == f.b.n_controls);
     CHECK(h.n_mesh_controls == f.b.n_mesh_controls);
@@ -225,7 +227,10 @@ TEST_CASE("binding: save, load, identical rows; the same freeze gives the same b
     dffd_arena_init(&a, mem2.data(), mem2.size());
     dffd_binding s2;
     REQUIRE(dffd_binding_init(&s2, &a, &small) == DFFD_OK);
-    CHECK(dffd_binding_load(&s2, bytes.data(), bytes.size(), nullptr) == DFFD_ERR_CAPACITY);
+    CHECK(dffd_binding_load(&s2, bytes.data(), bytes.size(), &e) == DFFD_ERR_CAPACITY);
+    CHECK(std::string(e.message) == "larger than the binding's limits");
+    CHECK(e.item == DFFD_ITEM_OFFSET);
+    CHECK(e.index == 16);  // the counts
     CHECK(s2.n_vertices == 0);
 }
 
@@ -243,10 +248,15 @@ TEST_CASE("binding: truncated, extended, bit-flipped or foreign streams are reje
     dffd_binding h;
     REQUIRE(dffd_binding_init(&h, &a, &need) == DFFD_OK);
     auto load = [&](const std::vector<unsigned char>& v) {
-        const char* why = nullptr;
-        const dffd_status s = dffd_binding_load(&h, v.data(), v.size(), &why);
+        dffd_error e;
+        const dffd_status s = dffd_binding_load(&h, v.data(), v.size(), &e);
+        CHECK(e.status == s);
+        REQUIRE(e.message != nullptr);
         if (s != DFFD_OK) {
-            CHECK(why != nullptr);
+            // Every failure but a checksum names the byte at fault.
+            const bool checksum = std::string(e.message) == "checksum mismatch (the file is corrupt)";
+            CHECK(e.item == (checksum ? DFFD_ITEM_NONE : DFFD_ITEM_OFFSET));
+            CHECK(e.index <= v.size());
             CHECK(h.n_vertices == 0);
         }
         return s;
@@ -309,13 +319,38 @@ TEST_CASE("binding: nonzero padding is corrupt even under a valid checksum") {
         v[at] = 1;
         const uint64_t sum = test_util::fnv1a(v.data(), v.size() - 8);
         for (int i = 0; i < 8; ++i) v[v.size() - 8 + (size_t)i] = (unsigned char)(sum >> (8 * i));
-        const char* why = nullptr;
-        CHECK(dffd_binding_load(&h, v.data(), v.size(), &why) == DFFD_ERR_CORRUPT);
-        CHECK(std::string(why) == "nonzero padding bytes");
+        dffd_error err;
+        CHECK(dffd_binding_load(&h, v.data(), v.size(), &err) == DFFD_ERR_CORRUPT);
+        CHECK(std::string(err.message) == "nonzero padding bytes");
+        CHECK(err.item == DFFD_ITEM_OFFSET);
+        CHECK(err.index == at);
         CHECK(h.n_vertices == 0);
     }
     CHECK(padded > 0);
     CHECK(dffd_binding_load(&h, bytes.data(), bytes.size(), nullptr) == DFFD_OK);
+    // Content faults under a valid checksum are named with the offset of the field at fault: a
+    // column out of range (entry 3), a weight above 1 (entry 5), a triangle index (its 7th).
+    const size_t cols_at = 48 + 4 * (n + 1), tris_at = weights_at + 8 * e + 24 * n + 24 * mc;
+    struct Fault {
+        size_t at;
+        std::vector<unsigned char> value;
+        const char* message;
+    };
+    const Fault faults[] = {{cols_at + 2 * 3, {0xff, 0xff}, "column out of range or out of order"},
+                            {weights_at + 8 * 5, {0, 0, 0, 0, 0, 0, 0, 0x40}, "weight not in [0, 1]"},
+                            {tris_at + 2 * 7, {0xff, 0xff}, "triangle index out of range"}};
+    for (const Fault& fault : faults) {
+        CAPTURE(fault.message);
+        std::vector<unsigned char> v = bytes;
+        std::memcpy(v.data() + fault.at, fault.value.data(), fault.value.size());
+        const uint64_t sum = test_util::fnv1a(v.data(), v.size() - 8);
+        for (int i = 0; i < 8; ++i) v[v.size() - 8 + (size_t)i] = (unsigned char)(sum >> (8 * i));
+        dffd_error err;
+        CHECK(dffd_binding_load(&h, v.data(), v.size(), &err) == DFFD_ERR_CORRUPT);
+        CHECK(std::string(err.message) == fault.message);
+        CHECK(err.item == DFFD_ITEM_OFFSET);
+        CHECK(err.index == fault.at);
+    }
 }
 
 TEST_CASE("freeze: bad input and limits") {
@@ -328,12 +363,17 @@ TEST_CASE("freeze: bad input and limits") {
     o.add_corners = 0;
     freeze(f, m, ctrl, &o);
     CHECK(f.status == DFFD_ERR_OUTSIDE);
+    CHECK(f.err.status == DFFD_ERR_OUTSIDE);
+    CHECK(f.err.item == DFFD_ITEM_VERTEX);
+    CHECK(f.err.index < 1487);
     CHECK(f.b.n_vertices == 0);
     // ...but inside the hull of a cube around it, it is.
     std::vector<double> cube;
     for (int i = 0; i < 8; ++i) cube.insert(cube.end(), {i & 1 ? 30.0 : -30.0, i & 2 ? 40.0 : -20.0, i & 4 ? 30.0 : -30.0});
     freeze(f, m, cube, &o);
     CHECK(f.status == DFFD_OK);
+    CHECK(f.err.status == DFFD_OK);
+    CHECK(std::string(f.err.message) == "ok");
     CHECK(f.b.n_controls == 8);
     o.add_corners = 1;
     o.box_scale = 1.0;
@@ -342,17 +382,33 @@ TEST_CASE("freeze: bad input and limits") {
     o.box_scale = NAN;
     freeze(f, m, ctrl, &o);
     CHECK(f.status == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(std::string(f.err.message) == "box_scale not a finite number above 1");
     Model bad = m;
     bad.xyz[100] = NAN;
     freeze(f, bad, ctrl, nullptr);
     CHECK(f.status == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(f.err.item == DFFD_ITEM_VERTEX);
+    CHECK(f.err.index == 33);
+    std::vector<double> bad_ctrl = ctrl;
+    bad_ctrl[7] = INFINITY;
+    freeze(f, m, bad_ctrl, nullptr);
+    CHECK(f.status == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(f.err.item == DFFD_ITEM_POINT);
+    CHECK(f.err.index == 2);
     bad = m;
     bad.tri[5] = 1487;
     freeze(f, bad, ctrl, nullptr);
     CHECK(f.status == DFFD_ERR_INVALID_ARGUMENT);
-    // Too few entries: capacity.
+    CHECK(std::string(f.err.message) == "vertex index out of range");
+    CHECK(f.err.item == DFFD_ITEM_TRIANGLE);
+    CHECK(f.err.index == 1);
+    CHECK(f.err.item2 == DFFD_ITEM_VALUE);
+    CHECK(f.err.index2 == 1487);
+    // Too few entries: capacity, at the first vertex whose row does not fit.
     freeze(f, m, ctrl, nullptr, 1000);
     CHECK(f.status == DFFD_ERR_CAPACITY);
+    CHECK(f.err.item == DFFD_ITEM_VERTEX);
+    CHECK(f.err.index < 1000);
     // Exactly the entries needed: fine.
     Frozen g;
     freeze(g, m, ctrl, nullptr);

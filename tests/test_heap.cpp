@@ -96,9 +96,9 @@ TEST_CASE("no heap allocation: Delaunay, Sibson, freeze, deform, binding save an
     REQUIRE(dffd_deform_point(&s, dP.data(), h.xyz.data(), q) == DFFD_OK);
     size_t written = 0;
     REQUIRE(dffd_binding_save(&b, file.data(), file.size(), &written) == DFFD_OK);
-    const char* why = nullptr;
+    dffd_error e;
     REQUIRE(dffd_binding_init(&b2, &b2mem.a, &bl) == DFFD_OK);
-    REQUIRE(dffd_binding_load(&b2, file.data(), written, &why) == DFFD_OK);
+    REQUIRE(dffd_binding_load(&b2, file.data(), written, &e) == DFFD_OK);
     const uint64_t during = count() - before;
     CHECK(during == 0);
     size_t written2 = 0;
@@ -161,7 +161,7 @@ TEST_CASE("no heap allocation: the automatic control mesh") {
     const uint64_t before = count();
     dffd_simplify s;
     REQUIRE(dffd_simplify_init(&s, &mem.a, &sl) == DFFD_OK);
-    REQUIRE(dffd_simplify_run(&s, h.xyz.data(), h.n(), h.tri.data(), h.nt(), &so) == DFFD_OK);
+    REQUIRE(dffd_simplify_run(&s, h.xyz.data(), h.n(), h.tri.data(), h.nt(), &so, nullptr) == DFFD_OK);
     CHECK(count() - before == 0);
     CHECK(s.n_out_vertices == 60);
 }

@@ -392,8 +392,9 @@ TEST_CASE("exact cavity: freeze of models whose vertices sit on or next to the c
         dffd_sibson s;
         REQUIRE(dffd_binding_init(&bind, &a, &bl) == DFFD_OK);
         REQUIRE(dffd_sibson_init(&s, &a, &sl) == DFFD_OK);
-        uint32_t bad = 0;
-        const dffd_status st = dffd_freeze(&bind, &s, model.data(), n, nullptr, 0, controls.data(), m, nullptr, &bad);
+        dffd_error err;
+        const dffd_status st = dffd_freeze(&bind, &s, model.data(), n, nullptr, 0, controls.data(), m, nullptr, &err);
+        const uint32_t bad = (uint32_t)err.index;
         t.queries += n;
         if (st != DFFD_OK) {
             std::printf("  freeze (%s) seed %llu: %s at vertex %u (%.17g, %.17g, %.17g)\n", kFamilyName[f],

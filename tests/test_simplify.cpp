@@ -43,6 +43,7 @@ struct Run {
     std::vector<unsigned char> mem;
     dffd_simplify s;
     dffd_status status = DFFD_ERR_STATE;
+    dffd_error err;
     Mesh out;
 };
 
@@ -55,7 +56,8 @@ void run(Run& r, const Mesh& m, const dffd_simplify_options& opt) {
     dffd_arena_init(&arena, r.mem.data(), r.mem.size());
     REQUIRE(dffd_simplify_init(&r.s, &arena, &l) == DFFD_OK);
     CHECK(arena.used == bytes);
-    r.status = dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), m.tri.data(), m.nt(), &opt);
+    r.status = dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), m.tri.data(), m.nt(), &opt, &r.err);
+    CHECK(r.err.status == r.status);
     if (r.status != DFFD_OK) return;
     r.out.xyz.assign(r.s.out_xyz, r.s.out_xyz + 3 * (size_t)r.s.n_out_vertices);
     r.out.tri.assign(r.s.out_tri, r.s.out_tri + 3 * (size_t)r.s.n_out_triangles);
@@ -723,11 +725,11 @@ TEST_CASE("memory: the size query is exact, smaller arenas and failed carves giv
         dffd_simplify t;
         CAPTURE(k);
         CHECK(dffd_simplify_init(&t, &f, &l) == DFFD_ERR_CAPACITY);
-        CHECK(dffd_simplify_run(&t, c.xyz.data(), c.nv(), c.tri.data(), c.nt(), &o) == DFFD_ERR_STATE);
+        CHECK(dffd_simplify_run(&t, c.xyz.data(), c.nv(), c.tri.data(), c.nt(), &o, nullptr) == DFFD_ERR_STATE);
         dffd_arena g;
         dffd_arena_init(&g, mem, need);
         REQUIRE(dffd_simplify_init(&t, &g, &l) == DFFD_OK);
-        CHECK(dffd_simplify_run(&t, c.xyz.data(), c.nv(), c.tri.data(), c.nt(), &o) == DFFD_OK);
+        CHECK(dffd_simplify_run(&t, c.xyz.data(), c.nv(), c.tri.data(), c.nt(), &o, nullptr) == DFFD_OK);
         CHECK(t.n_out_vertices == 8);
     }
     // Limits out of range.
@@ -754,9 +756,9 @@ TEST_CASE("determinism: same input, same bytes; the object can be run again") {
     CHECK(a.out.tri == b.out.tri);
     // Rerun on the same object, after a different run.
     const dffd_simplify_options o30 = options_for(30), o60 = options_for(60);
-    REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o30) == DFFD_OK);
+    REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o30, nullptr) == DFFD_OK);
     CHECK(a.s.n_out_vertices == 30);
-    REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o60) == DFFD_OK);
+    REQUIRE(dffd_simplify_run(&a.s, head.xyz.data(), head.nv(), head.tri.data(), head.nt(), &o60, nullptr) == DFFD_OK);
     CHECK(hash_output(a.s) == h);
 }
 
@@ -776,17 +778,22 @@ TEST_CASE("unused input vertices are ignored; the output maps back to used ones"
     Run r2;
     run(r2, g, 64);
     CHECK(r2.status == DFFD_ERR_INVALID_ARGUMENT);
-    CHECK(r2.s.issue == DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE);
-    CHECK(r2.s.issue_item2 == 64);
+    CHECK(std::string(r2.err.message) == "target vertex count out of range");
+    CHECK(r2.err.item == DFFD_ITEM_VALUE);
+    CHECK(r2.err.index == 64);
+    CHECK(r2.err.item2 == DFFD_ITEM_COUNT);
+    CHECK(r2.err.index2 == 64);
     Run r3;
     run(r3, g, 63);
     CHECK(r3.status == DFFD_OK);
     CHECK(r3.out.nv() == 63);
 }
 
-TEST_CASE("bad input: a status and an issue, never a crash") {
+TEST_CASE("bad input: a status and an error record, never a crash") {
     const Mesh c = cube(2);
-    auto attempt = [](const Mesh& m, uint32_t target, dffd_status want, dffd_simplify_issue issue) {
+    // The record's message and what its items are; returns its first index.
+    auto attempt = [](const Mesh& m, uint32_t target, dffd_status want, const char* message,
+                      dffd_error_item item = DFFD_ITEM_NONE, dffd_error_item item2 = DFFD_ITEM_NONE) {
         Run r;
         dffd_simplify_limits l = {m.nv() ? m.nv() : 1, m.nt() ? m.nt() : 1};
         r.mem.assign(dffd_simplify_size(&l) + 16, 0);
@@ -796,30 +803,37 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
         dffd_simplify_options o;
         dffd_simplify_options_default(&o);
         o.target_vertices = target;
+        dffd_error e;
         const dffd_status st = dffd_simplify_run(&r.s, m.xyz.empty() ? nullptr : m.xyz.data(), m.nv(),
-                                                 m.tri.empty() ? nullptr : m.tri.data(), m.nt(), &o);
+                                                 m.tri.empty() ? nullptr : m.tri.data(), m.nt(), &o, &e);
         CHECK(st == want);
-        CHECK(r.s.issue == issue);
+        CHECK(e.status == want);
+        CHECK(std::string(e.message) == message);
+        CHECK(e.item == item);
+        CHECK(e.item2 == item2);
         CHECK(r.s.n_out_vertices == 0);
-        CHECK(std::strlen(dffd_simplify_issue_str(r.s.issue)) > 0);
-        return r.s.issue_item;
+        return e.index;
     };
     {
         Mesh m = c;
         m.xyz[3 * 5 + 1] = NAN;
-        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX) == 5);
+        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, "non-finite vertex coordinate", DFFD_ITEM_VERTEX) == 5);
         m.xyz[3 * 5 + 1] = -INFINITY;
-        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX) == 5);
+        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, "non-finite vertex coordinate", DFFD_ITEM_VERTEX) == 5);
     }
     {
         Mesh m = c;
         m.tri[3 * 7 + 2] = m.nv();
-        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_INDEX_OUT_OF_RANGE) == 7);
+        CHECK(attempt(m, 8, DFFD_ERR_INVALID_ARGUMENT, "vertex index out of range", DFFD_ITEM_TRIANGLE,
+                      DFFD_ITEM_VALUE) == 7);
     }
-    attempt(c, 3, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE);
-    attempt(c, c.nv(), DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE);
-    attempt(c, 0xffffffffu, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE);
-    attempt(Mesh{}, 8, DFFD_ERR_INVALID_ARGUMENT, DFFD_SIMPLIFY_ISSUE_NULL_POINTER);
+    attempt(c, 3, DFFD_ERR_INVALID_ARGUMENT, "target vertex count out of range", DFFD_ITEM_VALUE,
+            DFFD_ITEM_COUNT);
+    attempt(c, c.nv(), DFFD_ERR_INVALID_ARGUMENT, "target vertex count out of range", DFFD_ITEM_VALUE,
+            DFFD_ITEM_COUNT);
+    attempt(c, 0xffffffffu, DFFD_ERR_INVALID_ARGUMENT, "target vertex count out of range", DFFD_ITEM_VALUE,
+            DFFD_ITEM_COUNT);
+    attempt(Mesh{}, 8, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
     {
         Mesh m = c;
         m.tri.clear();
@@ -833,32 +847,44 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
         dffd_simplify_options_default(&o);
         o.target_vertices = 8;
         const uint32_t dummy = 0;
-        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), &dummy, 0, &o) == DFFD_ERR_INVALID_ARGUMENT);
-        CHECK(r.s.issue == DFFD_SIMPLIFY_ISSUE_EMPTY);
-        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), 0, &dummy, 0, &o) == DFFD_ERR_INVALID_ARGUMENT);
-        CHECK(r.s.issue == DFFD_SIMPLIFY_ISSUE_EMPTY);
+        dffd_error e;
+        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), &dummy, 0, &o, &e) == DFFD_ERR_INVALID_ARGUMENT);
+        CHECK(std::string(e.message) == "empty mesh");
+        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), 0, &dummy, 0, &o, &e) == DFFD_ERR_INVALID_ARGUMENT);
+        CHECK(std::string(e.message) == "empty mesh");
         // More than the limits: capacity.
         const Mesh big = cube(3);
-        CHECK(dffd_simplify_run(&r.s, big.xyz.data(), big.nv(), big.tri.data(), big.nt(), &o) ==
+        CHECK(dffd_simplify_run(&r.s, big.xyz.data(), big.nv(), big.tri.data(), big.nt(), &o, &e) ==
               DFFD_ERR_CAPACITY);
-        CHECK(r.s.issue == DFFD_SIMPLIFY_ISSUE_TOO_LARGE);
-        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), &dummy, 1, nullptr) == DFFD_ERR_INVALID_ARGUMENT);
-        CHECK(dffd_simplify_run(nullptr, m.xyz.data(), m.nv(), &dummy, 1, &o) == DFFD_ERR_INVALID_ARGUMENT);
+        CHECK(std::string(e.message) == "mesh larger than the limits");
+        CHECK(dffd_simplify_run(&r.s, m.xyz.data(), m.nv(), &dummy, 1, nullptr, &e) == DFFD_ERR_INVALID_ARGUMENT);
+        CHECK(std::string(e.message) == "null pointer");
+        CHECK(dffd_simplify_run(nullptr, m.xyz.data(), m.nv(), &dummy, 1, &o, &e) == DFFD_ERR_INVALID_ARGUMENT);
         dffd_simplify fresh;
         std::memset(&fresh, 0, sizeof fresh);
-        CHECK(dffd_simplify_run(&fresh, m.xyz.data(), m.nv(), &dummy, 1, &o) == DFFD_ERR_STATE);
+        CHECK(dffd_simplify_run(&fresh, m.xyz.data(), m.nv(), &dummy, 1, &o, &e) == DFFD_ERR_STATE);
+        CHECK(e.status == DFFD_ERR_STATE);
+        CHECK(std::string(e.message) == dffd_status_str(DFFD_ERR_STATE));
+        CHECK(e.item == DFFD_ITEM_NONE);
+        // A success clears the record.
+        const Mesh g = grid(4, 0, 0, 0);
+        Run ok;
+        run(ok, g, 8);
+        REQUIRE(ok.status == DFFD_OK);
+        CHECK(std::string(ok.err.message) == "ok");
+        CHECK(ok.err.item == DFFD_ITEM_NONE);
     }
     {
         Mesh m = c;
         m.tri[3 * 4 + 1] = m.tri[3 * 4];
-        CHECK(attempt(m, 8, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_REPEATED_VERTEX) == 4);
+        CHECK(attempt(m, 8, DFFD_ERR_DEGENERATE, "triangle with a repeated vertex", DFFD_ITEM_TRIANGLE) == 4);
     }
     {  // a third triangle on an edge of the cube
         Mesh m = c;
         const uint32_t a = m.tri[0], b = m.tri[1];
         m.xyz.insert(m.xyz.end(), {5.0, 5.0, 5.0});
         m.tri.insert(m.tri.end(), {a, b, m.nv() - 1});
-        attempt(m, 8, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_EDGE);
+        attempt(m, 8, DFFD_ERR_DEGENERATE, "non-manifold edge", DFFD_ITEM_VERTEX, DFFD_ITEM_VERTEX);
     }
     {  // two grids touching at one vertex (a bowtie)
         Mesh m = grid(3, 0, 0, 0);
@@ -868,24 +894,28 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
             m.xyz.push_back(g2.xyz[i] + (i % 3 == 0 ? 2.0 : i % 3 == 1 ? 2.0 : 0.0));
         for (uint32_t i : g2.tri)
             m.tri.push_back(i == 0 ? 8 : i + off);  // its corner 0 is the first grid's 8
-        CHECK(attempt(m, 8, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX) == 8);
+        CHECK(attempt(m, 8, DFFD_ERR_DEGENERATE, "non-manifold vertex", DFFD_ITEM_VERTEX) == 8);
     }
     {  // two tetrahedra sharing a vertex: its link is two closed fans
         Mesh m;
         m.xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0, 0, 0, -1};
         m.tri = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3, 0, 5, 4, 0, 4, 6, 0, 6, 5, 4, 5, 6};
-        CHECK(attempt(m, 5, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX) == 0);
+        CHECK(attempt(m, 5, DFFD_ERR_DEGENERATE, "non-manifold vertex", DFFD_ITEM_VERTEX) == 0);
     }
     {  // the same triangle twice, in either orientation (a pillow of two triangles, and on a cube)
         Mesh m;
         m.xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 5, 5, 6, 5, 5};
         m.tri = {0, 1, 2, 0, 2, 1, 2, 3, 4};
-        attempt(m, 4, DFFD_ERR_DEGENERATE, DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE);
+        attempt(m, 4, DFFD_ERR_DEGENERATE, "duplicate triangle", DFFD_ITEM_TRIANGLE, DFFD_ITEM_TRIANGLE);
     }
     {  // options out of range
         dffd_simplify_options good;
         dffd_simplify_options_default(&good);
         good.target_vertices = 8;
+        const char* named[7] = {"min_angle_deg not in [0, 50]", "min_angle_deg not in [0, 50]",
+                                "max_normal_turn_deg not in (0, 180]", "max_normal_turn_deg not in (0, 180]",
+                                "boundary_weight not in [0, 1e12]", "boundary_weight not in [0, 1e12]",
+                                "endpoints_only not 0 or 1"};
         for (int k = 0; k < 7; ++k) {
             CAPTURE(k);
             dffd_simplify_options o = good;
@@ -899,7 +929,7 @@ TEST_CASE("bad input: a status and an issue, never a crash") {
             Run r;
             run(r, c, o);
             CHECK(r.status == DFFD_ERR_INVALID_ARGUMENT);
-            CHECK(r.s.issue == DFFD_SIMPLIFY_ISSUE_BAD_OPTION);
+            CHECK(std::string(r.err.message) == named[k]);
         }
     }
 }

@@ -70,16 +70,27 @@ void dffd_freeze_sibson_limits(dffd_sibson_limits* l, const dffd_binding_limits*
 
 /* Freezes the control points to the model. `s` is an initialised Sibson object whose limits
  * cover m (+ 8 with corners) sites; it is rebuilt here and left built on the control points
- * (usable by dffd_deform_point). triangles may be NULL (n_triangles = 0). Errors:
- *   DFFD_ERR_INVALID_ARGUMENT  non-finite coordinate, triangle index out of range, box_scale <= 1;
- *   DFFD_ERR_CAPACITY          a binding or Sibson limit is too small;
- *   DFFD_ERR_DEGENERATE        the control points span no volume (without corners);
- *   DFFD_ERR_OUTSIDE           a model vertex is outside the control points' hull (only without
- *                              corners); *bad_vertex names it.
- * On error the binding is left empty (n_vertices = 0). bad_vertex may be NULL. */
+ * (usable by dffd_deform_point). triangles may be NULL (n_triangles = 0). On error the binding is
+ * left empty (n_vertices = 0). Errors, with err's message and items (status.h; err may be NULL):
+ *   DFFD_ERR_STATE             b or s not initialised;
+ *   DFFD_ERR_INVALID_ARGUMENT  "null pointer"; "box_scale not a finite number above 1"; "no model
+ *                              vertices"; "non-finite vertex coordinate" (VERTEX); "non-finite
+ *                              control point coordinate" (POINT); "vertex index out of range"
+ *                              (TRIANGLE, and the index it holds: VALUE);
+ *   DFFD_ERR_CAPACITY          "more vertices, control points or triangles than the binding's
+ *                              limits"; "more control points than the Sibson limits allow"; "the
+ *                              binding's entries or the Sibson limits are too small for a vertex"
+ *                              (VERTEX);
+ *   DFFD_ERR_DEGENERATE        "every vertex and control point at the same place" (with corners);
+ *                              "the control points span no volume (coplanar, collinear or
+ *                              identical)" (without);
+ *   DFFD_ERR_OUTSIDE           "vertex outside the control points' convex hull" (VERTEX: the
+ *                              first one; only without corners);
+ *   DFFD_ERR_NUMERIC           "a circumcentre of the control points is not finite"; "the Sibson
+ *                              coordinates of a vertex cannot be computed accurately" (VERTEX). */
 dffd_status dffd_freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_t n,
                         const uint32_t* triangles, uint32_t n_triangles, const double* controls,
-                        uint32_t m, const dffd_freeze_options* options, uint32_t* bad_vertex);
+                        uint32_t m, const dffd_freeze_options* options, dffd_error* err);
 
 /* p'_k = p_k + sum_i u_ki dP_i for every vertex: dP has 3 n_controls values, out 3 n_vertices.
  * Zero displacements give the rest positions bit for bit. */
@@ -94,16 +105,24 @@ size_t dffd_binding_serialized_size(const dffd_binding* b);
 dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t capacity,
                               size_t* written);
 /* Reads the counts of a stream without loading it (to size the limits). DFFD_ERR_CORRUPT if the
- * header is not a dffd binding of a known version or disagrees with the stream's size; `detail`,
- * if not NULL, then receives a static string naming what was wrong. */
+ * header is not a dffd binding of a known version or disagrees with the stream's size. err (may
+ * be NULL, status.h) then names the problem and where it is (OFFSET: the byte offset in the
+ * stream): "truncated: shorter than the header" (the stream's size), "not a dffd binding (bad
+ * magic)", "unknown binding version", "unknown header fields", "truncated: shorter than its
+ * counts say" (the stream's size), "longer than its counts say" (where it should end);
+ * DFFD_ERR_INVALID_ARGUMENT "null pointer". */
 dffd_status dffd_binding_peek(const unsigned char* data, size_t size, dffd_binding_limits* needed,
-                              const char** detail);
-/* Loads a stream into an initialised binding. DFFD_ERR_CORRUPT for a truncated stream, a bad
- * magic, version or checksum, or inconsistent content (rows out of order, column out of range,
- * non-finite value); DFFD_ERR_CAPACITY if it exceeds the binding's limits. On error the binding
- * is left empty. `detail`, if not NULL, receives a static string naming what was wrong. */
-dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t size,
-                              const char** detail);
+                              dffd_error* err);
+/* Loads a stream into an initialised binding (DFFD_ERR_STATE if it is not). DFFD_ERR_CORRUPT for
+ * the header's faults (dffd_binding_peek), a bad checksum or inconsistent content; err (may be
+ * NULL) names it: "checksum mismatch (the file is corrupt)" (no item: the bytes at fault are not
+ * known), then with the byte offset of the field at fault (OFFSET): "inconsistent counts in the
+ * header", "nonzero padding bytes", "row starts do
+ * not span the entries", "row starts out of order", "column out of range or out of order",
+ * "weight not in [0, 1]", "a row's weights do not sum to 1" (its first weight), "non-finite rest
+ * position", "non-finite control position", "triangle index out of range"; DFFD_ERR_CAPACITY
+ * "larger than the binding's limits" (the counts). On error the binding is left empty. */
+dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t size, dffd_error* err);
 
 #ifdef __cplusplus
 }

@@ -82,25 +82,6 @@ typedef enum dffd_simplify_outcome {
     DFFD_SIMPLIFY_STUCK = 2           /* vertices_out > target: no legal collapse remained */
 } dffd_simplify_outcome;
 
-/* What was wrong with a refused input (see issue_item / issue_item2 in dffd_simplify). */
-typedef enum dffd_simplify_issue {
-    DFFD_SIMPLIFY_ISSUE_NONE = 0,
-    DFFD_SIMPLIFY_ISSUE_NULL_POINTER,        /* xyz, tri or options is NULL (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_EMPTY,               /* no vertices or no triangles (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_TOO_LARGE,           /* more than the limits allow (CAPACITY) */
-    DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX,    /* item: vertex (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_INDEX_OUT_OF_RANGE,  /* item: triangle, item2: the index (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_BAD_OPTION,          /* an option out of range (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE, /* item: target, item2: used vertices (INVALID_ARGUMENT) */
-    DFFD_SIMPLIFY_ISSUE_REPEATED_VERTEX,     /* item: triangle (DEGENERATE) */
-    DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_EDGE,    /* items: the edge's vertices, in 3+ triangles (DEGENERATE) */
-    DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX,  /* item: vertex whose link is not one fan (DEGENERATE) */
-    DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE   /* items: two triangles on the same vertices (DEGENERATE) */
-} dffd_simplify_issue;
-
-/* Static description of an issue ("non-manifold edge", ...). Never NULL. */
-const char* dffd_simplify_issue_str(dffd_simplify_issue issue);
-
 typedef struct dffd_simplify_report {
     dffd_simplify_outcome outcome;
     uint32_t vertices_in; /* input vertices used by a triangle */
@@ -164,9 +145,6 @@ typedef struct dffd_simplify {
     uint32_t n_out_triangles;
 
     dffd_simplify_report report;
-    dffd_simplify_issue issue; /* why the last run refused its input */
-    uint32_t issue_item;
-    uint32_t issue_item2;
 
     dffd_simplify_options options; /* of the current run */
     uint32_t n_vertices;           /* of the current input */
@@ -185,15 +163,23 @@ size_t dffd_simplify_size(const dffd_simplify_limits* limits);
 dffd_status dffd_simplify_init(dffd_simplify* s, dffd_arena* arena, const dffd_simplify_limits* limits);
 
 /* Simplifies the mesh (n_vertices xyz triples, n_triangles index triples; read during the call
- * only) to options->target_vertices. Errors (nothing is output; s->issue says what was wrong):
- *   DFFD_ERR_STATE             s not initialised,
- *   DFFD_ERR_INVALID_ARGUMENT  NULL pointer, empty mesh, NaN/Inf coordinate, index out of range,
- *                              option or target out of range,
- *   DFFD_ERR_CAPACITY          more vertices or triangles than the limits,
- *   DFFD_ERR_DEGENERATE        not a 2-manifold triangle mesh (see above).
- * DFFD_OK with report.outcome REACHED_TARGET or STUCK otherwise. Can be run again. */
+ * only) to options->target_vertices. DFFD_OK with report.outcome REACHED_TARGET or STUCK; can be
+ * run again. Errors (nothing is output), with err's message and items (status.h; err may be
+ * NULL; indices 0-based):
+ *   DFFD_ERR_STATE             s not initialised;
+ *   DFFD_ERR_INVALID_ARGUMENT  "null pointer"; "empty mesh"; "min_angle_deg not in [0, 50]" (and
+ *                              likewise max_normal_turn_deg, boundary_weight, endpoints_only);
+ *                              "non-finite vertex coordinate" (VERTEX); "vertex index out of
+ *                              range" (TRIANGLE, and the index it holds: VALUE); "target vertex
+ *                              count out of range" (the target: VALUE, and the vertices the
+ *                              triangles use: COUNT; the target must be in 4 .. COUNT - 1);
+ *   DFFD_ERR_CAPACITY          "mesh larger than the limits";
+ *   DFFD_ERR_DEGENERATE        not a 2-manifold triangle mesh (see above): "triangle with a
+ *                              repeated vertex" (TRIANGLE); "non-manifold edge" (its two
+ *                              vertices: VERTEX, VERTEX, in increasing order); "non-manifold
+ *                              vertex" (VERTEX); "duplicate triangle" (TRIANGLE, TRIANGLE). */
 dffd_status dffd_simplify_run(dffd_simplify* s, const double* xyz, uint32_t n_vertices, const uint32_t* tri,
-                              uint32_t n_triangles, const dffd_simplify_options* options);
+                              uint32_t n_triangles, const dffd_simplify_options* options, dffd_error* err);
 
 #ifdef __cplusplus
 }

@@ -40,9 +40,9 @@ dffd_binding_limits usable(dffd_binding_limits l) {
 
 void load_one(const unsigned char* data, size_t size) {
     dffd_binding_limits need;
-    const char* detail = nullptr;
+    dffd_error detail;
     const dffd_status peeked = dffd_binding_peek(data, size, &need, &detail);
-    FUZZ_CHECK(detail != nullptr);
+    FUZZ_CHECK(detail.message != nullptr && detail.status == peeked);
     if (peeked != DFFD_OK) {
         FUZZ_CHECK(peeked == DFFD_ERR_CORRUPT);
         return;
@@ -53,9 +53,8 @@ void load_one(const unsigned char* data, size_t size) {
     fuzz::Arena a(bytes);
     dffd_binding b;
     FUZZ_CHECK(dffd_binding_init(&b, &a.arena, &lim) == DFFD_OK);
-    detail = nullptr;
     const dffd_status st = dffd_binding_load(&b, data, size, &detail);
-    FUZZ_CHECK(detail != nullptr);
+    FUZZ_CHECK(detail.message != nullptr && detail.status == st);
     if (st != DFFD_OK) {
         // The limits come from the stream itself, so only corruption can refuse it; a refused
         // load leaves the binding empty.

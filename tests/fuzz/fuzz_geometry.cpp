@@ -479,9 +479,11 @@ void freeze(const double* model, uint32_t nm, const double* controls, uint32_t m
     dffd_sibson s;
     FUZZ_CHECK(dffd_binding_init(&b, &a.arena, &bl) == DFFD_OK);
     FUZZ_CHECK(dffd_sibson_init(&s, &a.arena, &sl) == DFFD_OK);
-    uint32_t bad = 0xdeadu;
+    dffd_error err;
     const dffd_status st = dffd_freeze(&b, &s, model, nm, tri.empty() ? nullptr : tri.data(),
-                                       (uint32_t)(tri.size() / 3), controls, m, &o, &bad);
+                                       (uint32_t)(tri.size() / 3), controls, m, &o, &err);
+    FUZZ_CHECK(err.status == st);
+    const uint32_t bad = (uint32_t)err.index;
     if (!all_finite(model, 3 * (size_t)nm) || !all_finite(controls, 3 * (size_t)m)) {
         FUZZ_CHECK(st == DFFD_ERR_INVALID_ARGUMENT && b.n_vertices == 0);
         return;

@@ -32,6 +32,11 @@ int exit_code_for(dffd_status s);
 // Prints "dffd <cmd>: <message>" on stderr and returns `code`.
 int fail(const char* cmd, int code, const std::string& message);
 
+// A core error record (dffd/status.h) as text: its message and where, e.g. "non-manifold edge
+// (edge 3-7, 0-based)", "duplicate triangle (faces 2 and 9, 0-based)", "vertex index out of range
+// (face 4, index 12)", "checksum mismatch (the file is corrupt), at byte 1234".
+std::string describe(const dffd_error& e);
+
 // Minimal argument scanner: positional arguments and options, each option known in advance.
 struct Args {
     std::vector<std::string> positional;

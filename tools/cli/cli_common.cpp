@@ -238,6 +238,24 @@ int Outputs::commit() {
     return kExitOk;
 }
 
+std::string describe(const dffd_error& e) {
+    const std::string m = e.message, a = std::to_string(e.index), b = std::to_string(e.index2);
+    switch (e.item) {
+        case DFFD_ITEM_VERTEX:
+            return m + (e.item2 == DFFD_ITEM_VERTEX ? " (edge " + a + "-" + b : " (vertex " + a) + ", 0-based)";
+        case DFFD_ITEM_TRIANGLE:
+            if (e.item2 == DFFD_ITEM_TRIANGLE) return m + " (faces " + a + " and " + b + ", 0-based)";
+            if (e.item2 == DFFD_ITEM_VALUE) return m + " (face " + a + ", index " + b + ")";
+            return m + " (face " + a + ", 0-based)";
+        case DFFD_ITEM_POINT:
+            return m + " (point " + a + ", 0-based)";
+        case DFFD_ITEM_OFFSET:
+            return m + ", at byte " + a;
+        default:
+            return m;
+    }
+}
+
 int load_binding(const char* cmd, const std::string& path, LoadedBinding& out) {
     dffd_io::FileBytes file;
     std::string err;
@@ -245,9 +263,9 @@ int load_binding(const char* cmd, const std::string& path, LoadedBinding& out) {
     const unsigned char* data = file.bytes();
     const size_t size = file.size();
     dffd_binding_limits need;
-    const char* why = nullptr;
-    dffd_status s = dffd_binding_peek(data, size, &need, &why);
-    if (s != DFFD_OK) return fail(cmd, kExitInput, path + ": corrupt binding: " + (why ? why : "bad header"));
+    dffd_error e;
+    dffd_status s = dffd_binding_peek(data, size, &need, &e);
+    if (s != DFFD_OK) return fail(cmd, kExitInput, path + ": corrupt binding: " + describe(e));
     if (need.max_entries == 0) need.max_entries = 1;
     // The header's counts agree with the file's size; they may still be ones no binding has
     // (fewer than 4 control points, ...): no size for them.
@@ -258,11 +276,10 @@ int load_binding(const char* cmd, const std::string& path, LoadedBinding& out) {
         return fail(cmd, kExitCapacity, path + ": cannot allocate " + std::to_string(bytes) + " bytes for the binding");
     dffd_arena a;
     dffd_arena_init(&a, out.mem->data, out.mem->size);
-    why = nullptr;
     s = dffd_binding_init(&out.b, &a, &need);
-    if (s == DFFD_OK) s = dffd_binding_load(&out.b, data, size, &why);
-    if (s != DFFD_OK)
-        return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + (why ? why : dffd_status_str(s)));
+    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), path + ": binding: " + dffd_status_str(s));
+    s = dffd_binding_load(&out.b, data, size, &e);
+    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), path + ": corrupt binding: " + describe(e));
     return kExitOk;
 }
 

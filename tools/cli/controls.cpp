@@ -25,26 +25,6 @@ const char* kHelp =
     "  --min-angle DEG  smallest triangle angle a collapse may create (0..50, default 15)\n"
     "  --stats          print 'controls: vertices_in=.. faces_in=.. vertices_out=.. ...' on stderr\n";
 
-std::string issue_text(const dffd_simplify& s) {
-    std::string t = dffd_simplify_issue_str(s.issue);
-    const std::string a = std::to_string(s.issue_item), b = std::to_string(s.issue_item2);
-    switch (s.issue) {
-        case DFFD_SIMPLIFY_ISSUE_NONFINITE_VERTEX:
-        case DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_VERTEX:
-            return t + " (vertex " + a + ", 0-based)";
-        case DFFD_SIMPLIFY_ISSUE_NONMANIFOLD_EDGE:
-            return t + " (edge " + a + "-" + b + ", 0-based)";
-        case DFFD_SIMPLIFY_ISSUE_DUPLICATE_TRIANGLE:
-            return t + " (faces " + a + " and " + b + ", 0-based)";
-        case DFFD_SIMPLIFY_ISSUE_REPEATED_VERTEX:
-            return t + " (face " + a + ", 0-based)";
-        case DFFD_SIMPLIFY_ISSUE_INDEX_OUT_OF_RANGE:
-            return t + " (face " + a + ", index " + b + ")";
-        default:
-            return t;
-    }
-}
-
 }  // namespace
 
 int cmd_controls(int argc, char** argv) {
@@ -88,22 +68,26 @@ int cmd_controls(int argc, char** argv) {
     ArenaMemory mem(bytes);
     if (!mem.ok()) return no_memory(cmd, bytes);
     dffd_simplify s;
+    dffd_error e;
     dffd_status st = dffd_simplify_init(&s, &mem.arena, &limits);
-    if (st == DFFD_OK) st = dffd_simplify_run(&s, model.xyz.data(), nv, model.tri.data(), nt, &opt);
+    if (st != DFFD_OK) return fail(cmd, exit_code_for(st), std::string("init: ") + dffd_status_str(st));
+    st = dffd_simplify_run(&s, model.xyz.data(), nv, model.tri.data(), nt, &opt, &e);
     const double elapsed = now_seconds() - t0;
     if (st != DFFD_OK) {
-        // With fewer than 5 vertices no N is in range: the model, not the option, is the problem.
-        if (s.issue == DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE && s.issue_item2 < 5)
+        // The target out of range (the one refusal naming a count): with fewer than 5 vertices no
+        // N is in range, so the model, not the option, is the problem.
+        const bool out_of_range = e.item == DFFD_ITEM_VALUE && e.item2 == DFFD_ITEM_COUNT;
+        const std::string used = std::to_string(e.index2);
+        if (out_of_range && e.index2 < 5)
             return fail(cmd, kExitInput,
-                        in_path + ": only " + std::to_string(s.issue_item2) +
+                        in_path + ": only " + used +
                             " vertices in its triangles, too few to simplify (a control mesh needs at least 4, and "
                             "fewer than the model)");
-        if (s.issue == DFFD_SIMPLIFY_ISSUE_TARGET_OUT_OF_RANGE)
+        if (out_of_range)
             return fail(cmd, kExitUsage,
-                        "-n " + std::to_string(target) + ": " + in_path + " has " +
-                            std::to_string(s.issue_item2) + " vertices, so N must be in 4.." +
-                            std::to_string(s.issue_item2 - 1));
-        return fail(cmd, exit_code_for(st), in_path + ": " + dffd_status_str(st) + ": " + issue_text(s));
+                        "-n " + std::to_string(target) + ": " + in_path + " has " + used +
+                            " vertices, so N must be in 4.." + std::to_string(e.index2 - 1));
+        return fail(cmd, exit_code_for(st), in_path + ": " + dffd_status_str(st) + ": " + describe(e));
     }
 
     dffd_io::Mesh out;

@@ -228,19 +228,19 @@ int cmd_fit(int argc, char** argv) {
         if (!dffd_io::read_file(args.get("--binding"), file, err)) return fail(cmd, kExitInput, err);
         const unsigned char* data = file.bytes();
         const size_t size = file.size();
-        const char* why = nullptr;
+        dffd_error e;
         // A binding for a larger model would not fit the limits: tell that apart from corruption.
         dffd_binding_limits need;
-        s = dffd_binding_peek(data, size, &need, &why);
+        s = dffd_binding_peek(data, size, &need, &e);
         if (s == DFFD_OK && (need.max_vertices != n || need.max_controls > m + 8))
             return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh (" +
                                              std::to_string(need.max_vertices) + " vertices, " +
                                              std::to_string(need.max_controls) + " control points; " + model_path +
                                              " has " + std::to_string(n) + " vertices)");
-        if (s == DFFD_OK) s = dffd_binding_load(&b, data, size, &why);
+        if (s == DFFD_OK) s = dffd_binding_load(&b, data, size, &e);
         if (s != DFFD_OK)
-            return fail(cmd, exit_code_for(s), args.get("--binding") + ": corrupt binding or not for this model: " +
-                                                   (why ? why : dffd_status_str(s)));
+            return fail(cmd, exit_code_for(s),
+                        args.get("--binding") + ": corrupt binding or not for this model: " + describe(e));
         if (b.n_vertices != n || b.n_mesh_controls != m ||
             std::memcmp(b.rest, model.xyz.data(), sizeof(double) * 3 * (size_t)n) != 0)
             return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh");
@@ -254,10 +254,10 @@ int cmd_fit(int argc, char** argv) {
     } else {
         s = dffd_sibson_init(&sib, &ba, &sl);
         if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-        uint32_t bad = 0;
+        dffd_error e;
         const double t0 = now_seconds();
         const uint64_t h0 = dffd_platform_heap_allocations();
-        s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, nullptr, &bad);
+        s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, nullptr, &e);
         heap_after_init += dffd_platform_heap_allocations() - h0;
         freeze_s = now_seconds() - t0;
         if (s == DFFD_ERR_DEGENERATE)  // with the corners: model and controls are one point
@@ -266,7 +266,7 @@ int cmd_fit(int argc, char** argv) {
         if (s == DFFD_ERR_NUMERIC)
             return fail(cmd, kExitNumeric, model_path + ": the Sibson coordinates are not finite (coordinates too "
                                                         "large or too small in magnitude?)");
-        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
+        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), model_path + ": freeze: " + describe(e));
     }
 
     // The normal matrices' envelope for this binding: the limits hold exactly that many blocks.

@@ -75,12 +75,12 @@ int cmd_freeze(int argc, char** argv) {
     dffd_status s = dffd_binding_init(&b, &a, &bl);
     if (s == DFFD_OK) s = dffd_sibson_init(&sib, &a, &sl);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-    uint32_t bad = 0;
+    dffd_error e;
     const double t0 = now_seconds();
-    s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, &opt, &bad);
+    s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, &opt, &e);
     const double freeze_s = now_seconds() - t0;
     if (s == DFFD_ERR_OUTSIDE)
-        return fail(cmd, kExitGeometry, args.positional[0] + ": vertex " + std::to_string(bad) +
+        return fail(cmd, kExitGeometry, args.positional[0] + ": vertex " + std::to_string(e.index) +
                                              " is outside the control points' convex hull (drop --no-corners)");
     if (s == DFFD_ERR_DEGENERATE && opt.add_corners)  // the corners' box is a point
         return fail(cmd, kExitGeometry, args.positional[0] + " and " + args.positional[1] +
@@ -91,7 +91,7 @@ int cmd_freeze(int argc, char** argv) {
     if (s == DFFD_ERR_NUMERIC)
         return fail(cmd, kExitNumeric, args.positional[0] + ": the Sibson coordinates are not finite (coordinates "
                                                             "too large or too small in magnitude?)");
-    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
+    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), args.positional[0] + ": freeze: " + describe(e));
     if (sib.dt.n_duplicates)
         std::fprintf(stderr, "dffd freeze: %u duplicate control points get no weight\n", sib.dt.n_duplicates);
 
