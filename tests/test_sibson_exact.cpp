@@ -75,7 +75,8 @@ struct Sib {
 };
 
 dffd_status build(Sib& b, const double* sites, uint32_t n) {
-    dffd_sibson_limits l = dffd_sibson_default_limits(n);
+    dffd_sibson_limits l;
+    dffd_sibson_limits_default(&l, n);
     l.max_neighbors = n;
     l.max_tets = 4 * l.max_tets;  // cospherical sets need more than 7 n slots
     l.max_cavity = l.max_tets;
@@ -379,7 +380,8 @@ TEST_CASE("exact cavity: freeze of models whose vertices sit on or next to the c
         bl.max_controls = m + 8;
         bl.max_entries = n * (m + 8);
         bl.max_triangles = 1;
-        dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+        dffd_sibson_limits sl;
+        dffd_freeze_sibson_limits(&sl, &bl);
         sl.max_neighbors = m + 8;
         sl.max_tets *= 4;
         sl.max_cavity = sl.max_tets;
@@ -390,8 +392,9 @@ TEST_CASE("exact cavity: freeze of models whose vertices sit on or next to the c
         dffd_sibson s;
         REQUIRE(dffd_binding_init(&bind, &a, &bl) == DFFD_OK);
         REQUIRE(dffd_sibson_init(&s, &a, &sl) == DFFD_OK);
-        uint32_t bad = 0;
-        const dffd_status st = dffd_freeze(&bind, &s, model.data(), n, nullptr, 0, controls.data(), m, nullptr, &bad);
+        dffd_error err;
+        const dffd_status st = dffd_freeze(&bind, &s, model.data(), n, nullptr, 0, controls.data(), m, nullptr, &err);
+        const uint32_t bad = (uint32_t)err.index;
         t.queries += n;
         if (st != DFFD_OK) {
             std::printf("  freeze (%s) seed %llu: %s at vertex %u (%.17g, %.17g, %.17g)\n", kFamilyName[f],

@@ -62,7 +62,8 @@ int cmd_freeze(int argc, char** argv) {
     bl.max_vertices = n;
     bl.max_controls = m + (opt.add_corners ? 8 : 0);
     bl.max_triangles = nt;
-    dffd_sibson_limits sl = dffd_freeze_sibson_limits(&bl);
+    dffd_sibson_limits sl;
+    dffd_freeze_sibson_limits(&sl, &bl);
     const uint64_t entries = (uint64_t)n * sl.max_neighbors;
     bl.max_entries = entries > 0x7fffffff ? 0x7fffffff : (uint32_t)entries;
     const size_t bytes = dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN;
@@ -74,12 +75,12 @@ int cmd_freeze(int argc, char** argv) {
     dffd_status s = dffd_binding_init(&b, &a, &bl);
     if (s == DFFD_OK) s = dffd_sibson_init(&sib, &a, &sl);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-    uint32_t bad = 0;
+    dffd_error e;
     const double t0 = now_seconds();
-    s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, &opt, &bad);
+    s = dffd_freeze(&b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, &opt, &e);
     const double freeze_s = now_seconds() - t0;
     if (s == DFFD_ERR_OUTSIDE)
-        return fail(cmd, kExitGeometry, args.positional[0] + ": vertex " + std::to_string(bad) +
+        return fail(cmd, kExitGeometry, args.positional[0] + ": vertex " + std::to_string(e.index) +
                                              " is outside the control points' convex hull (drop --no-corners)");
     if (s == DFFD_ERR_DEGENERATE && opt.add_corners)  // the corners' box is a point
         return fail(cmd, kExitGeometry, args.positional[0] + " and " + args.positional[1] +
@@ -90,7 +91,7 @@ int cmd_freeze(int argc, char** argv) {
     if (s == DFFD_ERR_NUMERIC)
         return fail(cmd, kExitNumeric, args.positional[0] + ": the Sibson coordinates are not finite (coordinates "
                                                             "too large or too small in magnitude?)");
-    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + dffd_status_str(s));
+    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), args.positional[0] + ": freeze: " + describe(e));
     if (sib.dt.n_duplicates)
         std::fprintf(stderr, "dffd freeze: %u duplicate control points get no weight\n", sib.dt.n_duplicates);
 
