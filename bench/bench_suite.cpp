@@ -401,7 +401,7 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
             st = dffd_levels_run(&lv, model.xyz.data(), l.max_vertices, model.tri.data(), l.max_triangles,
                                  given ? cxyz.data() : nullptr, given ? mc : 0, given ? ctri.data() : nullptr,
                                  given ? (uint32_t)(ctri.size() / 3) : 0, &data, &o, per.data(), nullptr, out.data(),
-                                 &rep);
+                                 &rep, nullptr);
         if (st != DFFD_OK) {
             err = std::string("levels (") + m.name + "): " + dffd_status_str(st);
             return false;

@@ -89,7 +89,7 @@ TEST_CASE("levels: one level with the caller's control mesh is the plain fit, bi
     std::vector<double> out(3 * 1487);
     dffd_levels_report lrep;
     REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, ctrl.tri.data(),
-                            nct, &d, &o, nullptr, nullptr, out.data(), &lrep) == DFFD_OK);
+                            nct, &d, &o, nullptr, nullptr, out.data(), &lrep, nullptr) == DFFD_OK);
     CHECK(std::memcmp(out.data(), plain.data(), sizeof(double) * out.size()) == 0);
     CHECK(std::memcmp(dffd_levels_displacements(&lv.lv, 0), dP.data(), sizeof(double) * dP.size()) == 0);
     CHECK(lrep.level[0].rms_final == rep.rms_final);
@@ -116,7 +116,7 @@ TEST_CASE("levels: each level frozen to the shape before it; the model is the re
     dffd_levels_report rep;
     const long h0 = (long)dffd_platform_heap_allocations();
     REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, &o, nullptr,
-                            nullptr, out.data(), &rep) == DFFD_OK);
+                            nullptr, out.data(), &rep, nullptr) == DFFD_OK);
     CHECK((long)dffd_platform_heap_allocations() == h0);  // nothing allocated in the run
     REQUIRE(rep.n_levels == 3);
     CHECK(rep.controls[0] == 30);
@@ -183,10 +183,10 @@ TEST_CASE("levels: bad limits, a caller's control mesh too large, one byte too f
     dffd_levels_report rep;
     CHECK(dffd_levels_run(&lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(),
                           (uint32_t)(ctrl.xyz.size() / 3), ctrl.tri.data(), (uint32_t)(ctrl.tri.size() / 3), &d, nullptr,
-                          nullptr, nullptr, out.data(), &rep) == DFFD_ERR_CAPACITY);  // 60 controls for a level of 30
+                          nullptr, nullptr, out.data(), &rep, nullptr) == DFFD_ERR_CAPACITY);  // 60 controls for a level of 30
     dffd_levels never{};
     CHECK(dffd_levels_run(&never, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, nullptr,
-                          nullptr, nullptr, out.data(), &rep) == DFFD_ERR_STATE);
+                          nullptr, nullptr, out.data(), &rep, nullptr) == DFFD_ERR_STATE);
 }
 
 TEST_CASE("levels: subdivision refines the fitted control mesh: V + E points, 4 T triangles, midpoints of the moved edges") {
@@ -210,7 +210,7 @@ TEST_CASE("levels: subdivision refines the fitted control mesh: V + E points, 4 
     std::vector<double> out(3 * 1487);
     dffd_levels_report rep;
     REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, ctrl.tri.data(),
-                            nct, &d, nullptr, its, nullptr, out.data(), &rep) == DFFD_OK);
+                            nct, &d, nullptr, its, nullptr, out.data(), &rep, nullptr) == DFFD_OK);
     // Edges of the control mesh, counted by brute force.
     std::vector<std::pair<uint32_t, uint32_t>> edges;
     for (uint32_t t = 0; t < nct; ++t)

@@ -88,13 +88,15 @@ dffd_status dffd_levels_init(dffd_levels* lv, dffd_arena* arena, const dffd_leve
  * level); iterations: each level's outer iterations (NULL: options' iterations at every level). freeze: the freezes' options (NULL: the defaults). On
  * success vertices (3 per model vertex) hold the fitted model, and the report each level's fit.
  * Errors: those of dffd_simplify_run, dffd_freeze and dffd_fit_run, and DFFD_ERR_CAPACITY when
- * the caller's control mesh exceeds controls[0]. */
+ * the caller's control mesh exceeds controls[0] or a level's exceeds its limit. err (may be NULL):
+ * the simplification's or the freeze's record (status.h), with report->n_levels the levels
+ * finished before the failure. */
 dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_vertices, const uint32_t* triangles,
                             uint32_t n_triangles, const double* control, uint32_t n_control,
                             const uint32_t* control_triangles, uint32_t n_control_triangles,
                             const dffd_fit_data* data, const dffd_fit_options* options,
                             const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
-                            dffd_levels_report* report);
+                            dffd_levels_report* report, dffd_error* err);
 
 /* The defaults of `dffd fit` (and of the Python module and the one-call fit), chosen by the
  * accuracy suite (bench/bench_suite.cpp, the README's "Accuracy"): two levels, the caller's

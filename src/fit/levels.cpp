@@ -6,6 +6,7 @@
 #include <new>
 
 #include "dffd/simplify.h"
+#include "error.h"
 
 // The working memory: the simplifier, a binding per level, the freeze's Sibson workspace, one fit
 // sized for the largest level, and per level its control mesh and displacements; the current
@@ -67,7 +68,9 @@ dffd_fit_limits fit_limits(const dffd_levels_limits* l) {
 dffd_sibson_limits sibson_limits(const dffd_levels_limits* l) {
     dffd_binding_limits b = binding_limits(l, 0);
     b.max_controls = max_controls(l) + kCorners;
-    return dffd_freeze_sibson_limits(&b);
+    dffd_sibson_limits s;
+    dffd_freeze_sibson_limits(&s, &b);
+    return s;
 }
 
 // The levels' own arrays (control meshes, displacements, the shape), in this order.
@@ -151,6 +154,66 @@ dffd_status subdivide(dffd_levels_work* w, const dffd_levels_limits& l, uint32_t
     return DFFD_OK;
 }
 
+dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices, const uint32_t* triangles,
+                            uint32_t n_triangles, const double* control, uint32_t n_control,
+                            const uint32_t* control_triangles, uint32_t n_control_triangles,
+                            const dffd_fit_data* data, const dffd_fit_options* options,
+                            const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
+                            dffd_levels_report* report, dffd_error* err) {
+    if (!lv || !model || !triangles || !data || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!lv->work) return DFFD_ERR_STATE;
+    if ((!control && n_control) || (!control_triangles && n_control_triangles)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd_levels_work* w = lv->work;
+    const dffd_levels_limits& l = lv->limits;
+    memset(report, 0, sizeof *report);
+    w->levels_run = 0;
+    if (n_vertices > l.max_vertices || n_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
+    if (control && (n_control > l.controls[0] || n_control_triangles > l.max_triangles)) return DFFD_ERR_CAPACITY;
+    dffd_fit_options defaults;
+    dffd_fit_options_default(&defaults);
+    const dffd_fit_options* o = options ? options : &defaults;
+    memcpy(w->shape, model, sizeof(double) * 3 * (size_t)n_vertices);
+    report->n_levels = 0;
+    for (uint32_t k = 0; k < l.n_levels; ++k) {
+        // The level's control mesh: the caller's (level 0), or simplified from the current shape.
+        uint32_t m = 0;
+        if (k == 0 && control) {
+            m = n_control;
+            memcpy(w->control[0], control, sizeof(double) * 3 * (size_t)m);
+            memcpy(w->control_tri[0], control_triangles, sizeof(uint32_t) * 3 * (size_t)n_control_triangles);
+            w->n_control_tri[0] = n_control_triangles;
+        } else if (k > 0 && l.refine == DFFD_LEVELS_SUBDIVIDE) {
+            const dffd_status st = subdivide(w, l, k, &m);
+            if (st != DFFD_OK) return st;
+        } else {
+            dffd_simplify_options so;
+            dffd_simplify_options_default(&so);
+            so.target_vertices = l.controls[k];
+            const dffd_status st =
+                dffd_simplify_run(&w->simplify, w->shape, n_vertices, triangles, n_triangles, &so, err);
+            if (st != DFFD_OK) return st;
+            m = w->simplify.n_out_vertices;
+            if (m > l.controls[k] || w->simplify.n_out_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
+            memcpy(w->control[k], w->simplify.out_xyz, sizeof(double) * 3 * (size_t)m);
+            memcpy(w->control_tri[k], w->simplify.out_tri, sizeof(uint32_t) * 3 * (size_t)w->simplify.n_out_triangles);
+            w->n_control_tri[k] = w->simplify.n_out_triangles;
+        }
+        report->controls[k] = m;
+        dffd_status st = dffd_freeze(&w->binding[k], &w->sibson, w->shape, n_vertices, triangles, n_triangles,
+                                     w->control[k], m, freeze, err);
+        if (st != DFFD_OK) return st;
+        dffd_fit_options ok = *o;
+        if (iterations) ok.iterations = iterations[k];
+        st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
+                          w->displacement[k], w->shape, &report->level[k]);
+        if (st != DFFD_OK) return st;
+        w->levels_run = k + 1;
+        report->n_levels = k + 1;
+    }
+    memcpy(vertices, w->shape, sizeof(double) * 3 * (size_t)n_vertices);
+    return DFFD_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -217,55 +280,11 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
                             const uint32_t* control_triangles, uint32_t n_control_triangles,
                             const dffd_fit_data* data, const dffd_fit_options* options,
                             const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
-                            dffd_levels_report* report) {
-    if (!lv || !model || !triangles || !data || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!lv->work) return DFFD_ERR_STATE;
-    if ((!control && n_control) || (!control_triangles && n_control_triangles)) return DFFD_ERR_INVALID_ARGUMENT;
-    dffd_levels_work* w = lv->work;
-    const dffd_levels_limits& l = lv->limits;
-    memset(report, 0, sizeof *report);
-    w->levels_run = 0;
-    if (n_vertices > l.max_vertices || n_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
-    if (control && (n_control > l.controls[0] || n_control_triangles > l.max_triangles)) return DFFD_ERR_CAPACITY;
-    dffd_fit_options defaults;
-    dffd_fit_options_default(&defaults);
-    const dffd_fit_options* o = options ? options : &defaults;
-    memcpy(w->shape, model, sizeof(double) * 3 * (size_t)n_vertices);
-    report->n_levels = l.n_levels;
-    for (uint32_t k = 0; k < l.n_levels; ++k) {
-        // The level's control mesh: the caller's (level 0), or simplified from the current shape.
-        uint32_t m = 0;
-        if (k == 0 && control) {
-            m = n_control;
-            memcpy(w->control[0], control, sizeof(double) * 3 * (size_t)m);
-            memcpy(w->control_tri[0], control_triangles, sizeof(uint32_t) * 3 * (size_t)n_control_triangles);
-            w->n_control_tri[0] = n_control_triangles;
-        } else if (k > 0 && l.refine == DFFD_LEVELS_SUBDIVIDE) {
-            const dffd_status st = subdivide(w, l, k, &m);
-            if (st != DFFD_OK) return st;
-        } else {
-            dffd_simplify_options so = dffd_simplify_default_options(l.controls[k]);
-            const dffd_status st = dffd_simplify_run(&w->simplify, w->shape, n_vertices, triangles, n_triangles, &so);
-            if (st != DFFD_OK) return st;
-            m = w->simplify.n_out_vertices;
-            if (m > l.controls[k] || w->simplify.n_out_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
-            memcpy(w->control[k], w->simplify.out_xyz, sizeof(double) * 3 * (size_t)m);
-            memcpy(w->control_tri[k], w->simplify.out_tri, sizeof(uint32_t) * 3 * (size_t)w->simplify.n_out_triangles);
-            w->n_control_tri[k] = w->simplify.n_out_triangles;
-        }
-        report->controls[k] = m;
-        dffd_status st = dffd_freeze(&w->binding[k], &w->sibson, w->shape, n_vertices, triangles, n_triangles,
-                                     w->control[k], m, freeze, nullptr);
-        if (st != DFFD_OK) return st;
-        dffd_fit_options ok = *o;
-        if (iterations) ok.iterations = iterations[k];
-        st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
-                          w->displacement[k], w->shape, &report->level[k]);
-        if (st != DFFD_OK) return st;
-        w->levels_run = k + 1;
-    }
-    memcpy(vertices, w->shape, sizeof(double) * 3 * (size_t)n_vertices);
-    return DFFD_OK;
+                            dffd_levels_report* report, dffd_error* err) {
+    dffd::error_clear(err);
+    return dffd::error_finish(err, run_levels(lv, model, n_vertices, triangles, n_triangles, control, n_control,
+                                              control_triangles, n_control_triangles, data, options, iterations,
+                                              freeze, vertices, report, err));
 }
 
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
