@@ -10,9 +10,10 @@
 //   24      u32        n_mesh_controls
 //   28      u32        n_entries (E)
 //   32      u32        n_triangles (T)
-//   36      u32        reserved, 0
+//   36      u32        reserved, 0 (version 2: the number of levels L, 2 to 4)
 //   40      f64        box_scale (0 without corners)
-//   48      u32[N+1]   row_start
+//           version 2 only, L times: u32 the level's control points, u32 its mesh controls
+//   48 (+8L) u32[N+1]  row_start
 //           u32/u16[E] col
 //           0-7 zero bytes to the next multiple of 8
 //           f64[E]     weight
@@ -21,6 +22,10 @@
 //           u32/u16[3T] triangles
 //           0-7 zero bytes to the next multiple of 8
 //   end-8   u64        FNV-1a 64 of every byte before it
+//
+// Version 2 is a coarse-to-fine fit's merged binding (dffd_levels_merge): L levels of control
+// points one after the other, each vertex's row an entry range per level. A binding of one level
+// is always written as version 1.
 //
 // So a binding costs 10 bytes per natural neighbour (12 with 32-bit indices) plus 28 bytes per
 // vertex and 6 (12) per triangle.
@@ -33,13 +38,16 @@
 namespace {
 
 constexpr char kMagic[8] = {'D', 'F', 'F', 'D', 'B', 'I', 'N', 'D'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 1, kVersionLevels = 2;
 constexpr uint32_t kFlagCorners = 1u, kFlagTriangles = 2u, kFlagShort = 4u;
 constexpr size_t kHeader = 48;
 
 struct Counts {
     uint32_t flags, n, m, mesh_m, e, t;
     double box_scale;
+    uint32_t levels = 1;  // version 2: the level table
+    uint32_t level_m[DFFD_BINDING_MAX_LEVELS] = {0, 0, 0, 0};
+    uint32_t level_mesh[DFFD_BINDING_MAX_LEVELS] = {0, 0, 0, 0};
 };
 
 uint64_t pad8(uint64_t x) { return (x + 7) & ~(uint64_t)7; }
@@ -52,7 +60,7 @@ struct Offsets {
     uint64_t rows, cols, weights, rest, control_rest, triangles, checksum, size;
     explicit Offsets(const Counts& c) {
         index_bytes = (c.flags & kFlagShort) ? 2 : 4;
-        rows = kHeader;
+        rows = kHeader + (c.levels > 1 ? 8ull * c.levels : 0);
         cols = rows + 4ull * ((uint64_t)c.n + 1);
         weights = pad8(cols + index_bytes * c.e);
         rest = weights + 8ull * c.e;
@@ -143,7 +151,8 @@ dffd_status read_header(const unsigned char* data, size_t size, Counts* c, dffd_
     if (!data || size < kHeader + 8) return corrupt(err, "truncated: shorter than the header", data ? size : 0);
     if (memcmp(data, kMagic, 8) != 0) return corrupt(err, "not a dffd binding (bad magic)", 0);
     Reader r{data + kAtVersion};
-    if (r.u32() != kVersion) return corrupt(err, "unknown binding version", kAtVersion);
+    const uint32_t version = r.u32();
+    if (version != kVersion && version != kVersionLevels) return corrupt(err, "unknown binding version", kAtVersion);
     c->flags = r.u32();
     c->n = r.u32();
     c->m = r.u32();
@@ -152,8 +161,22 @@ dffd_status read_header(const unsigned char* data, size_t size, Counts* c, dffd_
     c->t = r.u32();
     const uint32_t reserved = r.u32();
     c->box_scale = r.f64();
-    if (reserved != 0 || (c->flags & ~(kFlagCorners | kFlagTriangles | kFlagShort)) != 0)
-        return corrupt(err, "unknown header fields", reserved != 0 ? kAtReserved : kAtFlags);
+    if (version == kVersion && reserved != 0) return corrupt(err, "unknown header fields", kAtReserved);
+    if (version == kVersionLevels && (reserved < 2 || reserved > DFFD_BINDING_MAX_LEVELS))
+        return corrupt(err, "a merged binding's level count not in 2..4", kAtReserved);
+    if ((c->flags & ~(kFlagCorners | kFlagTriangles | kFlagShort)) != 0)
+        return corrupt(err, "unknown header fields", kAtFlags);
+    c->levels = version == kVersion ? 1 : reserved;
+    if (c->levels > 1) {
+        if (size < kHeader + 8ull * c->levels + 8) return corrupt(err, "truncated: shorter than the header", size);
+        for (uint32_t k = 0; k < c->levels; ++k) {
+            c->level_m[k] = r.u32();
+            c->level_mesh[k] = r.u32();
+        }
+    } else {
+        c->level_m[0] = c->m;
+        c->level_mesh[0] = c->mesh_m;
+    }
     const uint64_t want = stream_size(*c);
     if (want > size) return corrupt(err, "truncated: shorter than its counts say", size);
     if (want < size) return corrupt(err, "longer than its counts say", want);
@@ -169,16 +192,27 @@ dffd_status load(dffd_binding* b, const unsigned char* data, size_t size, Counts
     if (fnv1a(data, size - 8) != Reader{data + size - 8}.u64())
         return dffd::fail(err, DFFD_ERR_CORRUPT, "checksum mismatch (the file is corrupt)");  // somewhere
     const bool corners = (c.flags & kFlagCorners) != 0;
-    if (c.n == 0 || c.m < 4 || c.mesh_m > c.m || (corners ? c.m - c.mesh_m != 8 : c.m != c.mesh_m) ||
-        ((c.flags & kFlagTriangles) != 0) != (c.t != 0) ||
+    if (c.n == 0 || c.m < 4 || c.mesh_m > c.m || ((c.flags & kFlagTriangles) != 0) != (c.t != 0) ||
         ((c.flags & kFlagShort) != 0) != short_indices(c.n, c.m))
         return corrupt(err, "inconsistent counts in the header", kAtFlags);
+    {
+        // Each level: its control mesh and, with the corners, 8 more; the levels fill the controls.
+        uint64_t sum = 0;
+        for (uint32_t k = 0; k < c.levels; ++k) {
+            if (c.level_m[k] < 4 || c.level_mesh[k] > c.level_m[k] ||
+                (corners ? c.level_m[k] - c.level_mesh[k] != 8 : c.level_m[k] != c.level_mesh[k]))
+                return corrupt(err, "inconsistent counts in the header", c.levels > 1 ? kHeader + 8ull * k : kAtFlags);
+            sum += c.level_m[k];
+        }
+        if (sum != c.m || c.level_mesh[0] != c.mesh_m)
+            return corrupt(err, "inconsistent counts in the header", c.levels > 1 ? kHeader : kAtFlags);
+    }
     if (!(corners ? c.box_scale > 1.0 && isfinite(c.box_scale) : c.box_scale == 0.0))
         return corrupt(err, "inconsistent counts in the header", kAtBoxScale);
     if (c.n > b->limits.max_vertices || c.m > b->limits.max_controls || c.e > b->limits.max_entries ||
         c.t > b->limits.max_triangles)
         return dffd::fail(err, DFFD_ERR_CAPACITY, "larger than the binding's limits", DFFD_ITEM_OFFSET, kAtCounts);
-    Reader r{data + kHeader};
+    Reader r{data + at.rows};
     for (uint32_t k = 0; k <= c.n; ++k) b->row_start[k] = r.u32();
     const bool shorts = (c.flags & kFlagShort) != 0;
     for (uint32_t e = 0; e < c.e; ++e) b->col[e] = shorts ? r.u16() : r.u32();
@@ -197,15 +231,23 @@ dffd_status load(dffd_binding* b, const unsigned char* data, size_t size, Counts
     for (uint32_t k = 0; k < c.n; ++k) {
         const uint32_t a = b->row_start[k], z = b->row_start[k + 1];
         if (z < a || z > c.e) return corrupt(err, "row starts out of order", at.rows + 4ull * (k + 1));
+        // The row's entries of each level (its control points' range) sum to 1.
         double sum = 0.0;
-        for (uint32_t e = a; e < z; ++e) {
-            if (b->col[e] >= c.m || (e > a && b->col[e] <= b->col[e - 1]))
+        uint32_t level = 0, level_end = c.level_m[0];
+        for (uint32_t e = a; e <= z; ++e) {
+            if (e < z && (b->col[e] >= c.m || (e > a && b->col[e] <= b->col[e - 1])))
                 return corrupt(err, "column out of range or out of order", at.cols + at.index_bytes * e);
+            while (e == z ? level < c.levels : b->col[e] >= level_end) {
+                if (!(fabs(sum - 1.0) <= 1e-9))
+                    return corrupt(err, "a row's weights do not sum to 1", at.weights + 8ull * (e > a ? e - 1 : a));
+                sum = 0.0;
+                if (++level < c.levels) level_end += c.level_m[level];
+            }
+            if (e == z) break;
             if (!(b->weight[e] >= 0.0) || !(b->weight[e] <= 1.0))
                 return corrupt(err, "weight not in [0, 1]", at.weights + 8ull * e);
             sum += b->weight[e];
         }
-        if (!(fabs(sum - 1.0) <= 1e-9)) return corrupt(err, "a row's weights do not sum to 1", at.weights + 8ull * a);
     }
     for (size_t i = 0; i < 3 * (size_t)c.n; ++i)
         if (!isfinite(b->rest[i])) return corrupt(err, "non-finite rest position", at.rest + 8ull * i);
@@ -227,6 +269,7 @@ size_t dffd_binding_serialized_size(const dffd_binding* b) {
     const uint32_t flags = short_indices(b->n_vertices, b->n_controls) ? kFlagShort : 0u;
     Counts c{flags, b->n_vertices, b->n_controls, b->n_mesh_controls, b->n_entries,
              b->n_triangles, b->box_scale};
+    c.levels = b->n_levels > 1 ? b->n_levels : 1;
     return (size_t)stream_size(c);
 }
 
@@ -240,7 +283,9 @@ dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t 
     Writer w{out};
     memcpy(w.p, kMagic, 8);
     w.p += 8;
-    w.u32(kVersion);
+    const bool levels = b->n_levels > 1;
+    if (levels && b->n_levels > DFFD_BINDING_MAX_LEVELS) return DFFD_ERR_INVALID_ARGUMENT;
+    w.u32(levels ? kVersionLevels : kVersion);
     const bool shorts = short_indices(b->n_vertices, b->n_controls);
     w.u32((b->flags & DFFD_BINDING_CORNERS ? kFlagCorners : 0u) |
           (b->n_triangles ? kFlagTriangles : 0u) | (shorts ? kFlagShort : 0u));
@@ -249,8 +294,13 @@ dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t 
     w.u32(b->n_mesh_controls);
     w.u32(b->n_entries);
     w.u32(b->n_triangles);
-    w.u32(0);
+    w.u32(levels ? b->n_levels : 0);
     w.f64(b->box_scale);
+    if (levels)
+        for (uint32_t k = 0; k < b->n_levels; ++k) {
+            w.u32(b->level_controls[k]);
+            w.u32(b->level_mesh_controls[k]);
+        }
     for (uint32_t k = 0; k <= b->n_vertices; ++k) w.u32(b->row_start[k]);
     for (uint32_t e = 0; e < b->n_entries; ++e) shorts ? w.u16(b->col[e]) : w.u32(b->col[e]);
     w.pad(out);
@@ -297,6 +347,11 @@ dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t
     b->n_triangles = c.t;
     b->flags = (c.flags & kFlagCorners) ? DFFD_BINDING_CORNERS : 0u;
     b->box_scale = c.box_scale;
+    b->n_levels = c.levels;
+    for (uint32_t k = 0; k < DFFD_BINDING_MAX_LEVELS; ++k) {
+        b->level_controls[k] = k < c.levels ? c.level_m[k] : 0;
+        b->level_mesh_controls[k] = k < c.levels ? c.level_mesh[k] : 0;
+    }
     return DFFD_OK;
 }
 

@@ -44,6 +44,7 @@ void clear(dffd_binding* b) {
     b->n_vertices = b->n_controls = b->n_mesh_controls = b->n_entries = b->n_triangles = 0;
     b->flags = 0;
     b->box_scale = 0.0;
+    b->n_levels = 0;
     if (b->row_start) b->row_start[0] = 0;
 }
 
@@ -151,6 +152,9 @@ dffd_status freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_
     b->n_triangles = n_triangles;
     b->flags = corners ? DFFD_BINDING_CORNERS : 0;
     b->box_scale = corners ? o->box_scale : 0.0;
+    b->n_levels = 1;
+    b->level_controls[0] = nc;
+    b->level_mesh_controls[0] = m;
     return DFFD_OK;
 }
 

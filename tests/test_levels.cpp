@@ -6,6 +6,7 @@
 #include <cmath>
 #include <algorithm>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "dffd/heap_count.h"
@@ -254,4 +255,71 @@ TEST_CASE("levels: subdivision refines the fitted control mesh: V + E points, 4 
     CHECK(worst <= 1e-12 * L);
     for (uint32_t t = 0; t < nt1; ++t)
         for (int v = 0; v < 3; ++v) CHECK(t1[3 * t + v] < rep.controls[1]);
+}
+
+TEST_CASE("levels: the merged binding deforms to the fit, saves as version 2, loads back the same bytes, does not fit") {
+    const Model head = load_head();
+    const Model ctrl = control_mesh(head, 60);
+    const double L = diagonal(head.xyz);
+    Rng r{17};
+    const std::vector<double> pts = sample(warped(head, L, 0.02), head.tri, 6000, r);
+    const uint32_t m = (uint32_t)(ctrl.xyz.size() / 3), nct = (uint32_t)(ctrl.tri.size() / 3);
+    Levels lv;
+    lv.l.refine = DFFD_LEVELS_SUBDIVIDE;
+    make_levels(lv, {m, 4 * m}, (uint32_t)(pts.size() / 3));
+    const dffd_fit_data d = fit_data(pts);
+    const uint32_t its[2] = {2, 1};
+    std::vector<double> out(3 * 1487);
+    dffd_levels_report rep;
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, ctrl.xyz.data(), m, ctrl.tri.data(),
+                            nct, &d, nullptr, its, nullptr, out.data(), &rep, nullptr) == DFFD_OK);
+    dffd_binding_limits bl;
+    REQUIRE(dffd_levels_merged_limits(&lv.lv, &bl) == DFFD_OK);
+    CHECK(bl.max_controls == rep.controls[0] + rep.controls[1] + 16);
+    test_util::ArenaBuffer mem(dffd_binding_size(&bl) * 2 + 64);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    dffd_binding merged, loaded;
+    REQUIRE(dffd_binding_init(&merged, &a, &bl) == DFFD_OK);
+    REQUIRE(dffd_binding_init(&loaded, &a, &bl) == DFFD_OK);
+    REQUIRE(dffd_levels_merge(&lv.lv, &merged) == DFFD_OK);
+    CHECK(merged.n_levels == 2);
+    CHECK(merged.level_controls[0] == rep.controls[0] + 8);
+    std::vector<double> dP(3 * (size_t)merged.n_controls), again(3 * 1487);
+    REQUIRE(dffd_levels_merged_displacements(&lv.lv, dP.data(), merged.n_controls) == DFFD_OK);
+    REQUIRE(dffd_deform(&merged, dP.data(), again.data()) == DFFD_OK);
+    double worst = 0;
+    for (size_t i = 0; i < again.size(); ++i) worst = std::max(worst, std::fabs(again[i] - out[i]));
+    CAPTURE(worst);
+    CHECK(worst <= 1e-13 * L);
+    // Saved: version 2 with its level table; loaded back: the same bytes saved again.
+    std::vector<unsigned char> bytes(dffd_binding_serialized_size(&merged)), bytes2(bytes.size());
+    size_t w1 = 0, w2 = 0;
+    REQUIRE(dffd_binding_save(&merged, bytes.data(), bytes.size(), &w1) == DFFD_OK);
+    CHECK(bytes[8] == 2);
+    dffd_error err;
+    REQUIRE(dffd_binding_load(&loaded, bytes.data(), w1, &err) == DFFD_OK);
+    CHECK(loaded.n_levels == 2);
+    REQUIRE(dffd_binding_save(&loaded, bytes2.data(), bytes2.size(), &w2) == DFFD_OK);
+    CHECK(w1 == w2);
+    CHECK(std::memcmp(bytes.data(), bytes2.data(), w1) == 0);
+    // A level table that does not add up is refused (the checksum recomputed, so the content
+    // check is reached).
+    std::vector<unsigned char> bad(bytes.begin(), bytes.begin() + (long)w1);
+    bad[48] ^= 1;  // level 0's control count
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i + 8 < bad.size(); ++i) h = (h ^ bad[i]) * 1099511628211ull;
+    for (int i = 0; i < 8; ++i) bad[bad.size() - 8 + i] = (unsigned char)(h >> (8 * i));
+    CHECK(dffd_binding_load(&loaded, bad.data(), bad.size(), &err) == DFFD_ERR_CORRUPT);
+    CHECK(std::string(err.message) == "inconsistent counts in the header");
+    // A merged binding does not fit.
+    dffd_fit_limits fl{1487, 2918, merged.n_controls, 2918, (uint32_t)(pts.size() / 3), 0, 0, 1, 0, 0};
+    test_util::ArenaBuffer fmem(dffd_fit_size(&fl));
+    dffd_arena_init(&a, fmem.data(), fmem.size());
+    dffd_fit f;
+    REQUIRE(dffd_fit_init(&f, &a, &fl) == DFFD_OK);
+    dffd_fit_report frep;
+    std::vector<double> disp(3 * (size_t)merged.n_controls);
+    CHECK(dffd_fit_run(&f, &merged, ctrl.tri.data(), nct, &d, nullptr, disp.data(), again.data(), &frep) ==
+          DFFD_ERR_INVALID_ARGUMENT);
 }

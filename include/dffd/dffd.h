@@ -42,6 +42,8 @@ typedef struct dffd_binding_limits {
     uint32_t max_triangles; /* model triangles kept with the binding (0: none) */
 } dffd_binding_limits;
 
+#define DFFD_BINDING_MAX_LEVELS 4
+
 typedef struct dffd_binding {
     dffd_binding_limits limits;
     uint32_t n_vertices;
@@ -57,6 +59,16 @@ typedef struct dffd_binding {
     double* rest;             /* 3 per vertex: rest positions */
     double* control_rest;     /* 3 per control point: rest positions */
     uint32_t* triangles;      /* 3 per triangle, 0-based vertex indices */
+    /* Levels. A freeze's binding has one (level_controls[0] = n_controls, level_mesh_controls[0]
+     * = n_mesh_controls). A coarse-to-fine fit's bindings merged into one (dffd_levels_merge) has
+     * one per level: level l's control points are the next level_controls[l] after those of the
+     * levels before it, the first level_mesh_controls[l] of them its control mesh's vertices (the
+     * rest its 8 corners); each vertex's row then has an entry range per level, each summing to
+     * 1, and deforming adds up every level's displacement. n_mesh_controls is level 0's. Such a
+     * binding deforms and saves like any other, but does not fit (dffd_fit_run refuses it). */
+    uint32_t n_levels;
+    uint32_t level_controls[DFFD_BINDING_MAX_LEVELS];
+    uint32_t level_mesh_controls[DFFD_BINDING_MAX_LEVELS];
 } dffd_binding;
 
 #define DFFD_BINDING_CORNERS 1u

@@ -121,6 +121,17 @@ const dffd_binding* dffd_levels_binding(const dffd_levels* lv, uint32_t level);
 const uint32_t* dffd_levels_control_triangles(const dffd_levels* lv, uint32_t level, uint32_t* n_triangles);
 const double* dffd_levels_displacements(const dffd_levels* lv, uint32_t level);
 
+/* The levels' bindings as one (dffd_binding's levels): the limits it needs after a run, and the
+ * merge into a binding initialised with at least those limits. Level l's control points follow
+ * those of the levels before it; deforming the merged binding with the levels' displacements
+ * concatenated (dffd_levels_merged_displacements) gives the fitted model again (to rounding), and
+ * it saves as one file (dffd_binding_save). DFFD_ERR_STATE before a run, DFFD_ERR_CAPACITY when
+ * out's limits are too small. */
+dffd_status dffd_levels_merged_limits(const dffd_levels* lv, dffd_binding_limits* limits);
+dffd_status dffd_levels_merge(const dffd_levels* lv, dffd_binding* out);
+/* The levels' displacements in the merged binding's order: 3 per control point of it. */
+dffd_status dffd_levels_merged_displacements(const dffd_levels* lv, double* out, uint32_t n_controls);
+
 #ifdef __cplusplus
 }
 #endif

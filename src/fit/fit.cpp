@@ -124,6 +124,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->normal_max_angle <= 180.0))
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
+    if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
     if (!data) return DFFD_ERR_INVALID_ARGUMENT;
     const double* points = data->points;
     const uint32_t n_points = data->n_points;

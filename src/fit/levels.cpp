@@ -287,6 +287,88 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
                                               freeze, vertices, report, err));
 }
 
+dffd_status dffd_levels_merged_limits(const dffd_levels* lv, dffd_binding_limits* limits) {
+    if (!lv || !limits) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!lv->work || lv->work->levels_run == 0) return DFFD_ERR_STATE;
+    const dffd_levels_work* w = lv->work;
+    uint64_t controls = 0, entries = 0;
+    for (uint32_t k = 0; k < w->levels_run; ++k) {
+        controls += w->binding[k].n_controls;
+        entries += w->binding[k].n_entries;
+    }
+    if (controls > UINT32_MAX || entries > UINT32_MAX) return DFFD_ERR_CAPACITY;
+    limits->max_vertices = w->binding[0].n_vertices;
+    limits->max_controls = (uint32_t)controls;
+    limits->max_entries = (uint32_t)entries;
+    limits->max_triangles = w->binding[0].n_triangles;
+    return DFFD_OK;
+}
+
+dffd_status dffd_levels_merge(const dffd_levels* lv, dffd_binding* out) {
+    if (!lv || !out) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!out->row_start) return DFFD_ERR_STATE;
+    dffd_binding_limits need;
+    const dffd_status st = dffd_levels_merged_limits(lv, &need);
+    if (st != DFFD_OK) return st;
+    if (need.max_vertices > out->limits.max_vertices || need.max_controls > out->limits.max_controls ||
+        need.max_entries > out->limits.max_entries || need.max_triangles > out->limits.max_triangles)
+        return DFFD_ERR_CAPACITY;
+    const dffd_levels_work* w = lv->work;
+    const dffd_binding& b0 = w->binding[0];
+    const uint32_t L = w->levels_run, n = b0.n_vertices;
+    // Rows: each vertex's entries of level 0, then level 1's (their columns moved past the
+    // controls of the levels before), ...
+    uint32_t e = 0;
+    out->row_start[0] = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        uint32_t first = 0;
+        for (uint32_t l = 0; l < L; ++l) {
+            const dffd_binding& b = w->binding[l];
+            for (uint32_t q = b.row_start[k]; q < b.row_start[k + 1]; ++q, ++e) {
+                out->col[e] = first + b.col[q];
+                out->weight[e] = b.weight[q];
+            }
+            first += b.n_controls;
+        }
+        out->row_start[k + 1] = e;
+    }
+    uint32_t first = 0;
+    for (uint32_t l = 0; l < L; ++l) {
+        const dffd_binding& b = w->binding[l];
+        memcpy(out->control_rest + 3 * (size_t)first, b.control_rest, sizeof(double) * 3 * (size_t)b.n_controls);
+        out->level_controls[l] = b.n_controls;
+        out->level_mesh_controls[l] = b.n_mesh_controls;
+        first += b.n_controls;
+    }
+    for (uint32_t l = L; l < DFFD_BINDING_MAX_LEVELS; ++l) out->level_controls[l] = out->level_mesh_controls[l] = 0;
+    memcpy(out->rest, b0.rest, sizeof(double) * 3 * (size_t)n);
+    if (b0.n_triangles) memcpy(out->triangles, b0.triangles, sizeof(uint32_t) * 3 * (size_t)b0.n_triangles);
+    out->n_vertices = n;
+    out->n_controls = first;
+    out->n_mesh_controls = b0.n_mesh_controls;
+    out->n_entries = e;
+    out->n_triangles = b0.n_triangles;
+    out->flags = b0.flags;
+    out->box_scale = b0.box_scale;
+    out->n_levels = L;
+    return DFFD_OK;
+}
+
+dffd_status dffd_levels_merged_displacements(const dffd_levels* lv, double* out, uint32_t n_controls) {
+    if (!lv || !out) return DFFD_ERR_INVALID_ARGUMENT;
+    if (!lv->work || lv->work->levels_run == 0) return DFFD_ERR_STATE;
+    const dffd_levels_work* w = lv->work;
+    uint32_t first = 0;
+    for (uint32_t l = 0; l < w->levels_run; ++l) first += w->binding[l].n_controls;
+    if (n_controls < first) return DFFD_ERR_CAPACITY;
+    first = 0;
+    for (uint32_t l = 0; l < w->levels_run; ++l) {
+        memcpy(out + 3 * (size_t)first, w->displacement[l], sizeof(double) * 3 * (size_t)w->binding[l].n_controls);
+        first += w->binding[l].n_controls;
+    }
+    return DFFD_OK;
+}
+
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
                              uint32_t* iterations, uint32_t* refine) {
     controls[0] = control_vertices;
