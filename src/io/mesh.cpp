@@ -164,8 +164,8 @@ bool read_mesh(const std::string& path, Mesh& out, std::string& err, const ReadO
     return true;
 }
 
-bool read_points(const std::string& path, Mesh& out, std::string& err) {
-    if (!read_any(path, false, ReadOptions(), out, err)) return false;
+bool read_points(const std::string& path, Mesh& out, std::string& err, const ReadOptions& options) {
+    if (!read_any(path, false, options, out, err)) return false;
     out.tri.clear();
     out.tri.shrink_to_fit();
     return true;

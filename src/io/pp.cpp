@@ -248,4 +248,47 @@ bool read_pp(const std::string& path, std::vector<PickedPoint>& out, std::string
     return text::read_with(parse_impl, path, out, err);
 }
 
+bool match_pp(const std::vector<PickedPoint>& a, const std::string& a_name, const std::vector<PickedPoint>& b,
+              const std::string& b_name, std::vector<std::pair<size_t, size_t>>& pairs, std::string& err) {
+    pairs.clear();
+    auto where = [](const std::string& file, const PickedPoint& p) {
+        return text::message(file, text::Where::line(p.line), "picked point '" + p.name + "' ");
+    };
+    // Names unique among each file's active points.
+    for (int side = 0; side < 2; ++side) {
+        const std::vector<PickedPoint>& v = side ? b : a;
+        for (size_t i = 0; i < v.size(); ++i) {
+            if (!v[i].active) continue;
+            for (size_t j = 0; j < i; ++j)
+                if (v[j].active && v[j].name == v[i].name) {
+                    err = where(side ? b_name : a_name, v[i]) + "appears twice (first at line " +
+                          text::num(v[j].line) + ")";
+                    return false;
+                }
+        }
+    }
+    auto find = [](const std::vector<PickedPoint>& v, const std::string& name) {
+        for (size_t j = 0; j < v.size(); ++j)
+            if (v[j].active && v[j].name == name) return j;
+        return v.size();
+    };
+    for (size_t i = 0; i < a.size(); ++i) {
+        if (!a[i].active) continue;
+        const size_t j = find(b, a[i].name);
+        if (j == b.size()) {
+            err = where(a_name, a[i]) + "has no active point of that name in " + b_name;
+            pairs.clear();
+            return false;
+        }
+        pairs.push_back({i, j});
+    }
+    for (const PickedPoint& q : b)
+        if (q.active && find(a, q.name) == a.size()) {
+            err = where(b_name, q) + "has no active point of that name in " + a_name;
+            pairs.clear();
+            return false;
+        }
+    return true;
+}
+
 }  // namespace dffd_io

@@ -8,7 +8,7 @@ namespace {
 using text::Num;
 using text::Tok;
 
-bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOptions&, Mesh& m,
+bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOptions& o, Mesh& m,
                 std::string& err) {
     const text::Report report{name, err};
     const char* body;
@@ -23,6 +23,7 @@ bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOpti
         const char* p = b;
         Tok t;
         double c[3];
+        bool point = false;
         for (int k = 0; k < 3; ++k) {
             Num r;
             if (!text::next_real(p, e, t, c[k], r)) {
@@ -31,12 +32,30 @@ bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOpti
             }
             if (r == Num::Bad) return report.line(lines.line(), "expected 3 numbers, got " + t.q());
             if (r != Num::Ok) return report.line(lines.line(), mesh::coord_problem(r, t));
-            if (k == 2) m.xyz.insert(m.xyz.end(), c, c + 3);
+            if (k == 2) {
+                m.xyz.insert(m.xyz.end(), c, c + 3);
+                point = true;
+            }
         }
-        // columns after the third (normals, colours, ...) are ignored, but must be numbers
-        while (text::next_tok(p, e, t))
+        // Columns after the third (normals, colours, weights, ...): ignored, but numbers; kept
+        // (finite, as many on every line) when the options ask for them.
+        size_t extra = 0;
+        while (text::next_tok(p, e, t)) {
             if (!text::is_number(t))
                 return report.line(lines.line(), "unexpected " + t.q() + " after the 3 coordinates");
+            if (!o.point_columns) continue;
+            double v = 0;
+            const Num r = text::parse_real(t.b, t.e, v);
+            if (r != Num::Ok) return report.line(lines.line(), mesh::coord_problem(r, t));
+            m.attributes.extra.push_back(v);
+            ++extra;
+        }
+        if (o.point_columns && point) {
+            if (m.xyz.size() == 3) m.attributes.columns = extra;
+            else if (extra != m.attributes.columns)
+                return report.line(lines.line(), text::num(extra) + " columns after the coordinates, the first line " +
+                                                     "has " + text::num(m.attributes.columns));
+        }
     }
     return mesh::text_end(lines, report, m);
 }

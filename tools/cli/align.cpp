@@ -73,30 +73,10 @@ int pp_pairs(const char* cmd, const std::string& a_path, const std::string& b_pa
     std::string err;
     if (!dffd_io::read_pp(a_path, a, err)) return fail(cmd, kExitInput, err);
     if (!dffd_io::read_pp(b_path, b, err)) return fail(cmd, kExitInput, err);
-    // Active points only; names unique within each file.
-    auto active = [&](std::vector<dffd_io::PickedPoint>& v, const std::string& path, std::string& e) {
-        std::vector<dffd_io::PickedPoint> keep;
-        for (const auto& p : v) {
-            if (!p.active) continue;
-            for (const auto& q : keep)
-                if (q.name == p.name) {
-                    e = path + ":" + std::to_string(p.line) + ": picked point '" + p.name +
-                        "' appears twice (first at line " + std::to_string(q.line) + ")";
-                    return false;
-                }
-            keep.push_back(p);
-        }
-        v.swap(keep);
-        return true;
-    };
-    if (!active(a, a_path, err) || !active(b, b_path, err)) return fail(cmd, kExitInput, err);
-    for (const auto& p : a) {
-        const dffd_io::PickedPoint* match = nullptr;
-        for (const auto& q : b)
-            if (q.name == p.name) match = &q;
-        if (!match)
-            return fail(cmd, kExitInput, a_path + ":" + std::to_string(p.line) + ": picked point '" + p.name +
-                                             "' has no active point of that name in " + b_path);
+    std::vector<std::pair<size_t, size_t>> pairs;
+    if (!dffd_io::match_pp(a, a_path, b, b_path, pairs, err)) return fail(cmd, kExitInput, err);
+    for (const auto& pr : pairs) {
+        const dffd_io::PickedPoint& p = a[pr.first];
         // Nearest model vertex (ties: the lowest index).
         size_t best = 0;
         double best_d = INFINITY;
@@ -109,14 +89,7 @@ int pp_pairs(const char* cmd, const std::string& a_path, const std::string& b_pa
             }
         }
         from.insert(from.end(), model.xyz.begin() + 3 * (long)best, model.xyz.begin() + 3 * (long)best + 3);
-        to.insert(to.end(), match->xyz, match->xyz + 3);
-    }
-    for (const auto& q : b) {
-        bool found = false;
-        for (const auto& p : a) found = found || p.name == q.name;
-        if (!found)
-            return fail(cmd, kExitInput, b_path + ":" + std::to_string(q.line) + ": picked point '" + q.name +
-                                             "' has no active point of that name in " + a_path);
+        to.insert(to.end(), b[pr.second].xyz, b[pr.second].xyz + 3);
     }
     if (from.size() < 9)
         return fail(cmd, kExitInput, a_path + " and " + b_path + ": " + std::to_string(from.size() / 3) +

@@ -27,6 +27,10 @@ namespace dffd_io {
 // stays as it is.
 struct MeshAttributes {
     std::vector<uint8_t> rgb;  // colour per vertex: red, green, blue (0..255), or empty
+    // ReadOptions::point_columns: the numbers after x y z on each line of an xyz file, `columns`
+    // per point (every line has as many), row-major; empty and 0 otherwise.
+    std::vector<double> extra;
+    size_t columns = 0;
 };
 
 struct Mesh {
@@ -40,6 +44,7 @@ struct Mesh {
 // The attributes a read should keep (the geometry is always read).
 struct ReadOptions {
     bool vertex_colors = false;  // PLY "red", "green", "blue" vertex properties into rgb
+    bool point_columns = false;  // xyz: the columns after the coordinates into extra (finite numbers)
 };
 
 // A mesh format: one entry of the table.
@@ -106,8 +111,10 @@ bool parse_ply(const char* data, size_t size, const std::string& name, Mesh& out
 // Reads a mesh (OBJ, OFF, PLY; by extension, else by content: "ply" first line, an OFF header,
 // an OBJ statement, or a number for xyz) with at least one triangle. Messages start with `path`.
 bool read_mesh(const std::string& path, Mesh& out, std::string& err, const ReadOptions& options = ReadOptions());
-// Reads points: an xyz file, or the vertices of a mesh file (faces are then dropped).
-bool read_points(const std::string& path, Mesh& out, std::string& err);
+// Reads points: an xyz file, or the vertices of a mesh file (faces are then dropped). With
+// ReadOptions::point_columns an xyz file's further columns go into attributes.extra (a mesh
+// file's points have none).
+bool read_points(const std::string& path, Mesh& out, std::string& err, const ReadOptions& options = ReadOptions());
 
 // Writers (atomic). OBJ: "v x y z", "f a b c" 1-based. PLY: binary little-endian (ascii when
 // `ascii` is true), vertex x,y,z as double (then red, green, blue as uchar when the mesh has

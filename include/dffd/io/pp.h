@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dffd_io {
@@ -27,6 +28,12 @@ struct PickedPoint {
 bool parse_pp(const char* data, size_t size, const std::string& name, std::vector<PickedPoint>& out,
               std::string& err);
 bool read_pp(const std::string& path, std::vector<PickedPoint>& out, std::string& err);
+
+// The active points of two files matched by name: pairs (index in a, index in b), in a's order.
+// Fails, naming the file and line, when a name appears twice among one file's active points or
+// an active point has no active point of its name in the other file.
+bool match_pp(const std::vector<PickedPoint>& a, const std::string& a_name, const std::vector<PickedPoint>& b,
+              const std::string& b_name, std::vector<std::pair<size_t, size_t>>& pairs, std::string& err);
 
 }  // namespace dffd_io
 
