@@ -28,6 +28,7 @@
 //   surf_mean, surf_p95  the symmetric surface distance over the region the data covers
 //                        (surface_metrics.h: 20000 samples on each surface), over L
 //   vertex_rms           for the warps: the RMS distance of the vertices to the truth's, over L
+//   vertex_rms_covered   the same over the vertices whose truth lies in the covered region
 //   inverted             model triangles whose normal turned by more than 90 degrees
 //   median               the fit's median data-to-model distance, over L
 //   seconds              the fit's wall time for that many iterations (its own untraced run), at
@@ -227,6 +228,7 @@ struct Method {
     bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
     bool auto_levels = false;   // dffd_levels_default of the control mesh
     uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
+    double mad = 0, floor = -1;              // :mad=C, :floor=F (the robust kernel's; default: the core's)
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -264,6 +266,8 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
         else if (t == "guard") m.fold_guard = true;
         else if (t == "sub") m.refine = DFFD_LEVELS_SUBDIVIDE;
+        else if (t.rfind("mad=", 0) == 0) m.mad = std::atof(v.c_str());
+        else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
         else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
             const std::vector<double> l = bench::parse_doubles(t.c_str());
@@ -291,6 +295,8 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     o.lambda_final = m.lambda_final;
     o.iterations = iterations;
     o.fold_guard = m.fold_guard ? 1 : 0;
+    if (m.mad > 0) o.robust_mad_factor = m.mad;
+    if (m.floor >= 0) o.robust_floor = m.floor;
 }
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every
@@ -472,7 +478,8 @@ int main(int argc, char** argv) {
                 " bounding-box diagonal; %u surface samples each way\n",
                 shape.c_str(), samples);
     std::printf("# method paper: lambda 1, weights exp (the paper's); default: dffd fit's defaults\n");
-    std::printf("shape,scan,points,method,iteration,surf_mean_over_L,surf_p95_over_L,vertex_rms_over_L,inverted,"
+    std::printf("shape,scan,points,method,iteration,surf_mean_over_L,surf_p95_over_L,vertex_rms_over_L,"
+                "vertex_rms_covered_over_L,inverted,"
                 "median_over_L,seconds\n");
     std::fflush(stdout);
 
@@ -537,18 +544,26 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
-        auto measure = [&](const std::vector<double>& v, double& mean, double& p95, double& vrms, uint32_t& inv) {
+        auto measure = [&](const std::vector<double>& v, double& mean, double& p95, double& vrms, double& vrms_c,
+                           uint32_t& inv) {
             bench::Surface model;
             std::string e;
             if (!model.build(v, start.tri, e)) return false;
             const bench::SurfaceDistance d = bench::surface_distance(model, target, covered, samples, 5);
             mean = d.mean / L;
             p95 = d.p95 / L;
-            vrms = NAN;
-            if (warp) {
-                double s = 0;
-                for (size_t i = 0; i < v.size(); ++i) s += (v[i] - t.truth[i]) * (v[i] - t.truth[i]);
-                vrms = std::sqrt(s / (double)(v.size() / 3)) / L;
+            vrms = vrms_c = NAN;
+            if (warp) {  // every vertex, and those whose truth lies in the covered region
+                double all = 0, in = 0;
+                size_t nc = 0;
+                for (size_t i = 0; i < v.size(); i += 3) {
+                    double d2 = 0;
+                    for (int a = 0; a < 3; ++a) d2 += (v[i + a] - t.truth[i + a]) * (v[i + a] - t.truth[i + a]);
+                    all += d2;
+                    if (covered(&t.truth[i])) in += d2, ++nc;
+                }
+                vrms = std::sqrt(all / (double)(v.size() / 3)) / L;
+                vrms_c = nc ? std::sqrt(in / (double)nc) / L : NAN;
             }
             inv = bench::inverted_triangles(start.xyz, v, start.tri);
             return true;
@@ -568,15 +583,16 @@ int main(int argc, char** argv) {
                 m.its.assign(its, its + k);
             }
             auto row = [&](uint32_t it, const std::vector<double>& v, double med, double secs) {
-                double mean, p95, vrms;
+                double mean, p95, vrms, vrms_c;
                 uint32_t inv;
-                if (!measure(v, mean, p95, vrms, inv)) return false;
-                char secs_s[32] = "", vr[32] = "", med_s[32] = "";
+                if (!measure(v, mean, p95, vrms, vrms_c, inv)) return false;
+                char secs_s[32] = "", vr[32] = "", vc[32] = "", med_s[32] = "";
                 if (secs == secs) std::snprintf(secs_s, sizeof secs_s, "%.5f", secs);
                 if (warp) std::snprintf(vr, sizeof vr, "%.6g", vrms);
+                if (warp) std::snprintf(vc, sizeof vc, "%.6g", vrms_c);
                 if (med == med) std::snprintf(med_s, sizeof med_s, "%.6g", med);
-                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%u,%s,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
-                            mname.c_str(), it, mean, p95, vr, inv, med_s, secs_s);
+                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%s,%u,%s,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
+                            mname.c_str(), it, mean, p95, vr, vc, inv, med_s, secs_s);
                 return true;
             };
             if (!m.levels.empty()) {

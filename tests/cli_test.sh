@@ -260,8 +260,10 @@ cmp -s "$tmp/fs.xyz" "$tmp/fs2.xyz" && cmp -s "$tmp/ft.obj" "$tmp/ft2.obj" || fa
 "$dffd" controls "$head" -n 30 -o "$tmp/fc.obj" 2>/dev/null || fail "controls -n 30"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fit.obj" --report "$tmp/fit.json" --truth "$tmp/ft.obj" \
     --stats 2>"$tmp/err" || fail "fit failed: $(cat "$tmp/err")"
-grep -qE '^fit: vertices=1487 controls=38 observations=[0-9]+ iterations=3 freeze_s=[0-9.]+ fit_s=[0-9.]+ median_initial=[0-9.e+-]+ median_final=[0-9.e+-]+ ' "$tmp/err" ||
+grep -qE '^fit: vertices=1487 controls=[0-9]+ observations=[0-9]+ iterations=3 freeze_s=[0-9.]+ fit_s=[0-9.]+ median_initial=[0-9.e+-]+ median_final=[0-9.e+-]+ ' "$tmp/err" ||
     fail "fit stats line: $(cat "$tmp/err")"
+# The defaults: two levels (the control mesh, then its subdivision), the robust kernel.
+grep -qE ' levels=30,[0-9]+ weights=robust ' "$tmp/err" || fail "fit default levels and weights: $(cat "$tmp/err")"
 mi=$(sed -nE 's/.* median_initial=([0-9.e+-]+) .*/\1/p' "$tmp/err")
 mf=$(sed -nE 's/.* median_final=([0-9.e+-]+) .*/\1/p' "$tmp/err")
 tb=$(sed -nE 's/.* truth_rms_before=([0-9.e+-]+) .*/\1/p' "$tmp/err")
@@ -301,7 +303,19 @@ done
 grep -q "threads must be" "$tmp/err" || fail "fit --threads 0 message: $(cat "$tmp/err")"
 "$dffd" freeze "$head" "$tmp/fc.obj" -o "$tmp/fc.bind" 2>/dev/null || fail "freeze for fit"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fit3.obj" --binding "$tmp/fc.bind" 2>/dev/null || fail "fit --binding"
-cmp -s "$tmp/fit.obj" "$tmp/fit3.obj" || fail "fit --binding differs from the freeze in place"
+grep -q 'binding reuses one frozen binding' <("$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fit3.obj" \
+    --binding "$tmp/fc.bind" --levels 2 2>&1) || fail "fit --binding --levels 2 accepted"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fit1.obj" --levels 1 --stats 2>"$tmp/err" || fail "fit --levels 1"
+grep -qE '^fit: vertices=1487 controls=38 .* levels=30 ' "$tmp/err" || fail "fit --levels 1 stats: $(cat "$tmp/err")"
+cmp -s "$tmp/fit1.obj" "$tmp/fit3.obj" || fail "fit --binding differs from the freeze in place"
+# The paper's method and the defaults differ; the defaults fit the data closer (the mean distance
+# of the attractors to the fitted model; the accuracy suite compares them on the surfaces).
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitp.obj" --levels 1 --weights exp --lambda 1 --iterations 3 \
+    --truth "$tmp/ft.obj" --stats 2>"$tmp/errp" || fail "fit, the paper's method: $(cat "$tmp/errp")"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitd.obj" --stats 2>"$tmp/errd" || fail "fit, defaults"
+tp=$(sed -nE 's/.* mean_final=([0-9.e+-]+) .*/\1/p' "$tmp/errp")
+ta=$(sed -nE 's/.* mean_final=([0-9.e+-]+) .*/\1/p' "$tmp/errd")
+awk -v d="$ta" -v p="$tp" 'BEGIN { exit !(d != "" && d < p) }' || fail "fit: the defaults ($ta) no closer than the paper's method ($tp)"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitn.obj" --weights none --lambda 2 --iterations 1 2>/dev/null ||
     fail "fit --weights none"
 # 2D observations: a camera looking along +x at the face, observations of 3 vertices.
@@ -328,6 +342,45 @@ expect 3 'fobsbad.txt:1: vertex 5000 out of range' -- "$dffd" fit "$head" "$tmp/
 expect 3 'nonexistent.bind: cannot open' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --binding "$tmp/nonexistent.bind"
 expect 3 'fc.bind: was frozen for another model' -- "$dffd" fit "$tmp/ft.obj" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --binding "$tmp/fc.bind"
 expect 7 'cannot' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/no/such/dir/f.obj"
+# Landmarks, picked points, masks, per-point weights and normals, levels (issue: fits better
+# than the paper's).
+awk '/^v / { k++; if (k % 300 == 1) printf "%d %.9g %.9g %.9g\n", k - 1, $2 + 0.4, $3, $4 }' "$head" >"$tmp/lm.txt"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitl.obj" --landmarks "$tmp/lm.txt" --landmark-weight 50 \
+    --stats 2>"$tmp/err" || fail "fit --landmarks: $(cat "$tmp/err")"
+lr=$(sed -nE 's/.* landmarks=5 landmark_rms=([0-9.e+-]+).*/\1/p' "$tmp/err")
+awk -v r="$lr" 'BEGIN { exit !(r != "" && r < 0.2) }' || fail "fit --landmarks: landmark RMS '$lr' (moved by 0.4): $(cat "$tmp/err")"
+printf '1 0 0 0\n1 1 1 1\n' >"$tmp/lmdup.txt"
+expect 3 'lmdup.txt:2: .*vertex 1' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --landmarks "$tmp/lmdup.txt"
+cp "$root/data/landmarks/head_cgal.pp" "$tmp/model.pp"
+awk '{ if (match($0, /x="[^"]*"/)) { x = substr($0, RSTART + 3, RLENGTH - 4); sub(/x="[^"]*"/, "x=\"" (x + 0.3) "\"") } print }' \
+    "$root/data/landmarks/head_cgal.pp" >"$tmp/target.pp"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitpp.obj" --pp-model "$tmp/model.pp" --pp-target "$tmp/target.pp" \
+    --stats 2>"$tmp/err" || fail "fit --pp-model --pp-target: $(cat "$tmp/err")"
+grep -q ' landmarks=5 ' "$tmp/err" || fail "fit --pp-model: five landmarks expected: $(cat "$tmp/err")"
+expect 2 'pp-target go together' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --pp-model "$tmp/model.pp"
+seq 0 3 600 >"$tmp/mask.txt"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitm.obj" --mask "$tmp/mask.txt" 2>"$tmp/err" ||
+    fail "fit --mask: $(cat "$tmp/err")"
+printf '5\n99999\n' >"$tmp/maskbad.txt"
+expect 3 'maskbad.txt:2: index 99999 out of range \(0..2917\)' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" \
+    --mask "$tmp/maskbad.txt"
+awk '!/^#/ && NF { k++; print $0, (k % 2 ? 1 : 0) }' "$tmp/fs.xyz" >"$tmp/fsw.xyz"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fsw.xyz" -o "$tmp/fitw.obj" --columns w 2>"$tmp/err" || fail "fit --columns w: $(cat "$tmp/err")"
+awk 'NR % 2 { print $1, $2, $3 }' "$tmp/fs.xyz" >"$tmp/fsodd.xyz"
+awk '!/^#/ && NF { k++; print (k % 2 ? 1 : 0) }' "$tmp/fs.xyz" >"$tmp/fsw.txt"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fitw2.obj" --point-weights "$tmp/fsw.txt" 2>"$tmp/err" ||
+    fail "fit --point-weights: $(cat "$tmp/err")"
+cmp -s "$tmp/fitw.obj" "$tmp/fitw2.obj" || fail "fit: the weight column and --point-weights differ"
+expect 3 'fs.xyz: has 0 columns after x y z, --columns names 1' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --columns w
+expect 2 "columns: 'q' is not w, nx, ny, nz or -" -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fsw.xyz" -o "$tmp/bad.obj" --columns q
+expect 2 'a normal needs nx, ny and nz' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fsw.xyz" -o "$tmp/bad.obj" --columns nx
+expect 2 'normal-angle needs' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --normal-angle 30
+head -3 "$tmp/fsw.txt" >"$tmp/fsw3.txt"
+expect 3 'fsw3.txt: 3 weights for the [0-9]+ points' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" \
+    --point-weights "$tmp/fsw3.txt"
+expect 2 'levels must be an integer in 1..4' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --levels 5
+expect 2 'iterations: 3 numbers for 2 levels' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --iterations 2,1,1
+expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --weights tukey
 [ ! -e "$tmp/bad.obj" ] || fail "fit wrote output for bad input"
 expect 3 'vertices' -- "$dffd" compare "$head" "$tmp/fc.obj"
 "$dffd" compare "$tmp/fit.obj" "$tmp/ft.obj" | grep -qE '^compare: vertices=1487 rms=[0-9.e+-]+ max=[0-9.e+-]+ rms_relative=[0-9.e+-]+ surface_rms=[0-9.e+-]+ surface_max=' ||

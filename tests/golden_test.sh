@@ -75,7 +75,7 @@ awk '/^v / { k++; if (k % 240 == 1) { n++; printf "%d %.9f %.9f %.9f\n", k - 1,
         1.05 * (0.98 * $2 - 0.2 * $4) + 0.3 + 0.001 * n, 1.05 * $3 - 0.7, 1.05 * (0.2 * $2 + 0.98 * $4) + 1.1 } }' \
     head.obj >landmarks.txt
 run align_landmarks - -- align head.obj --landmarks3d landmarks.txt -o aligned_lm.obj --matrix align_lm.txt
-fit_opts=(--lambda 1 --weights exp --iterations 3)
+fit_opts=(--levels 1 --lambda 1 --weights exp --iterations 3)
 run controls_aligned - -- controls aligned.obj -n 60 -o ca60.obj
 run fit60 - -- fit aligned.obj ca60.obj scan.xyz -o fit60.obj "${fit_opts[@]}" --threads 1 --report fit60.json \
     --displacements fit60_disp.txt --save-binding fit60.bind
@@ -89,7 +89,7 @@ awk '/^v / { k++; if (k == 8 || k == 308 || k == 608) {
     head.obj >obs2d.txt
 run fit2d - -- fit head.obj c60.obj small.xyz -o fit2d.obj "${fit_opts[@]}" --threads 1 --observations2d obs2d.txt \
     --cameras cam.txt --weight2d 0.5 --report fit2d.json
-run fit_none - -- fit head.obj c60.obj small.xyz -o fit_none.obj --lambda 0.1 --weights none --iterations 5 --threads 1
+run fit_none - -- fit head.obj c60.obj small.xyz -o fit_none.obj --levels 1 --lambda 0.1 --weights none --iterations 5 --threads 1
 run synth_dense - -- synth head.obj -o dense.xyz --truth dense_truth.obj --points 80000 --noise 0.002 --outliers 0.3 --seed 5
 run patches patches.txt -- patches dense.xyz -o attractors.xyz --normals
 run compare compare.txt -- compare fit60.obj truth.obj

@@ -162,9 +162,15 @@ no_leftovers "$tmp"
 "$dffd" controls "$head" -n 40 -o "$tmp/ctl.obj" 2>/dev/null || fail "controls"
 "$dffd" fit "$head" "$tmp/ctl.obj" "$tmp/scan.xyz" -o "$tmp/fitted.obj" --save-binding "$tmp/fit.bind" \
     --displacements "$tmp/fit_disp.txt" 2>"$tmp/err" || fail "fit --save-binding --displacements: $(cat "$tmp/err")"
-[ "$(grep -vc '^#' "$tmp/fit_disp.txt")" = 40 ] || fail "fit --displacements: not one line per control vertex"
+# Two levels by default: the 40 control vertices, their 8 corners, the subdivided mesh's vertices
+# (the last level's corners are left out).
+nd=$(grep -vc '^#' "$tmp/fit_disp.txt")
+ne=$(awk '/^f / { for (i = 2; i <= 4; i++) { a = $i; b = (i < 4 ? $(i + 1) : $2); if (a > b) { t = a; a = b; b = t }
+        e[a " " b] = 1 } } END { print length(e) }' "$tmp/ctl.obj")
+[ "$nd" = $((40 + 8 + 40 + ne)) ] || fail "fit --displacements: $nd lines, not one per control vertex of both levels (40 + 8 + 40 + $ne)"
+grep -q '^# level 2: controls 48\.\.' "$tmp/fit_disp.txt" || fail "fit --displacements: the levels' ranges not named"
 "$dffd" deform "$tmp/fit.bind" --displacements "$tmp/fit_disp.txt" -o "$tmp/refit.obj" 2>/dev/null || fail "deform the fit"
-"$dffd" compare "$tmp/fitted.obj" "$tmp/refit.obj" | awk '{ sub("max=", "", $4); exit !($4 < 1e-9) }' ||
+"$dffd" compare "$tmp/fitted.obj" "$tmp/refit.obj" | awk '{ sub("max=", "", $4); exit !($4 + 0 < 1e-9) }' ||
     fail "deform of the fit's binding and displacements is not the fitted model: $("$dffd" compare "$tmp/fitted.obj" "$tmp/refit.obj")"
 printf '# pull control 7 outwards\n7 -0.8 0 0.3\n' >"$tmp/edit.txt"
 "$dffd" deform "$tmp/fit.bind" --displacements "$tmp/fit_disp.txt" --displacements "$tmp/edit.txt" -o "$tmp/edited.obj" \
@@ -173,7 +179,7 @@ printf '# pull control 7 outwards\n7 -0.8 0 0.3\n' >"$tmp/edit.txt"
     fail "the edit did not move the model by a fraction of its size: $("$dffd" compare "$tmp/fitted.obj" "$tmp/edited.obj")"
 # The edit moves only what control 7 influences (its natural neighbours' cells): a good part of
 # the vertices stays exactly in place (about half on the head with 40 controls).
-paste -d' ' <(grep '^v ' "$tmp/fitted.obj") <(grep '^v ' "$tmp/edited.obj") |
+paste -d' ' <(grep '^v ' "$tmp/refit.obj") <(grep '^v ' "$tmp/edited.obj") |
     awk '$2 == $6 && $3 == $7 && $4 == $8 { same++ } END { exit !(same > 0.25 * NR && same < NR) }' ||
     fail "the edit is not local to control 7's neighbourhood"
 expect 2 'name the same file' -- "$dffd" fit "$head" "$tmp/ctl.obj" "$tmp/scan.xyz" -o "$tmp/f2.obj" --save-binding "$tmp/f2.obj"
@@ -191,7 +197,7 @@ expect 3 'd_bad.txt:1: .*skipped: nothing written for it' -- "$dffd" animate "$t
 grep -q '1 of 4 displacement files were bad' "$tmp/err" || fail "animate summary: $(cat "$tmp/err")"
 [ "$(ls "$tmp/frames" | tr '\n' ' ')" = "a_rest.obj b_half.obj c_full.obj " ] || fail "animate frames: $(ls -a "$tmp/frames")"
 cmp -s "$tmp/frames/c_full.obj" "$tmp/edited.obj" || fail "animate: a frame differs from deform with the same displacements"
-"$dffd" compare "$tmp/frames/a_rest.obj" "$tmp/fitted.obj" | awk '{ sub("max=", "", $4); exit !($4 < 1e-9) }' ||
+"$dffd" compare "$tmp/frames/a_rest.obj" "$tmp/fitted.obj" | awk '{ sub("max=", "", $4); exit !($4 + 0 < 1e-9) }' ||
     fail "animate: the empty frame on the base is not the fitted model"
 rm "$tmp/frames.in/d_bad.txt"
 "$dffd" animate "$tmp/fit.bind" --displacements-dir "$tmp/frames.in" -o "$tmp/frames2" 2>"$tmp/err" || fail "animate: $(cat "$tmp/err")"

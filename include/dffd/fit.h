@@ -123,7 +123,7 @@ typedef enum dffd_fit_kernel {
     DFFD_FIT_KERNEL_NONE = 0,  /* w = 1 */
     DFFD_FIT_KERNEL_EXP = 1,   /* w = exp(-d / median d) (the paper's, sign fixed): the scale
                                   follows the median down as the fit converges */
-    DFFD_FIT_KERNEL_ROBUST = 2 /* w = exp(-d / s), s = max(robust_mad_factor * sigma, d0): sigma
+    DFFD_FIT_KERNEL_ROBUST = 2 /* w = exp(-d / s), s = max(robust_mad_factor * sigma, robust_floor * d0): sigma
                                   the residuals' robust spread (1.4826 times the median absolute
                                   deviation of the signed residuals), d0 the median distance at
                                   the run's first iteration. The scale cannot fall below the
@@ -155,7 +155,8 @@ typedef struct dffd_fit_options {
      * carry the time of each phase. Read a few times per outer iteration. */
     double (*clock)(void* user);
     void* clock_user;
-    double robust_mad_factor; /* the ROBUST kernel's multiple of sigma; default 3 */
+    double robust_mad_factor; /* the ROBUST kernel's multiple of sigma; default 2 */
+    double robust_floor;      /* the ROBUST kernel's multiple of d0 in its floor; default 1 */
     double lambda_final;      /* > 0: lambda goes geometrically from lambda at the first
                                  iteration to this at the last (a stiffness schedule); 0
                                  (default): lambda throughout */

@@ -64,8 +64,10 @@ typedef enum dffd_levels_refine {
 } dffd_levels_refine;
 
 typedef struct dffd_levels_report {
-    uint32_t n_levels;
+    uint32_t n_levels;                  /* the levels run (all of them after a success) */
     uint32_t controls[DFFD_LEVELS_MAX]; /* each level's control-mesh vertices */
+    double freeze_seconds[DFFD_LEVELS_MAX]; /* each level's refinement and freeze (the fit
+                                               options' clock; 0 without one) */
     dffd_fit_report level[DFFD_LEVELS_MAX];
 } dffd_levels_report;
 

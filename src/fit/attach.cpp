@@ -124,7 +124,7 @@ double set_weights(FitRun& pr, double median, bool first) {
     const uint32_t n = pr.n_points;
     double scale = median > 0.0 ? median / f->L : 0.0;
     if (pr.kernel == DFFD_FIT_KERNEL_ROBUST) {
-        if (first) pr.scale_floor = scale;
+        if (first) pr.scale_floor = pr.floor_factor * scale;
         // sigma = 1.4826 MAD of the signed residuals (hit_w is the scratch until the weights).
         double sigma = 0.0;
         if (n) {

@@ -119,6 +119,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     if (!(o->lambda >= 0.0) || !isfinite(o->lambda) || o->iterations > DFFD_FIT_MAX_ITERATIONS ||
         !(o->weight2d >= 0.0) || !isfinite(o->weight2d) || o->kernel > DFFD_FIT_KERNEL_ROBUST ||
         o->max_lm_steps == 0 || !(o->robust_mad_factor > 0.0) || !isfinite(o->robust_mad_factor) ||
+        !(o->robust_floor >= 0.0) || !isfinite(o->robust_floor) ||
         !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
         !(o->normal_max_angle <= 180.0))
@@ -183,6 +184,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     pr.cos_max = dffd_cos(o->normal_max_angle * (3.14159265358979323846 / 180.0));
     pr.kernel = o->kernel;
     pr.mad_factor = o->robust_mad_factor;
+    pr.floor_factor = o->robust_floor;
     pr.landmarks = data->landmarks;
     pr.n_landmarks = n_landmarks;
     pr.landmark_w = o->landmark_weight;
@@ -381,7 +383,8 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->progress_user = nullptr;
     o->clock = nullptr;
     o->clock_user = nullptr;
-    o->robust_mad_factor = 3.0;
+    o->robust_mad_factor = 2.0;
+    o->robust_floor = 1.0;
     o->lambda_final = 0.0;
     o->landmark_weight = 1.0;
     o->normal_max_angle = 60.0;

@@ -143,6 +143,7 @@ struct FitRun {
     double cos_max;       // cosine of the options' normal_max_angle
     uint32_t kernel;      // dffd_fit_kernel
     double mad_factor;    // the ROBUST kernel's multiple of sigma
+    double floor_factor;  // the ROBUST kernel's multiple of d0 in its floor
     double scale_floor;   // the ROBUST kernel's floor: the first iteration's median distance / L
     // The triangles the attractors attach to: the model's, or the mask's compacted ones.
     const uint32_t* attach_tri;

@@ -174,7 +174,9 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
     const dffd_fit_options* o = options ? options : &defaults;
     memcpy(w->shape, model, sizeof(double) * 3 * (size_t)n_vertices);
     report->n_levels = 0;
+    auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
     for (uint32_t k = 0; k < l.n_levels; ++k) {
+        const double t0 = tick();
         // The level's control mesh: the caller's (level 0), or simplified from the current shape.
         uint32_t m = 0;
         if (k == 0 && control) {
@@ -202,6 +204,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
         dffd_status st = dffd_freeze(&w->binding[k], &w->sibson, w->shape, n_vertices, triangles, n_triangles,
                                      w->control[k], m, freeze, err);
         if (st != DFFD_OK) return st;
+        report->freeze_seconds[k] = tick() - t0;
         dffd_fit_options ok = *o;
         if (iterations) ok.iterations = iterations[k];
         st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
