@@ -8,6 +8,7 @@
 // iterations become point-to-plane Gauss-Newton steps (Chen & Medioni 1992; update_plane).
 #include "align_internal.h"  // first: it configures Eigen
 #include "closest_pass.h"
+#include "object.h"
 #include "sort_internal.h"
 #include "spatial_sort.h"
 #include "tasks.h"
@@ -23,28 +24,30 @@ bool icp_limits_valid(const dffd_icp_limits* l) {
            l->max_triangles >= 1 && l->max_workers <= 256;
 }
 
-dffd_status icp_layout_own(dffd_icp* icp, dffd_arena* a, uint32_t n, uint32_t workers) {
-    void* p = nullptr;
-    dffd_status st;
-#define DFFD_CARVE(field, type, count)                                           \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), alignof(type), &p); \
-    if (st != DFFD_OK) return st;                                                \
-    icp->field = (type*)p;
-    DFFD_CARVE(matched, double, 3 * (size_t)n);
-    DFFD_CARVE(normal, double, 3 * (size_t)n);
-    DFFD_CARVE(dist, double, n);
-    DFFD_CARVE(scratch, double, n);
-    DFFD_CARVE(hint, uint32_t, n);
-    DFFD_CARVE(order, uint32_t, n);
-    DFFD_CARVE(sort_tmp, uint32_t, 2 * (size_t)n);
-    DFFD_CARVE(batch_q, double, 3 * (size_t)dffd::kPassBatch * workers);
-    DFFD_CARVE(batch_hint, uint32_t, (size_t)dffd::kPassBatch * workers);
-    DFFD_CARVE(batch_idx, uint32_t, (size_t)dffd::kPassBatch * workers);
-    DFFD_CARVE(batch_hit, dffd_closest_hit, (size_t)dffd::kPassBatch * workers);
-    DFFD_CARVE(worker_status, dffd_status, workers);
+// The model's closest-point structure, then the per-point and per-worker arrays (object.h).
+dffd_status icp_layout(dffd_icp* icp, dffd_arena* a, const dffd_icp_limits* l) {
+    if (!icp_limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    const dffd_closest_limits cl{l->max_vertices, l->max_triangles};
+    const dffd_status st = dffd_closest_init(&icp->closest, a, &cl);
+    if (st != DFFD_OK) return st;
+    const size_t n = l->max_points;
+    const uint32_t workers = l->max_workers > 1 ? l->max_workers : 1;
+    const size_t batch = (size_t)dffd::kPassBatch * workers;
+    dffd::Carver carve(a);
+    carve(icp->matched, 3 * n, alignof(double));
+    carve(icp->normal, 3 * n, alignof(double));
+    carve(icp->dist, n, alignof(double));
+    carve(icp->scratch, n, alignof(double));
+    carve(icp->hint, n, alignof(uint32_t));
+    carve(icp->order, n, alignof(uint32_t));
+    carve(icp->sort_tmp, 2 * n, alignof(uint32_t));
+    carve(icp->batch_q, 3 * batch, alignof(double));
+    carve(icp->batch_hint, batch, alignof(uint32_t));
+    carve(icp->batch_idx, batch, alignof(uint32_t));
+    carve(icp->batch_hit, batch, alignof(dffd_closest_hit));
+    carve(icp->worker_status, workers, alignof(dffd_status));
     icp->workers = workers;
-#undef DFFD_CARVE
-    return DFFD_OK;
+    return carve.status;
 }
 
 struct IcpProblem {
@@ -436,41 +439,12 @@ void dffd_icp_options_default(dffd_icp_options* o) {
 }
 
 size_t dffd_icp_size(const dffd_icp_limits* limits) {
-    if (!icp_limits_valid(limits)) return 0;
-    dffd_closest_limits cl;
-    cl.max_vertices = limits->max_vertices;
-    cl.max_triangles = limits->max_triangles;
-    const size_t closest = dffd_closest_size(&cl);
-    if (closest == 0) return 0;
-    dffd_arena a;
-    dffd_arena_init_measure(&a);
-    void* p = nullptr;
-    // The closest-point structure is carved first, from an aligned start: its exact size.
-    if (dffd_arena_carve(&a, closest, DFFD_ARENA_ALIGN, &p) != DFFD_OK) return 0;
-    dffd_icp icp;
-    if (icp_layout_own(&icp, &a, limits->max_points, limits->max_workers > 1 ? limits->max_workers : 1) != DFFD_OK)
-        return 0;
-    return a.used;
+    return dffd::measure<dffd_icp>(limits, icp_layout);
 }
 
 dffd_status dffd_icp_init(dffd_icp* icp, dffd_arena* arena, const dffd_icp_limits* limits) {
     if (!icp || !arena || !icp_limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(icp, 0, sizeof *icp);
-    const size_t mark = dffd_arena_mark(arena);
-    dffd_closest_limits cl;
-    cl.max_vertices = limits->max_vertices;
-    cl.max_triangles = limits->max_triangles;
-    dffd_status st = dffd_closest_init(&icp->closest, arena, &cl);
-    if (st == DFFD_OK)
-        st = icp_layout_own(icp, arena, limits->max_points, limits->max_workers > 1 ? limits->max_workers : 1);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(icp, 0, sizeof *icp);
-        return st;
-    }
-    icp->limits = *limits;
-    icp->initialised = 1;
-    return DFFD_OK;
+    return dffd::init(icp, arena, limits, icp_layout);
 }
 
 dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices,
@@ -479,8 +453,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
                          dffd_similarity* out, dffd_align_report* report) {
     if (out) dffd_similarity_identity(out);
     report_failure(report);
-    if (!icp || !out) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!icp->initialised) return DFFD_ERR_STATE;
+    if (!out) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(icp);
     if (!model || !triangles || !points || !icp_options_valid(options) || n_vertices == 0 || n_triangles == 0)
         return DFFD_ERR_INVALID_ARGUMENT;
     if (start && dffd_similarity_check(start) != DFFD_OK) return DFFD_ERR_INVALID_ARGUMENT;

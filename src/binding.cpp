@@ -29,6 +29,7 @@
 
 #include "dffd/dffd.h"
 #include "error.h"
+#include "object.h"
 
 namespace {
 
@@ -223,7 +224,7 @@ dffd_status load(dffd_binding* b, const unsigned char* data, size_t size, Counts
 extern "C" {
 
 size_t dffd_binding_serialized_size(const dffd_binding* b) {
-    if (!b) return 0;
+    if (dffd::init_state(b) != DFFD_OK) return 0;
     const uint32_t flags = short_indices(b->n_vertices, b->n_controls) ? kFlagShort : 0u;
     Counts c{flags, b->n_vertices, b->n_controls, b->n_mesh_controls, b->n_entries,
              b->n_triangles, b->box_scale};
@@ -234,7 +235,8 @@ dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t 
                               size_t* written) {
     if (written) *written = 0;
     if (!b || !out) return DFFD_ERR_INVALID_ARGUMENT;
-    if (b->n_vertices == 0) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(b);
+    if (b->n_vertices == 0) return DFFD_ERR_STATE;  // empty: nothing frozen or loaded
     const size_t size = dffd_binding_serialized_size(b);
     if (capacity < size) return DFFD_ERR_CAPACITY;
     Writer w{out};
@@ -282,7 +284,7 @@ dffd_status dffd_binding_peek(const unsigned char* data, size_t size, dffd_bindi
 dffd_status dffd_binding_load(dffd_binding* b, const unsigned char* data, size_t size, dffd_error* err) {
     dffd::error_clear(err);
     if (!b) return dffd::error_finish(err, dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer"));
-    if (!b->row_start) return dffd::error_finish(err, DFFD_ERR_STATE);
+    if (const dffd_status st = dffd::init_state(b); st != DFFD_OK) return dffd::error_finish(err, st);
     b->n_vertices = b->n_controls = b->n_mesh_controls = b->n_entries = b->n_triangles = 0;
     Counts c;
     const dffd_status st = load(b, data, size, c, err);

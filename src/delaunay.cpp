@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "delaunay_internal.h"
+#include "object.h"
 #include "predicates_inline.h"
 #include "spatial_sort.h"
 
@@ -79,30 +80,28 @@ bool limits_valid(const dffd_delaunay_limits* l) {
            l->max_tets <= kMaxTets && l->max_cavity >= 1 && l->max_cavity <= (1u << 24);
 }
 
-// Carves every array in a fixed order; on a measuring arena nothing is written.
+// Carves every array in a fixed order (object.h); on a measuring arena nothing is written.
 dffd_status layout(dffd_delaunay* dt, dffd_arena* a, const dffd_delaunay_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const size_t np = l->max_points, nt = l->max_tets;
     const uint32_t face_cap = cavity_face_capacity(l->max_cavity);
     const uint32_t buckets = edge_table_buckets(face_cap);
-    void* p = nullptr;
-    dffd_status s;
-#define DFFD_CARVE(field, type, count, align)                                  \
-    s = dffd_arena_carve(a, sizeof(type) * (size_t)(count), align, &p);       \
-    if (s != DFFD_OK) return s;                                               \
-    dt->field = (type*)p;
-    DFFD_CARVE(verts, dffd_delaunay_vertex, np, 16);
+    dffd::Carver carve(a);
+    carve(dt->verts, np, 16);
     // 32-byte records; the array doubles as the spatial sort's scratch.
-    DFFD_CARVE(tets, uint32_t, 8 * nt, 16);
+    carve(dt->tets, 8 * nt, 16);
     // 4 spare entries each: the cavity search writes one entry ahead in both lists.
-    DFFD_CARVE(cav_tets, uint32_t, (size_t)l->max_cavity + 4, 4);
-    DFFD_CARVE(cav_faces, uint32_t, (size_t)kFaceWords * (face_cap + 4), 4);
-    DFFD_CARVE(cav_local, uint8_t, 4 * (size_t)face_cap, 4);
-    DFFD_CARVE(cav_inner, uint8_t, (size_t)l->max_cavity + 4, 4);
-    DFFD_CARVE(local_table, uint32_t, (size_t)kLocalMax * kLocalMax, 16);
-    DFFD_CARVE(edge_table, uint32_t, 4 * (size_t)buckets, 16);
-#undef DFFD_CARVE
+    carve(dt->cav_tets, (size_t)l->max_cavity + 4, 4);
+    carve(dt->cav_faces, (size_t)kFaceWords * (face_cap + 4), 4);
+    carve(dt->cav_local, 4 * (size_t)face_cap, 4);
+    carve(dt->cav_inner, (size_t)l->max_cavity + 4, 4);
+    carve(dt->local_table, (size_t)kLocalMax * kLocalMax, 16);
+    carve(dt->edge_table, 4 * (size_t)buckets, 16);
+    if (carve.status != DFFD_OK) return carve.status;
     dt->cav_face_cap = face_cap;
     dt->edge_mask = buckets - 1;
+    dt->free_head = FREE;
+    if (!a->measuring) memset(dt->edge_table, 0, sizeof(uint32_t) * 4 * (size_t)buckets);
     return DFFD_OK;
 }
 
@@ -679,35 +678,17 @@ void dffd_delaunay_limits_default(dffd_delaunay_limits* l, uint32_t n_points) {
 }
 
 size_t dffd_delaunay_size(const dffd_delaunay_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_delaunay scratch;
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_delaunay>(limits, layout);
 }
 
 dffd_status dffd_delaunay_init(dffd_delaunay* dt, dffd_arena* arena,
                                const dffd_delaunay_limits* limits) {
     if (!dt || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(dt, 0, sizeof *dt);
-    const size_t mark = dffd_arena_mark(arena);
-    dffd_status s = layout(dt, arena, limits);
-    if (s != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(dt, 0, sizeof *dt);
-        return s;
-    }
-    dt->limits = *limits;
-    if (!arena->measuring)
-        memset(dt->edge_table, 0, sizeof(uint32_t) * 4 * ((size_t)dt->edge_mask + 1));
-    dt->free_head = FREE;
-    return DFFD_OK;
+    return dffd::init(dt, arena, limits, layout);
 }
 
 dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n) {
-    if (!dt) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!dt->tets) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(dt);
     dt->built = 0;
     if (!xyz && n) return DFFD_ERR_INVALID_ARGUMENT;
     for (size_t i = 0; i < 3 * (size_t)n; ++i)

@@ -3,6 +3,7 @@
 
 #include "deform.h"
 #include "error.h"
+#include "object.h"
 
 #include <math.h>
 #include <string.h>
@@ -17,21 +18,18 @@ bool limits_valid(const dffd_binding_limits* l) {
            l->max_triangles < (1u << 30);
 }
 
+// Carves the arrays (object.h); an initialised binding is empty (its one row start 0).
 dffd_status layout(dffd_binding* b, dffd_arena* a, const dffd_binding_limits* l) {
-    void* p = nullptr;
-    dffd_status st;
-#define DFFD_CARVE(field, type, count, align)                                   \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), align, &p);       \
-    if (st != DFFD_OK) return st;                                              \
-    b->field = (type*)p;
-    DFFD_CARVE(row_start, uint32_t, (size_t)l->max_vertices + 1, 4);
-    DFFD_CARVE(col, uint32_t, l->max_entries, 4);
-    DFFD_CARVE(weight, double, l->max_entries, 8);
-    DFFD_CARVE(rest, double, 3 * (size_t)l->max_vertices, 8);
-    DFFD_CARVE(control_rest, double, 3 * (size_t)l->max_controls, 8);
-    DFFD_CARVE(triangles, uint32_t, 3 * (size_t)l->max_triangles, 4);
-#undef DFFD_CARVE
-    return DFFD_OK;
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd::Carver carve(a);
+    carve(b->row_start, (size_t)l->max_vertices + 1, 4);
+    carve(b->col, l->max_entries, 4);
+    carve(b->weight, l->max_entries, 8);
+    carve(b->rest, 3 * (size_t)l->max_vertices, 8);
+    carve(b->control_rest, 3 * (size_t)l->max_controls, 8);
+    carve(b->triangles, 3 * (size_t)l->max_triangles, 4);
+    if (carve.status == DFFD_OK && !a->measuring) b->row_start[0] = 0;
+    return carve.status;
 }
 
 bool all_finite(const double* x, size_t n) {
@@ -62,7 +60,8 @@ dffd_status freeze(dffd_binding* b, dffd_sibson* s, const double* model, uint32_
                    const dffd_freeze_options* options, dffd_error* err) {
     if (!b || !s || (!model && n) || (!controls && m) || (!triangles && n_triangles))
         return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
-    if (!b->row_start || !s->circumcentre) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(b);
+    DFFD_REQUIRE_INIT(s);
     clear(b);
     dffd_freeze_options defaults;
     dffd_freeze_options_default(&defaults);
@@ -175,28 +174,12 @@ void dffd_freeze_options_default(dffd_freeze_options* o) {
 }
 
 size_t dffd_binding_size(const dffd_binding_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_binding scratch;
-    memset(&scratch, 0, sizeof scratch);
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_binding>(limits, layout);
 }
 
 dffd_status dffd_binding_init(dffd_binding* b, dffd_arena* arena, const dffd_binding_limits* limits) {
     if (!b || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(b, 0, sizeof *b);
-    const size_t mark = dffd_arena_mark(arena);
-    const dffd_status st = layout(b, arena, limits);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(b, 0, sizeof *b);
-        return st;
-    }
-    b->limits = *limits;
-    clear(b);
-    return DFFD_OK;
+    return dffd::init(b, arena, limits, layout);
 }
 
 void dffd_freeze_sibson_limits(dffd_sibson_limits* l, const dffd_binding_limits* binding) {
@@ -212,7 +195,7 @@ dffd_status dffd_freeze(dffd_binding* b, dffd_sibson* s, const double* model, ui
 
 dffd_status dffd_deform(const dffd_binding* b, const double* dP, double* out) {
     if (!b || !dP || !out) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!b->row_start) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(b);
     dffd::deform_rows(b, dP, b->n_controls, 1.0, out);
     return DFFD_OK;
 }

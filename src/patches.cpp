@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "jacobi.h"
+#include "object.h"
 
 namespace {
 
@@ -19,25 +20,17 @@ bool limits_valid(const dffd_patches_limits* l) {
            l->max_patches <= l->max_points;
 }
 
+// Carves the arrays (object.h).
 dffd_status layout(dffd_patches* p, dffd_arena* a, const dffd_patches_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const size_t n = l->max_points;
-    void* k = nullptr;
-    void* o = nullptr;
-    void* d = nullptr;
-    void* s = nullptr;
-    void* out = nullptr;
-    dffd_status st = dffd_arena_carve(a, sizeof(uint64_t) * n, 0, &k);
-    if (st == DFFD_OK) st = dffd_arena_carve(a, sizeof(uint32_t) * n, 0, &o);
-    if (st == DFFD_OK) st = dffd_arena_carve(a, sizeof(double) * n, 0, &d);
-    if (st == DFFD_OK) st = dffd_arena_carve(a, sizeof(double) * n, 0, &s);
-    if (st == DFFD_OK) st = dffd_arena_carve(a, sizeof(dffd_patch) * (size_t)l->max_patches, 0, &out);
-    if (st != DFFD_OK || !p) return st;
-    p->key = (uint64_t*)k;
-    p->order = (uint32_t*)o;
-    p->dist = (double*)d;
-    p->sel = (double*)s;
-    p->out = (dffd_patch*)out;
-    return DFFD_OK;
+    dffd::Carver carve(a);
+    carve(p->key, n, 0);
+    carve(p->order, n, 0);
+    carve(p->dist, n, 0);
+    carve(p->sel, n, 0);
+    carve(p->out, l->max_patches, 0);
+    return carve.status;
 }
 
 // Heapsort of the point indices by (cell key, index): no recursion, no memory, one order.
@@ -138,29 +131,17 @@ void dffd_patches_options_default(dffd_patches_options* o) {
 }
 
 size_t dffd_patches_size(const dffd_patches_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    if (layout(nullptr, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_patches>(limits, layout);
 }
 
 dffd_status dffd_patches_init(dffd_patches* p, dffd_arena* arena, const dffd_patches_limits* limits) {
     if (!p || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(p, 0, sizeof *p);
-    const dffd_status st = layout(p, arena, limits);
-    if (st != DFFD_OK) {
-        memset(p, 0, sizeof *p);
-        return st;
-    }
-    p->limits = *limits;
-    p->initialised = 1;
-    return DFFD_OK;
+    return dffd::init(p, arena, limits, layout);
 }
 
 dffd_status dffd_patches_run(dffd_patches* p, const double* xyz, uint32_t n, const dffd_patches_options* o) {
     if (!p || !o || (!xyz && n)) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!p->initialised) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(p);
     p->n_out = 0;
     memset(&p->stats, 0, sizeof p->stats);
     if (!(o->cell > 0.0) || !isfinite(o->cell) || o->min_points < 3 || !(o->min_inlier_fraction > 0.0) ||

@@ -3,12 +3,12 @@
 
 #include <string.h>
 
+#include "object.h"
+
 namespace {
 
 const uint32_t kCorners = 8;                // dffd_freeze's box corners
 const uint64_t kDefaultEntriesPerVertex = 32;  // the head averages 11.7; 10^4 controls 18.7
-
-size_t align_up(size_t n) { return (n + (DFFD_ARENA_ALIGN - 1)) & ~(size_t)(DFFD_ARENA_ALIGN - 1); }
 
 bool valid(const dffd_problem_limits* l) {
     return l && l->max_vertices > 0 && l->max_triangles > 0 && l->max_controls > 0 &&
@@ -67,25 +67,10 @@ struct Parts {
     }
 };
 
-}  // namespace
-
-extern "C" {
-
-size_t dffd_problem_size(const dffd_problem_limits* l) {
-    if (!valid(l)) return 0;
-    const Parts parts(l);
-    const size_t b = dffd_binding_size(&parts.binding), s = dffd_sibson_size(&parts.sibson),
-                 f = dffd_fit_size(&parts.fit);
-    if (!b || !s || !f) return 0;
-    if (b > SIZE_MAX / 4 || s > SIZE_MAX / 4 || f > SIZE_MAX / 4) return 0;
-    return align_up(b) + align_up(s) + f;
-}
-
-dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* l) {
-    if (!p || !arena || !valid(l) || !dffd_problem_size(l)) return DFFD_ERR_INVALID_ARGUMENT;
-    // Cleared first: a part that a failure left uninitialised is refused by the calls that use it
-    // (DFFD_ERR_STATE), never read as garbage.
-    memset(p, 0, sizeof *p);
+// The binding, the Sibson workspace and the fit, each from an aligned start, so that each is laid
+// out as its own size query assumes (object.h).
+dffd_status layout(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* l) {
+    if (!valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const Parts parts(l);
     dffd_status st = align_arena(arena);
     if (st == DFFD_OK) st = dffd_binding_init(&p->binding, arena, &parts.binding);
@@ -94,6 +79,17 @@ dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_pro
     if (st == DFFD_OK) st = align_arena(arena);
     if (st == DFFD_OK) st = dffd_fit_init(&p->fit, arena, &parts.fit);
     return st;
+}
+
+}  // namespace
+
+extern "C" {
+
+size_t dffd_problem_size(const dffd_problem_limits* l) { return dffd::measure<dffd_problem>(l, layout); }
+
+dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* l) {
+    if (!p || !arena || !valid(l) || !dffd_problem_size(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    return dffd::init(p, arena, l, layout);
 }
 
 }  // extern "C"

@@ -38,6 +38,7 @@
 
 #include "delaunay_internal.h"
 #include "double_double.h"
+#include "object.h"
 #include "predicates_inline.h"
 
 namespace {
@@ -346,30 +347,27 @@ dffd_status build_grid(dffd_sibson* s) {
     return DFFD_OK;
 }
 
+// Carves the triangulation, then the arrays of the queries (object.h).
 dffd_status layout(dffd_sibson* s, dffd_arena* a, const dffd_sibson_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const dffd_delaunay_limits dl = dt_limits(l);
-    dffd_status st = dffd_delaunay_init(&s->dt, a, &dl);
+    const dffd_status st = dffd_delaunay_init(&s->dt, a, &dl);
     if (st != DFFD_OK) return st;
     const size_t face_cap = s->dt.cav_face_cap;
-    void* p = nullptr;
-#define DFFD_CARVE(field, type, count, align)                                   \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), align, &p);       \
-    if (st != DFFD_OK) return st;                                              \
-    s->field = (type*)p;
-    DFFD_CARVE(circumcentre, double, 3 * (size_t)l->max_tets, 8);
-    DFFD_CARVE(sphere, double, 4 * (size_t)l->max_tets, 8);
-    DFFD_CARVE(face_centre, double, 3 * face_cap, 8);
-    DFFD_CARVE(pair_table, uint32_t, (size_t)l->max_neighbors * l->max_neighbors, 4);
-    DFFD_CARVE(stolen, double, l->max_neighbors, 8);
-    DFFD_CARVE(neighbor, uint32_t, l->max_neighbors, 4);
-    DFFD_CARVE(rel, double, 3 * (size_t)l->max_neighbors, 8);
-    DFFD_CARVE(face_local, uint32_t, 3 * face_cap, 4);
-    DFFD_CARVE(out_index, uint32_t, l->max_neighbors, 4);
+    dffd::Carver carve(a);
+    carve(s->circumcentre, 3 * (size_t)l->max_tets, 8);
+    carve(s->sphere, 4 * (size_t)l->max_tets, 8);
+    carve(s->face_centre, 3 * face_cap, 8);
+    carve(s->pair_table, (size_t)l->max_neighbors * l->max_neighbors, 4);
+    carve(s->stolen, l->max_neighbors, 8);
+    carve(s->neighbor, l->max_neighbors, 4);
+    carve(s->rel, 3 * (size_t)l->max_neighbors, 8);
+    carve(s->face_local, 3 * face_cap, 4);
+    carve(s->out_index, l->max_neighbors, 4);
     s->grid_n = grid_cells(l->max_tets);
-    DFFD_CARVE(grid, uint32_t, (size_t)s->grid_n * s->grid_n * s->grid_n, 4);
-    DFFD_CARVE(out_weight, double, l->max_neighbors, 8);
-#undef DFFD_CARVE
-    return DFFD_OK;
+    carve(s->grid, (size_t)s->grid_n * s->grid_n * s->grid_n, 4);
+    carve(s->out_weight, l->max_neighbors, 8);
+    return carve.status;
 }
 
 // Local number of vertex v in the current query (its tag holds (epoch << 10) | number).
@@ -539,32 +537,16 @@ void dffd_sibson_limits_default(dffd_sibson_limits* l, uint32_t n_sites) {
 }
 
 size_t dffd_sibson_size(const dffd_sibson_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_sibson scratch;
-    memset(&scratch, 0, sizeof scratch);
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_sibson>(limits, layout);
 }
 
 dffd_status dffd_sibson_init(dffd_sibson* s, dffd_arena* arena, const dffd_sibson_limits* limits) {
     if (!s || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(s, 0, sizeof *s);
-    const size_t mark = dffd_arena_mark(arena);
-    const dffd_status st = layout(s, arena, limits);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(s, 0, sizeof *s);
-        return st;
-    }
-    s->limits = *limits;
-    return DFFD_OK;
+    return dffd::init(s, arena, limits, layout);
 }
 
 dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
-    if (!s) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!s->circumcentre) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(s);
     s->built = 0;
     memset(&s->stats, 0, sizeof s->stats);
     dffd_status st = dffd_delaunay_build(&s->dt, sites, n);
@@ -599,6 +581,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
         return DFFD_ERR_INVALID_ARGUMENT;
     *count = 0;
     *volume = 0.0;
+    DFFD_REQUIRE_INIT(s);
     if (!s->built) return DFFD_ERR_STATE;
     if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2])) return DFFD_ERR_INVALID_ARGUMENT;
     dffd_delaunay* dt = &s->dt;

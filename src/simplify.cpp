@@ -21,6 +21,7 @@
 #include "dffd/simplify.h"
 #include "dffd/detmath.h"
 #include "error.h"
+#include "object.h"
 
 #include <math.h>
 #include <string.h>
@@ -49,36 +50,31 @@ bool limits_valid(const dffd_simplify_limits* l) {
            l->max_triangles <= kMaxTriangles;
 }
 
-// Carves every array in a fixed order; on a measuring arena nothing is written.
+// Carves every array in a fixed order (object.h); on a measuring arena nothing is written.
 dffd_status layout(dffd_simplify* s, dffd_arena* a, const dffd_simplify_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const size_t nv = l->max_vertices, nt = l->max_triangles;
-    void* p = nullptr;
-    dffd_status st;
-#define DFFD_CARVE(field, type, count)                                           \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), alignof(type), &p); \
-    if (st != DFFD_OK) return st;                                                \
-    s->field = (type*)p;
-    DFFD_CARVE(pos, double, 3 * nv);
-    DFFD_CARVE(quadric, double, kQ* nv);
-    DFFD_CARVE(out_xyz, double, 3 * nv);
-    DFFD_CARVE(out_error, double, nv);
-    DFFD_CARVE(heap, Cand, heap_capacity_for(l->max_triangles));
-    DFFD_CARVE(version, uint32_t, nv);
-    DFFD_CARVE(origin, uint32_t, nv);
-    DFFD_CARVE(head, uint32_t, nv);
-    DFFD_CARVE(mark, uint32_t, nv);
-    DFFD_CARVE(mark2, uint32_t, nv);
-    DFFD_CARVE(list, uint32_t, nv);
-    DFFD_CARVE(out_source, uint32_t, nv);
-    DFFD_CARVE(tri, uint32_t, 3 * nt);
-    DFFD_CARVE(corner_next, uint32_t, 3 * nt);
-    DFFD_CARVE(out_tri, uint32_t, 3 * nt);
-    DFFD_CARVE(fmark, uint32_t, nt);
-    DFFD_CARVE(vflags, uint8_t, nv);
-    DFFD_CARVE(falive, uint8_t, nt);
-#undef DFFD_CARVE
+    dffd::Carver carve(a);
+    carve(s->pos, 3 * nv, alignof(double));
+    carve(s->quadric, kQ * nv, alignof(double));
+    carve(s->out_xyz, 3 * nv, alignof(double));
+    carve(s->out_error, nv, alignof(double));
+    carve(s->heap, heap_capacity_for(l->max_triangles), alignof(Cand));
+    carve(s->version, nv, alignof(uint32_t));
+    carve(s->origin, nv, alignof(uint32_t));
+    carve(s->head, nv, alignof(uint32_t));
+    carve(s->mark, nv, alignof(uint32_t));
+    carve(s->mark2, nv, alignof(uint32_t));
+    carve(s->list, nv, alignof(uint32_t));
+    carve(s->out_source, nv, alignof(uint32_t));
+    carve(s->tri, 3 * nt, alignof(uint32_t));
+    carve(s->corner_next, 3 * nt, alignof(uint32_t));
+    carve(s->out_tri, 3 * nt, alignof(uint32_t));
+    carve(s->fmark, nt, alignof(uint32_t));
+    carve(s->vflags, nv, alignof(uint8_t));
+    carve(s->falive, nt, alignof(uint8_t));
     s->heap_capacity = heap_capacity_for(l->max_triangles);
-    return DFFD_OK;
+    return carve.status;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -783,27 +779,12 @@ void dffd_simplify_options_default(dffd_simplify_options* o) {
 }
 
 size_t dffd_simplify_size(const dffd_simplify_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena a;
-    dffd_arena_init_measure(&a);
-    dffd_simplify s;
-    if (layout(&s, &a, limits) != DFFD_OK) return 0;
-    return a.used;
+    return dffd::measure<dffd_simplify>(limits, layout);
 }
 
 dffd_status dffd_simplify_init(dffd_simplify* s, dffd_arena* arena, const dffd_simplify_limits* limits) {
     if (!s || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(s, 0, sizeof *s);
-    const size_t mark = dffd_arena_mark(arena);
-    const dffd_status st = layout(s, arena, limits);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(s, 0, sizeof *s);
-        return st;
-    }
-    s->limits = *limits;
-    s->initialised = 1;
-    return DFFD_OK;
+    return dffd::init(s, arena, limits, layout);
 }
 
 }  // extern "C"
@@ -813,7 +794,7 @@ namespace {
 dffd_status run(dffd_simplify* s, const double* xyz, uint32_t n_vertices, const uint32_t* tri, uint32_t n_triangles,
                 const dffd_simplify_options* options, dffd_error* err) {
     if (!s) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");
-    if (!s->initialised) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(s);
     memset(&s->report, 0, sizeof s->report);
     s->n_out_vertices = s->n_out_triangles = 0;
     if (!xyz || !tri || !options) return dffd::fail(err, DFFD_ERR_INVALID_ARGUMENT, "null pointer");

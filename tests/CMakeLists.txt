@@ -16,7 +16,7 @@ function(dffd_add_suite name)
   add_test(NAME ${name} COMMAND test_${name})
 endfunction()
 
-dffd_add_suite(core test_core.cpp)
+dffd_add_suite(core test_core.cpp test_init_state.cpp)
 dffd_add_suite(detmath test_detmath.cpp)
 dffd_add_suite(predicates test_predicates.cpp test_insphere_dynamic.cpp)
 dffd_add_suite(io test_io.cpp)

@@ -217,7 +217,8 @@ typedef struct dffd_icp {
     dffd_closest_hit* batch_hit;
     dffd_status* worker_status;
     uint32_t workers;     /* per-worker batch copies (max_workers, at least 1) */
-    int initialised;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_icp;
 
 /* Exact arena bytes dffd_icp_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the limits

@@ -113,6 +113,8 @@ typedef struct dffd_closest {
     uint32_t max_depth;       /* deepest node (root 0); at most 30 by construction */
     uint32_t level_start[32]; /* nodes of depth d: [level_start[d], level_start[d + 1]) */
     int built;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_closest;
 
 /* Bytes dffd_closest_init carves for these limits (0 for invalid limits). */

@@ -113,6 +113,8 @@ typedef struct dffd_delaunay {
     uint32_t rng;          /* state of the walk's face-order generator (deterministic) */
     int built;
     dffd_delaunay_stats stats;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_delaunay;
 
 /* Exact arena bytes dffd_delaunay_init carves for these limits (buffer aligned to

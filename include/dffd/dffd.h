@@ -57,6 +57,8 @@ typedef struct dffd_binding {
     double* rest;             /* 3 per vertex: rest positions */
     double* control_rest;     /* 3 per control point: rest positions */
     uint32_t* triangles;      /* 3 per triangle, 0-based vertex indices */
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_binding;
 
 #define DFFD_BINDING_CORNERS 1u

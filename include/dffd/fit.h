@@ -223,6 +223,8 @@ struct dffd_fit_work;
 typedef struct dffd_fit {
     dffd_fit_limits limits;     /* as given to dffd_fit_init */
     struct dffd_fit_work* work; /* NULL before a successful dffd_fit_init */
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_fit;
 
 size_t dffd_fit_size(const dffd_fit_limits* limits);

@@ -77,7 +77,8 @@ typedef struct dffd_patches {
     dffd_patch* out;      /* max_patches */
     uint32_t n_out;
     dffd_patches_stats stats;
-    int initialised;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_patches;
 
 /* Exact arena bytes dffd_patches_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the limits

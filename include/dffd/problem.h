@@ -38,9 +38,12 @@ typedef struct dffd_problem_limits {
 } dffd_problem_limits;
 
 typedef struct dffd_problem {
+    dffd_problem_limits limits; /* as given to dffd_problem_init */
     dffd_binding binding;
     dffd_sibson sibson; /* the freeze's workspace (and dffd_deform_point's) */
     dffd_fit fit;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_problem;
 
 /* Fill *l with the limits each part gets (max_entries resolved; all zero for invalid limits). */
@@ -52,8 +55,9 @@ void dffd_problem_fit_limits(dffd_fit_limits* l, const dffd_problem_limits* limi
 size_t dffd_problem_size(const dffd_problem_limits* limits);
 
 /* Initialises the binding, the Sibson workspace and the fit from the arena, in that order.
- * DFFD_ERR_CAPACITY if the arena is too small (what was carved stays carved: give a larger
- * buffer and start again), DFFD_ERR_INVALID_ARGUMENT for NULL pointers or invalid limits. Then:
+ * DFFD_ERR_CAPACITY if the arena is too small (the arena then gets its bytes back and p is left
+ * cleared, as every init leaves its object), DFFD_ERR_INVALID_ARGUMENT for NULL pointers or
+ * invalid limits. Then:
  * dffd_freeze(&p->binding, &p->sibson, ...) and dffd_fit_run(&p->fit, &p->binding, ...). */
 dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* limits);
 

@@ -71,6 +71,8 @@ typedef struct dffd_sibson {
     double grid_inv[3];    /* cells per unit length on each axis */
     int built;
     dffd_sibson_stats stats;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_sibson;
 
 /* Exact arena bytes of dffd_sibson_init for these limits; 0 if the limits are invalid. */

@@ -151,7 +151,8 @@ typedef struct dffd_simplify {
     uint32_t n_triangles;
     double centre[3];
     double scale;
-    int initialised;
+    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
+                              DFFD_ERR_STATE */
 } dffd_simplify;
 
 /* Exact arena bytes dffd_simplify_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the

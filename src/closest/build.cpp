@@ -15,6 +15,8 @@
 
 #include <string.h>
 
+#include "object.h"
+
 #include "spatial_sort.h"
 #include "tasks.h"
 
@@ -32,23 +34,20 @@ bool limits_valid(const dffd_closest_limits* l) {
 size_t node_capacity(uint32_t n) { return n > 1 ? (size_t)n - 1 : 1; }
 constexpr size_t kNodeAlign = 64;
 
+// Carves the arrays (object.h): the nodes first, on a 64-byte boundary inside their block.
 dffd_status layout(dffd_closest* c, dffd_arena* a, const dffd_closest_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const size_t nt = l->max_triangles;
-    void* p = nullptr;
-    dffd_status s = dffd_arena_carve(a, sizeof(dffd_closest_node) * node_capacity(l->max_triangles) + kNodeAlign - 16, 16, &p);
-    if (s != DFFD_OK) return s;
-    c->nodes = (dffd_closest_node*)(void*)(((uintptr_t)p + (kNodeAlign - 1)) & ~(uintptr_t)(kNodeAlign - 1));
-#define DFFD_CARVE(field, type, count)                                        \
-    s = dffd_arena_carve(a, sizeof(type) * (size_t)(count), 16, &p);         \
-    if (s != DFFD_OK) return s;                                              \
-    c->field = (type*)p;
-    DFFD_CARVE(tri_cache, double, 9 * nt);
-    DFFD_CARVE(tri_plane, double, 4 * nt);
-    DFFD_CARVE(order, uint32_t, nt);
-    DFFD_CARVE(leaf_of, uint32_t, nt);
-    DFFD_CARVE(scratch, uint32_t, 3 * nt);
-#undef DFFD_CARVE
-    return DFFD_OK;
+    unsigned char* block = nullptr;
+    dffd::Carver carve(a);
+    carve(block, sizeof(dffd_closest_node) * node_capacity(l->max_triangles) + kNodeAlign - 16, 16);
+    c->nodes = (dffd_closest_node*)(void*)(((uintptr_t)block + (kNodeAlign - 1)) & ~(uintptr_t)(kNodeAlign - 1));
+    carve(c->tri_cache, 9 * nt, 16);
+    carve(c->tri_plane, 4 * nt, 16);
+    carve(c->order, nt, 16);
+    carve(c->leaf_of, nt, 16);
+    carve(c->scratch, 3 * nt, 16);
+    return carve.status;
 }
 
 // Splits the sorted range code[0, n), n >= 2, where its codes first differ in the highest bit
@@ -196,26 +195,12 @@ bool valid_parallel(const dffd_parallel* par) { return !par || par->run; }
 extern "C" {
 
 size_t dffd_closest_size(const dffd_closest_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_closest scratch;
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_closest>(limits, layout);
 }
 
 dffd_status dffd_closest_init(dffd_closest* c, dffd_arena* arena, const dffd_closest_limits* limits) {
     if (!c || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(c, 0, sizeof *c);
-    const size_t mark = dffd_arena_mark(arena);
-    const dffd_status s = layout(c, arena, limits);
-    if (s != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(c, 0, sizeof *c);
-        return s;
-    }
-    c->limits = *limits;
-    return DFFD_OK;
+    return dffd::init(c, arena, limits, layout);
 }
 
 dffd_status dffd_closest_build(dffd_closest* c, const double* xyz, uint32_t n_vertices,
@@ -227,7 +212,7 @@ dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint
                                         const uint32_t* triangles, uint32_t n_triangles,
                                         const dffd_parallel* par, uint32_t max_workers) {
     if (!c || !valid_parallel(par)) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!c->nodes) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(c);
     c->built = 0;
     c->n_nodes = 0;
     c->n_triangles = 0;
@@ -344,6 +329,7 @@ dffd_status dffd_closest_refit_parallel(dffd_closest* c, const double* xyz, uint
                                         const uint32_t* triangles, uint32_t n_triangles,
                                         const dffd_parallel* par, uint32_t max_workers) {
     if (!c || !valid_parallel(par)) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(c);
     if (!c->built) return DFFD_ERR_STATE;
     if (!xyz || !triangles || n_triangles != c->n_triangles) return DFFD_ERR_INVALID_ARGUMENT;
     if (n_vertices > c->limits.max_vertices) return DFFD_ERR_CAPACITY;

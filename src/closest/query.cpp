@@ -53,6 +53,8 @@
 
 #include <string.h>
 
+#include "object.h"
+
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -605,6 +607,7 @@ extern "C" {
 dffd_status dffd_closest_query_stats(const dffd_closest* c, const double q[3], uint32_t hint,
                                      dffd_closest_hit* hit, dffd_closest_stats* stats) {
     if (!c || !q || !hit) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(c);
     if (!c->built) return DFFD_ERR_STATE;
     if (!query_args_ok(c, q, hint)) return DFFD_ERR_INVALID_ARGUMENT;
     Counters ctr;
@@ -622,6 +625,7 @@ dffd_status dffd_closest_query_batch(const dffd_closest* c, uint32_t n, const do
                                      const uint32_t* hints, dffd_closest_hit* hits,
                                      dffd_closest_stats* stats) {
     if (!c || ((!q || !hits) && n > 0)) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(c);
     if (!c->built) return DFFD_ERR_STATE;
     for (uint32_t i = 0; i < n; ++i)
         if (!query_args_ok(c, q + 3 * (size_t)i, hints ? hints[i] : kNone)) return DFFD_ERR_INVALID_ARGUMENT;

@@ -6,6 +6,7 @@
 #include "closest_pass.h"
 #include "dffd/detmath.h"
 #include "lm.h"
+#include "object.h"
 
 #include <math.h>
 #include <string.h>
@@ -38,11 +39,8 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     const size_t nw = worker_copies(l);
     f->max_controls = l->max_controls;
     f->workers = (uint32_t)nw;
-    void* p = nullptr;
-#define DFFD_CARVE(field, type, count)                                                                   \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), alignof(type) < 8 ? 8 : alignof(type), &p); \
-    if (st != DFFD_OK) return st;                                                                        \
-    f->field = (type*)p;
+    dffd::Carver carve(a);  // object.h; every array aligned to at least 8
+#define DFFD_CARVE(field, type, count) carve(f->field, (size_t)(count), alignof(type) < 8 ? 8 : alignof(type))
     DFFD_CARVE(verts, double, 3 * (size_t)l->max_vertices);
     DFFD_CARVE(state, double, n3);
     DFFD_CARVE(lin_point, double, n3);
@@ -103,6 +101,23 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(mask_compact, uint32_t, l->max_triangles);
     DFFD_CARVE(weight_sums, double, (no + 1023) / 1024 + 1);
 #undef DFFD_CARVE
+    return carve.status;
+}
+
+// The working memory's struct, then its arrays (object.h); on the caller's arena f->work.
+dffd_status fit_layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd_fit_work* w = nullptr;
+    dffd::Carver carve(a);
+    carve(w, 1, alignof(dffd_fit_work));
+    if (carve.status != DFFD_OK) return carve.status;
+    dffd_fit_work scratch;  // a measuring arena's carves have no memory
+    w = a->measuring ? &scratch : new (w) dffd_fit_work;
+    memset(w, 0, sizeof *w);
+    const dffd_status st = layout(w, a, l);
+    if (st != DFFD_OK || a->measuring) return st;
+    memset(w->facet_used, 0, l->max_triangles);
+    f->work = w;
     return DFFD_OK;
 }
 
@@ -369,40 +384,11 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->normal_max_angle = 60.0;
 }
 
-size_t dffd_fit_size(const dffd_fit_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    void* p = nullptr;
-    if (dffd_arena_carve(&m, sizeof(dffd_fit_work), alignof(dffd_fit_work), &p) != DFFD_OK) return 0;
-    dffd_fit_work scratch;
-    memset(&scratch, 0, sizeof scratch);
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
-}
+size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
 
 dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits* limits) {
     if (!f || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(f, 0, sizeof *f);
-    const size_t mark = dffd_arena_mark(arena);
-    void* p = nullptr;
-    dffd_status st = dffd_arena_carve(arena, sizeof(dffd_fit_work), alignof(dffd_fit_work), &p);
-    dffd_fit_work scratch;  // a measuring arena's carves have no memory
-    dffd_fit_work* w = st != DFFD_OK ? nullptr : arena->measuring ? &scratch : new (p) dffd_fit_work;
-    if (w) {
-        memset(w, 0, sizeof *w);
-        st = layout(w, arena, limits);
-    }
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(f, 0, sizeof *f);
-        return st;
-    }
-    f->limits = *limits;
-    if (arena->measuring) return DFFD_OK;
-    memset(w->facet_used, 0, limits->max_triangles);
-    f->work = w;
-    return DFFD_OK;
+    return dffd::init(f, arena, limits, fit_layout);
 }
 
 void dffd_fit_data_default(dffd_fit_data* data) { memset(data, 0, sizeof *data); }
@@ -412,7 +398,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
                          const dffd_fit_options* options, double* displacements, double* vertices,
                          dffd_fit_report* report) {
     if (!fit || !b || !data || !displacements || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!fit->work) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(fit);
     memset(report, 0, sizeof *report);
     dffd_fit_options defaults;
     dffd_fit_options_default(&defaults);
@@ -506,8 +492,9 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
 
 dffd_status dffd_fit_normal_matrix(const dffd_fit* fit, double* out) {
     if (!fit || !out) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(fit);
     const dffd_fit_work* f = fit->work;
-    if (!f || f->m == 0) return DFFD_ERR_STATE;
+    if (f->m == 0) return DFFD_ERR_STATE;  // nothing run or linearised
     const uint32_t n3 = 3 * f->m;
     for (uint32_t r = 0; r < n3; ++r) {
         const uint32_t R = spos(f, r);
@@ -534,7 +521,7 @@ dffd_status dffd_fit_linearise(dffd_fit* fit, const dffd_binding* b, const dffd_
 dffd_status dffd::fit::attach_at(dffd_fit* fit, const dffd_binding* b, const dffd_fit_data* data, const double* state,
                                  const dffd_fit_options* options, FitRun* run, double* median, double* rms) {
     if (!fit || !b || !data) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!fit->work) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(fit);
     dffd_fit_options defaults;
     dffd_fit_options_default(&defaults);
     const dffd_fit_options* o = options ? options : &defaults;
