@@ -484,7 +484,7 @@ dffd_status insert_points(dffd_delaunay* dt, bool* relabel) {
             dt->stats.hull_insertions++;
         }
         uint32_t nc = 0, nf = 0;
-        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf, nullptr);
         if (s != DFFD_OK) return s;
         s = fill_cavity(dt, nc, nf);
         if (s != DFFD_OK) return s;
@@ -552,12 +552,11 @@ void dt_clear_cavity_marks(dffd_delaunay* dt, uint32_t n_tets, uint32_t n_faces)
 
 dffd_status dt_conflict_cavity(dffd_delaunay* dt, const double* p, uint32_t p_index,
                                uint32_t new_vertex, uint32_t seed, uint32_t* n_tets,
-                               uint32_t* n_faces) {
+                               uint32_t* n_faces, const double* spheres) {
     // Marks live in bit 31 of the neighbour words: word 4 "in the cavity", word 5 "tested, not
     // in conflict"; they are cleared when the cavity is filled (or by dt_clear_cavity_marks).
     const uint32_t max_cav = dt->limits.max_cavity, face_cap = dt->cav_face_cap;
     uint32_t* cav = dt->cav_tets;
-    const double* spheres = dt->spheres;
     uint32_t nc = 1, nf = 0;
     uint32_t n_inf = T(dt, seed)[3] == INF ? 1u : 0u;  // infinite tetrahedra in the cavity
     cav[0] = seed;
@@ -700,7 +699,6 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
     if (32ull * dt->limits.max_tets < 20ull * n) return DFFD_ERR_CAPACITY;
 
     memset(&dt->stats, 0, sizeof dt->stats);
-    dt->spheres = nullptr;  // they describe the old tetrahedra
     dt->n_points = n;
     dt->n_duplicates = 0;
     dt->n_vertices = 0;

@@ -32,9 +32,16 @@ dffd_status dt_locate(dffd_delaunay* dt, const double* p, uint32_t start, uint32
 // and dt->cav_faces (*n_faces records of 6 words: the tetrahedron joining the boundary face to
 // `new_vertex` as 4 vertex ids, positively oriented; (cavity tet << 2) | face; the code of the
 // neighbour outside the cavity). DFFD_ERR_CAPACITY if the cavity exceeds max_cavity.
+//
+// spheres (NULL: none; the Sibson object's cache, src/sibson.cpp): per slot, the circumsphere as
+// 4 doubles (k0, k1, k2, e): k = 2 (c - v0) rounded, c the circumcentre and v0 the slot's vertex
+// 0, with |k_i - k*_i| <= e for the exact k* (e = +inf: no fast test). A point x (relative to v0)
+// is inside iff |x|^2 - x.k* < 0; the search takes that sign from the cache only when a forward
+// error bound certifies it (sphere_decides), and asks the in-sphere predicate otherwise, so the
+// cavity is the same, bit for bit, with the cache or without.
 dffd_status dt_conflict_cavity(dffd_delaunay* dt, const double* p, uint32_t p_index,
                                uint32_t new_vertex, uint32_t seed, uint32_t* n_tets,
-                               uint32_t* n_faces);
+                               uint32_t* n_faces, const double* spheres);
 
 // Clears every vertex tag and restarts the epochs (when they are about to wrap).
 void dt_reset_tags(dffd_delaunay* dt);

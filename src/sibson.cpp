@@ -545,6 +545,12 @@ dffd_status dffd_sibson_init(dffd_sibson* s, dffd_arena* arena, const dffd_sibso
     return dffd::init(s, arena, limits, layout);
 }
 
+dffd_status dffd_sibson_use_sphere_cache(dffd_sibson* s, int enabled) {
+    DFFD_REQUIRE_INIT(s);
+    s->no_sphere_cache = enabled ? 0u : 1u;
+    return DFFD_OK;
+}
+
 dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
     DFFD_REQUIRE_INIT(s);
     s->built = 0;
@@ -565,7 +571,6 @@ dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
         for (int k = 0; k < 3; ++k) c[k] = P(dt, v[0])[k] + rel[k];
         if (!isfinite(c[0]) || !isfinite(c[1]) || !isfinite(c[2])) return DFFD_ERR_NUMERIC;
     }
-    dt->spheres = s->sphere;  // queries test conflicts against these first
     // Local numbering below uses its own tag encoding: start from clean tags.
     dffd::dt_reset_tags(dt);
     s->hint = dt->last_tet;
@@ -624,7 +629,8 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
         }
     }
     uint32_t nc = 0, nf = 0;
-    st = dffd::dt_conflict_cavity(dt, q, dffd::kQueryIndex, kQueryVertex, t, &nc, &nf);
+    st = dffd::dt_conflict_cavity(dt, q, dffd::kQueryIndex, kQueryVertex, t, &nc, &nf,
+                                  s->no_sphere_cache ? nullptr : s->sphere);
     if (st != DFFD_OK) return st;
     // A conflict with an infinite tetrahedron: q is outside the hull or on its boundary.
     if (dt->cav_infinite) {

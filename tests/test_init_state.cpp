@@ -66,6 +66,7 @@ std::vector<Call> calls() {
              double volume = 0;
              return dffd_sibson_query(&o.sibson, kQ, idx, w, 8, &count, &volume);
          }},
+        {"dffd_sibson_use_sphere_cache", [](Objects& o) { return dffd_sibson_use_sphere_cache(&o.sibson, 0); }},
         {"dffd_freeze", [](Objects& o) {
              return dffd_freeze(&o.binding, &o.sibson, kXyz, 5, kTri, 4, kXyz, 4, nullptr, nullptr);
          }},

@@ -1,9 +1,9 @@
 // The Sibson query's conflict cavity is exact: every in-sphere decision the query makes against a
 // circumsphere cached at build (src/sibson.cpp, sphere_cache; src/delaunay.cpp, sphere_decides)
 // is certified by a forward error bound, or left to the predicates. Reference: the same object
-// with the cache switched off (dt.spheres = NULL, delaunay.h), where every decision goes through
-// the predicates' own filters and exact arithmetic. Both answers must then be the same bits: the
-// cavity is the same set, searched in the same order.
+// with the cache switched off (dffd_sibson_use_sphere_cache, sibson.h), where every decision goes
+// through the predicates' own filters and exact arithmetic. Both answers must then be the same
+// bits: the cavity is the same set, searched in the same order.
 //
 // The family: queries 1 to 1000 ulps and 1e-15 to 1e-9 (relative to the sites' spacing) from a
 // site, along axes, diagonals and random directions, among box-corner, axis-symmetric,
@@ -67,7 +67,6 @@ double step_ulps(double x, int64_t k) {
 struct Sib {
     test_util::ArenaBuffer mem;
     dffd_sibson s{};
-    const double* spheres = nullptr;
     uint32_t n = 0;
     Sib() = default;
     Sib(const Sib&) = delete;
@@ -86,9 +85,7 @@ dffd_status build(Sib& b, const double* sites, uint32_t n) {
     dffd_status st = dffd_sibson_init(&b.s, &a, &l);
     if (st != DFFD_OK) return st;
     b.n = n;
-    st = dffd_sibson_build(&b.s, sites, n);
-    b.spheres = b.s.dt.spheres;
-    return st;
+    return dffd_sibson_build(&b.s, sites, n);
 }
 
 struct Answer {
@@ -100,9 +97,9 @@ struct Answer {
 };
 
 void query(Sib& b, const double* q, bool cached, Answer& a) {
-    b.s.dt.spheres = cached ? b.spheres : nullptr;
+    REQUIRE(dffd_sibson_use_sphere_cache(&b.s, cached) == DFFD_OK);
     a.st = dffd_sibson_query(&b.s, q, a.idx, a.w, kMaxSites, &a.count, &a.volume);
-    b.s.dt.spheres = b.spheres;
+    REQUIRE(dffd_sibson_use_sphere_cache(&b.s, 1) == DFFD_OK);
 }
 
 bool same(const Answer& x, const Answer& y) {

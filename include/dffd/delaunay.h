@@ -94,15 +94,6 @@ typedef struct dffd_delaunay {
     uint8_t* cav_local;    /* local numbers of the boundary faces' vertices, 4 per face */
     uint8_t* cav_inner;    /* per conflict tetrahedron: bit j set if its face j is inside the cavity */
     uint32_t cav_infinite; /* infinite tetrahedra in the last cavity */
-    /* Optional (set by the Sibson module for its queries; NULL during builds): per slot, the
-     * circumsphere as 4 doubles (k0, k1, k2, e): k = 2 (c - v0) rounded, c the circumcentre and
-     * v0 the slot's vertex 0, with |k_i - k*_i| <= e for the exact k* (e = +inf: no fast test).
-     * A query x (relative to v0) is inside iff |x|^2 - x.k* < 0; the cavity search takes that
-     * sign from the cache only when a forward error bound certifies it, and asks the in-sphere
-     * predicate otherwise (src/sibson.cpp and src/delaunay.cpp derive the bounds). Setting it to
-     * NULL after a Sibson build makes every decision go through the predicates: the same
-     * answers, bit for bit (the tests' reference). */
-    const double* spheres;
     uint32_t inf_tag;      /* the tag of the vertex at infinity */
     uint32_t vert_epoch;   /* epoch of the vertex tags */
     uint32_t edge_stamp;   /* marks the edge table's buckets of the current insertion */

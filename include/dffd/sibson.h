@@ -51,11 +51,20 @@ typedef struct dffd_sibson_stats {
     uint32_t max_cavity_seen;
 } dffd_sibson_stats;
 
+/* The fields are the implementation's (src/sibson.cpp), documented for reading: a caller reads
+ * limits, dt (its counts and accessors, delaunay.h), out_index and out_weight after
+ * dffd_deform_point, and stats, and changes none. */
 typedef struct dffd_sibson {
-    dffd_sibson_limits limits;
+    dffd_sibson_limits limits; /* as given to dffd_sibson_init */
     dffd_delaunay dt;      /* the sites' triangulation */
     double* circumcentre;  /* 3 per tetrahedron slot (finite ones), set by build */
-    double* sphere;        /* 4 per slot: the circumsphere for fast conflict tests (delaunay.h) */
+    /* The circumsphere cache, 4 per slot, set by build: (k0, k1, k2, e), k = 2 (c - v0) rounded,
+     * c the circumcentre and v0 the slot's vertex 0, |k_i - k*_i| <= e for the exact k* (e = +inf:
+     * no fast test; src/sibson.cpp derives the bound). A query's cavity search takes an in-sphere
+     * sign from it only when a forward error bound certifies it (src/delaunay.cpp), and asks the
+     * exact predicate otherwise, so the answers are the same without it (see
+     * dffd_sibson_use_sphere_cache). */
+    double* sphere;
     double* face_centre;   /* per query: circumcentre of q with each cavity boundary face */
     uint32_t* pair_table;  /* per query: boundary faces by directed edge, local numbers */
     double* stolen;        /* per query: 12 x the stolen volume of each natural neighbour */
@@ -63,25 +72,32 @@ typedef struct dffd_sibson {
     uint32_t* face_local;  /* per query: local numbers of each boundary face's vertices */
     uint32_t* neighbor;    /* per query: vertex id of each local number */
     uint32_t* out_index;   /* max_neighbors: result buffers for callers without their own */
-    double* out_weight;
+    double* out_weight;    /* max_neighbors: the weights of out_index */
     uint32_t hint;         /* finite tetrahedron where the previous walk ended */
     uint32_t* grid;        /* start tetrahedra of a grid over the sites' box (jump-and-walk) */
     uint32_t grid_n;       /* cells per axis (grid_n^3 cells, fixed by max_tets) */
-    double grid_lo[3];
+    double grid_lo[3];     /* the grid's lowest corner (the sites' box) */
     double grid_inv[3];    /* cells per unit length on each axis */
-    int built;
-    dffd_sibson_stats stats;
+    int built;             /* nonzero after a successful build */
+    dffd_sibson_stats stats; /* since the last build */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
+    uint32_t no_sphere_cache; /* nonzero: queries ignore the sphere cache (dffd_sibson_use_sphere_cache) */
 } dffd_sibson;
 
 /* Exact arena bytes of dffd_sibson_init for these limits; 0 if the limits are invalid. */
 size_t dffd_sibson_size(const dffd_sibson_limits* limits);
 dffd_status dffd_sibson_init(dffd_sibson* s, dffd_arena* arena, const dffd_sibson_limits* limits);
 
-/* Triangulates the sites (copied) and computes the circumcentres. Errors as
- * dffd_delaunay_build; DFFD_ERR_NUMERIC if a circumcentre is not finite. */
+/* Triangulates the sites (copied) and computes the circumcentres and the sphere cache. Errors
+ * as dffd_delaunay_build; DFFD_ERR_NUMERIC if a circumcentre is not finite. */
 dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n);
+
+/* Switches the queries' use of the sphere cache (on after init; stays as set across builds).
+ * Off, every in-sphere decision of a query's cavity search goes through the exact predicates:
+ * the same answers, bit for bit, more slowly; the reference the tests and the geometry fuzzer
+ * compare the cache with. DFFD_ERR_STATE if s is not initialised. */
+dffd_status dffd_sibson_use_sphere_cache(dffd_sibson* s, int enabled);
 
 /* Natural neighbours of q and their Sibson coordinates, sorted by site index (the index in the
  * array given to build), written to index[0..*count) and weight[0..*count); at most `capacity`

@@ -21,7 +21,7 @@
 //     query's distance to the hull boundary (a query a rounding error inside the hull, sites a
 //     few ulps apart). Delaunay builds never (they are exact for any finite input).
 // And every Sibson query gives the same answer, bit for bit, with the cached circumspheres off
-// (dt.spheres = NULL: every in-sphere decision by the predicates).
+// (dffd_sibson_use_sphere_cache(s, 0): every in-sphere decision by the predicates).
 //
 // Input layout:
 //   byte 0   mode. bit 0: points as doubles (24 bytes a point), else as int16 (6 bytes a point:
@@ -415,14 +415,14 @@ void sibson(const double* sites, uint32_t m, const double* model, uint32_t nm) {
     for (int k = 0; k < 3; ++k) q.push_back(3.0 * sites[k] - 2.0 * q[last + (size_t)k]);
     double sites_max = 0.0;
     for (size_t i = 0; i < 3 * (size_t)m; ++i) sites_max = std::max(sites_max, std::fabs(sites[i]));
-    const double* spheres = s.dt.spheres;
     Answer c, e;
     for (size_t j = 0; j + 3 <= q.size(); j += 3) {
         const double* x = q.data() + j;
         query(&s, x, l.max_neighbors, c);
-        s.dt.spheres = nullptr;  // every in-sphere decision by the predicates: the same answer
+        // Every in-sphere decision by the predicates: the same answer.
+        FUZZ_CHECK(dffd_sibson_use_sphere_cache(&s, 0) == DFFD_OK);
         query(&s, x, l.max_neighbors, e);
-        s.dt.spheres = spheres;
+        FUZZ_CHECK(dffd_sibson_use_sphere_cache(&s, 1) == DFFD_OK);
         if (!same_bits(c, e))
             std::fprintf(stderr, "cached spheres: %s (%u), predicates alone: %s (%u) at q = (%a, %a, %a)\n",
                          dffd_status_str(c.st), c.count, dffd_status_str(e.st), e.count, x[0], x[1], x[2]);
