@@ -24,16 +24,42 @@ bool icp_limits_valid(const dffd_icp_limits* l) {
            l->max_triangles >= 1 && l->max_workers <= 256;
 }
 
-// The model's closest-point structure, then the per-point and per-worker arrays (object.h).
-dffd_status icp_layout(dffd_icp* icp, dffd_arena* a, const dffd_icp_limits* l) {
+}  // namespace
+
+// ICP's working memory (dffd_icp.work), carved by dffd_icp_init.
+struct dffd_icp_work {
+    dffd_closest closest; // the model's closest-point structure
+    double* matched;      // 3 per data point: its closest model point (model frame)
+    double* normal;       // 3 per data point: the distance's gradient there (model frame)
+    double* dist;         // per data point: data-space distance to the model
+    double* scratch;      // per data point: selection buffer for the median
+    uint32_t* hint;       // per data point: its last closest triangle
+    uint32_t* order;      // the data points in Morton order (the queries' order)
+    uint32_t* sort_tmp;   // 2 per data point: the sort's scratch
+    double* batch_q;      // per worker: a batch of 64 queries, their hints, positions and answers
+    uint32_t* batch_hint;
+    uint32_t* batch_idx;
+    dffd_closest_hit* batch_hit;
+    dffd_status* worker_status;
+    uint32_t workers;     // per-worker batch copies (max_workers, at least 1)
+};
+
+namespace {
+
+// The working struct, the model's closest-point structure, then the per-point and per-worker
+// arrays (object.h).
+dffd_status icp_layout(dffd_icp* o, dffd_arena* a, const dffd_icp_limits* l) {
     if (!icp_limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd::Carver carve(a);
+    dffd_icp_work scratch;
+    dffd_icp_work* icp = dffd::carve_work(carve, &scratch);
+    if (!icp) return carve.status;
     const dffd_closest_limits cl{l->max_vertices, l->max_triangles};
     const dffd_status st = dffd_closest_init(&icp->closest, a, &cl);
     if (st != DFFD_OK) return st;
     const size_t n = l->max_points;
     const uint32_t workers = l->max_workers > 1 ? l->max_workers : 1;
     const size_t batch = (size_t)dffd::kPassBatch * workers;
-    dffd::Carver carve(a);
     carve(icp->matched, 3 * n, alignof(double));
     carve(icp->normal, 3 * n, alignof(double));
     carve(icp->dist, n, alignof(double));
@@ -47,11 +73,12 @@ dffd_status icp_layout(dffd_icp* icp, dffd_arena* a, const dffd_icp_limits* l) {
     carve(icp->batch_hit, batch, alignof(dffd_closest_hit));
     carve(icp->worker_status, workers, alignof(dffd_status));
     icp->workers = workers;
+    if (carve.status == DFFD_OK && !a->measuring) o->work = icp;
     return carve.status;
 }
 
 struct IcpProblem {
-    dffd_icp* icp;
+    dffd_icp_work* icp;
     const double* model;         // vertices and triangles (the facet normals of the matches)
     const uint32_t* triangles;
     const double* points;
@@ -86,7 +113,7 @@ struct DataPoints {
     double scale;
 
     bool query(uint32_t p, double* x, uint32_t* hint) const {
-        const dffd_icp* icp = pr->icp;
+        const dffd_icp_work* icp = pr->icp;
         const uint32_t j = icp->order[p];
         if (j % stride != 0) return false;
         const Vec3 y = apply(*inv, load3(pr->points + 3 * (size_t)j));
@@ -101,7 +128,7 @@ struct DataPoints {
     // the facet's normal for a query on the surface, or a zero vector there for a zero-area facet
     // (that pair then pulls nothing).
     void store(uint32_t p, const double*, const dffd_closest_hit& h, const dffd::Residual& res) const {
-        dffd_icp* icp = pr->icp;
+        dffd_icp_work* icp = pr->icp;
         const uint32_t j = icp->order[p];
         icp->hint[j] = h.triangle;
         for (int k = 0; k < 3; ++k) {
@@ -118,7 +145,7 @@ void match_task(void* ctx, uint32_t t, uint32_t w) { dffd::pass_task<DataPoints>
 dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t stride, Matched& out) {
     dffd_similarity inv;
     dffd_similarity_inverse(&T, &inv);
-    dffd_icp* icp = pr.icp;
+    dffd_icp_work* icp = pr.icp;
     uint32_t m = 0;
     double sum2 = 0;
     // The points j = 0 mod stride, in the data's Morton order (icp->order: a similarity keeps
@@ -160,7 +187,7 @@ dffd_status match(const IcpProblem& pr, const dffd_similarity& T, uint32_t strid
 // residual, sum w |y' - s R x'|^2 / sum w = (tr Cy - 2 s tr(R S) + s^2 tr Cx) / sum w.
 dffd_status update(const IcpProblem& pr, const dffd_similarity& T, uint32_t stride, const Matched& mt,
                    dffd_similarity& next, double* mse) {
-    const dffd_icp* icp = pr.icp;
+    const dffd_icp_work* icp = pr.icp;
     auto pair = [&](uint32_t i, Vec3& x, Vec3& y) -> double {
         const size_t j = (size_t)i * stride;
         x = load3(icp->matched + 3 * j);
@@ -189,7 +216,7 @@ dffd_status update(const IcpProblem& pr, const dffd_similarity& T, uint32_t stri
 // are those of point-to-point ICP; near them it converges in a few iterations where
 // point-to-point ICP crawls (linear convergence along the surface).
 dffd_status update_plane(const IcpProblem& pr, const dffd_similarity& T, const Matched& mt, dffd_similarity& next) {
-    const dffd_icp* icp = pr.icp;
+    const dffd_icp_work* icp = pr.icp;
     dffd_similarity inv;
     dffd_similarity_inverse(&T, &inv);
     const Vec3 c = 0.5 * (pr.lo + pr.hi);
@@ -463,14 +490,15 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
         return DFFD_ERR_CAPACITY;
     if (!finite_array(points, 3 * (size_t)n)) return DFFD_ERR_INVALID_ARGUMENT;
     if (n < 3) return DFFD_ERR_DEGENERATE;
+    dffd_icp_work* const work = icp->work;
     IcpProblem pr;
-    pr.icp = icp;
+    pr.icp = work;
     pr.model = model;
     pr.triangles = triangles;
     pr.points = points;
     pr.n = n;
-    pr.workers = dffd::workers_of(options->parallel, icp->workers);
-    dffd_status st = dffd_closest_build_parallel(&icp->closest, model, n_vertices, triangles, n_triangles,
+    pr.workers = dffd::workers_of(options->parallel, work->workers);
+    dffd_status st = dffd_closest_build_parallel(&work->closest, model, n_vertices, triangles, n_triangles,
                                                  pr.workers.par, pr.workers.count);
     if (st != DFFD_OK) return st;
     pr.with_scale = options->with_scale ? 1 : 0;
@@ -483,8 +511,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     }
     pr.diagonal = (pr.hi - pr.lo).norm();
     if (!(pr.diagonal > 0)) return DFFD_ERR_DEGENERATE;
-    dffd::morton_order_3d(points, n, icp->order, icp->hint, icp->sort_tmp, icp->sort_tmp + n);
-    for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
+    dffd::morton_order_3d(points, n, work->order, work->hint, work->sort_tmp, work->sort_tmp + n);
+    for (uint32_t j = 0; j < n; ++j) work->hint[j] = 0xffffffffu;
 
     dffd_similarity T0;
     if (start)
@@ -553,8 +581,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
         for (uint32_t s = 0; s < n_starts; ++s) {
             dffd_similarity Ts;
             make_start(s, Ts);
-            dffd::morton_order_3d(points, n, icp->order, icp->hint, icp->sort_tmp, icp->sort_tmp + n);
-            for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
+            dffd::morton_order_3d(points, n, work->order, work->hint, work->sort_tmp, work->sort_tmp + n);
+            for (uint32_t j = 0; j < n; ++j) work->hint[j] = 0xffffffffu;
             uint32_t done = 0;
             bool conv = false;
             if (icp_iterate(pr, Ts, stride, options->start_iterations, options->tolerance, false, &done, &conv) != DFFD_OK)
@@ -569,8 +597,8 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
         }
         if (!(best_score < INFINITY)) return DFFD_ERR_DEGENERATE;
         total_iterations = options->start_iterations;
-        dffd::morton_order_3d(points, n, icp->order, icp->hint, icp->sort_tmp, icp->sort_tmp + n);
-        for (uint32_t j = 0; j < n; ++j) icp->hint[j] = 0xffffffffu;
+        dffd::morton_order_3d(points, n, work->order, work->hint, work->sort_tmp, work->sort_tmp + n);
+        for (uint32_t j = 0; j < n; ++j) work->hint[j] = 0xffffffffu;
     }
     uint32_t termination = DFFD_ALIGN_MAX_ITERATIONS;
     if (total_iterations < options->max_iterations) {
@@ -590,10 +618,10 @@ dffd_status dffd_icp_run(dffd_icp* icp, const double* model, uint32_t n_vertices
     uint32_t kept = 0;
     double cost = 0;
     for (uint32_t j = 0; j < n; ++j) {
-        const double w = icp_weight(pr, icp->dist[j], fin.median);
+        const double w = icp_weight(pr, work->dist[j], fin.median);
         if (w > 0) {
             ++kept;
-            cost += w * icp->dist[j] * icp->dist[j];
+            cost += w * work->dist[j] * work->dist[j];
         }
     }
     *out = T;

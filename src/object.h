@@ -9,13 +9,17 @@
 //   - every call on the object starts with DFFD_REQUIRE_INIT(o): DFFD_ERR_INVALID_ARGUMENT for
 //     NULL, DFFD_ERR_STATE for an object no init succeeded on (zeroed, or cleared by a failed
 //     init), before anything else is read;
-//   - Carver carves a layout's arrays one after another, stopping at the first that fails.
+//   - Carver carves a layout's arrays one after another, stopping at the first that fails;
+//   - an opaque object (public: its limits and a pointer to a working struct that src/ defines)
+//     carves that struct first, with carve_work.
 #ifndef DFFD_OBJECT_H
 #define DFFD_OBJECT_H
 
 #include <stddef.h>
 #include <stdint.h>
 #include <string.h>
+
+#include <new>
 
 #include "dffd/arena.h"
 #include "dffd/status.h"
@@ -76,6 +80,19 @@ struct Carver {
         return *this;
     }
 };
+
+// An opaque object's working struct, carved as the layout's first array and zeroed; on a
+// measuring arena (whose carves have no memory) `scratch` stands in for it. NULL if the carve
+// fails (carve.status says why).
+template <class Work>
+Work* carve_work(Carver& carve, Work* scratch) {
+    Work* w = nullptr;
+    carve(w, 1, alignof(Work));
+    if (carve.status != DFFD_OK) return nullptr;
+    w = carve.arena->measuring ? scratch : new (w) Work;
+    memset(w, 0, sizeof *w);
+    return w;
+}
 
 }  // namespace dffd
 

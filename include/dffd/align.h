@@ -38,9 +38,9 @@
  *
  * Rigid fits (with_scale = 0) keep the scale of the caller's start (1 without a start).
  *
- * Memory: the closed forms and the picks need none. The ICP carves, at init, the closest-point
- * structure for the model, 56 bytes per data point and about 6 KB of query batch per worker;
- * run never allocates.
+ * Memory: the closed forms and the picks need none. The ICP carves, at init, its working struct
+ * (about 350 bytes), the closest-point structure for the model, 56 bytes per data point and about
+ * 6 KB of query batch per worker; run never allocates.
  * Determinism: no randomness; the same inputs give the same bits.
  */
 #ifndef DFFD_ALIGN_H
@@ -201,24 +201,15 @@ typedef struct dffd_icp_options {
 
 void dffd_icp_options_default(dffd_icp_options* o);
 
+/* ICP's working memory (the model's closest-point structure, the matches, the query batches:
+ * src/align_icp.cpp), carved from the arena by dffd_icp_init. */
+struct dffd_icp_work;
+
 typedef struct dffd_icp {
-    dffd_icp_limits limits;
-    dffd_closest closest; /* the model's closest-point structure */
-    double* matched;      /* 3 per data point: its closest model point (model frame) */
-    double* normal;       /* 3 per data point: the distance's gradient there (model frame) */
-    double* dist;         /* per data point: data-space distance to the model */
-    double* scratch;      /* per data point: selection buffer for the median */
-    uint32_t* hint;       /* per data point: its last closest triangle */
-    uint32_t* order;      /* the data points in Morton order (the queries' order) */
-    uint32_t* sort_tmp;   /* 2 per data point: the sort's scratch */
-    double* batch_q;      /* per worker: a batch of 64 queries, their hints, positions and answers */
-    uint32_t* batch_hint;
-    uint32_t* batch_idx;
-    dffd_closest_hit* batch_hit;
-    dffd_status* worker_status;
-    uint32_t workers;     /* per-worker batch copies (max_workers, at least 1) */
-    uint32_t initialised;  /* set by a successful init; a call on an object without it returns
-                              DFFD_ERR_STATE */
+    dffd_icp_limits limits;     /* as given to dffd_icp_init */
+    struct dffd_icp_work* work; /* NULL before a successful dffd_icp_init */
+    uint32_t initialised;       /* set by a successful init; a call on an object without it
+                                   returns DFFD_ERR_STATE */
 } dffd_icp;
 
 /* Exact arena bytes dffd_icp_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the limits

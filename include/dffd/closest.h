@@ -74,7 +74,7 @@ typedef struct dffd_closest_hit {
 
 /* Work counters, accumulated over queries (the caller zeroes them). */
 typedef struct dffd_closest_stats {
-    uint64_t queries;
+    uint64_t queries;          /* points queried */
     uint64_t nodes_visited;    /* nodes whose four child boxes were tested (per point; batches:
                                   see dffd_closest_query_batch) */
     uint64_t triangles_tested; /* point-triangle evaluations, the hint's included (not those the
@@ -84,17 +84,17 @@ typedef struct dffd_closest_stats {
 /* One node of the hierarchy: the boxes of its (up to) four children, one axis at a time so that
  * the four box distances are computed together, rounded outward to float. 128 bytes. */
 typedef struct dffd_closest_node {
-    float lo[3][4];     /* lo[axis][slot] */
-    float hi[3][4];
+    float lo[3][4];     /* lo[axis][slot]: the child boxes' lower corners */
+    float hi[3][4];     /* their upper corners */
     uint32_t child[4];  /* node index, or DFFD_CLOSEST_LEAF_BIT | leaf position of a triangle */
     uint32_t count;     /* children in use (1..4, slots 0..count-1) */
     uint32_t leaf_mask; /* bit k set: child k is a triangle */
     uint32_t first;     /* the node's triangles are leaf positions [first, first + n_tris) */
-    uint32_t n_tris;
+    uint32_t n_tris;    /* triangles below the node */
 } dffd_closest_node;
 
 typedef struct dffd_closest {
-    dffd_closest_limits limits;
+    dffd_closest_limits limits; /* as given to dffd_closest_init */
     /* the implementation's arrays (see src/closest/build.cpp); read-only for callers */
     dffd_closest_node* nodes; /* n_nodes, the root at 0, breadth-first order, 64-byte aligned */
     double* tri_cache;        /* per leaf position: the triangle's three vertices (9 doubles) */
@@ -107,12 +107,12 @@ typedef struct dffd_closest {
                                  build its first n_triangles words are the leaf positions'
                                  Morton codes, which give unhinted queries their first bound */
     double morton_origin[3];  /* the Morton grid: cell = (2 x - origin) * scale, 1024 a side */
-    double morton_scale;
-    uint32_t n_nodes;
-    uint32_t n_triangles;
+    double morton_scale;      /* cells per unit of 2 x - origin */
+    uint32_t n_nodes;         /* nodes of the last build */
+    uint32_t n_triangles;     /* triangles of the last build */
     uint32_t max_depth;       /* deepest node (root 0); at most 30 by construction */
     uint32_t level_start[32]; /* nodes of depth d: [level_start[d], level_start[d + 1]) */
-    int built;
+    int built;                /* nonzero after a successful build (a failed one clears it) */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
 } dffd_closest;

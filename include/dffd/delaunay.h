@@ -48,7 +48,7 @@ typedef struct dffd_delaunay_limits {
 void dffd_delaunay_limits_default(dffd_delaunay_limits* l, uint32_t n_points);
 
 typedef struct dffd_delaunay_stats {
-    dffd_predicate_stats predicates;
+    dffd_predicate_stats predicates; /* the stages that decided the predicates (predicates.h) */
     uint64_t walk_steps;      /* tetrahedra visited by the location walks */
     uint64_t cavity_tets;     /* sum of conflict cavity sizes */
     uint32_t max_cavity_seen; /* largest conflict cavity */
@@ -57,14 +57,17 @@ typedef struct dffd_delaunay_stats {
 
 /* A vertex record: 32 bytes, two to a cache line. */
 typedef struct dffd_delaunay_vertex {
-    double xyz[3];
+    double xyz[3];  /* the point, as given */
     uint32_t input; /* index in the caller's array, | DFFD_DUPLICATE_BIT for a skipped duplicate */
     uint32_t tag;   /* scratch of one insertion or query (local numbering); for a duplicate, the
                        internal id of the vertex it duplicates (dffd_delaunay_duplicate_of) */
 } dffd_delaunay_vertex;
 
+/* The fields are the implementation's (src/delaunay.cpp; the Sibson module's queries share its
+ * scratch), documented for reading: a caller reads the counts, the stats and, through the
+ * accessors below, the vertices and tetrahedra, and changes none. */
 typedef struct dffd_delaunay {
-    dffd_delaunay_limits limits;
+    dffd_delaunay_limits limits; /* as given to dffd_delaunay_init */
 
     /* Points, in insertion order (internal vertex ids 0..n_points-1). */
     dffd_delaunay_vertex* verts;
@@ -78,12 +81,12 @@ typedef struct dffd_delaunay {
     uint32_t* tets;
     uint32_t slots_used;   /* slots ever handed out (the high-water mark of the arrays) */
     uint32_t free_head;    /* first free slot, linked through tet_n[4 t]; DFFD_FREE_SLOT = none */
-    uint32_t free_count;
+    uint32_t free_count;   /* slots on the free list */
 
     uint32_t n_points;     /* points given to the last build */
     uint32_t n_vertices;   /* distinct points inserted */
     uint32_t n_duplicates; /* points skipped because a point of lower index is equal to them */
-    uint32_t n_finite_tets;
+    uint32_t n_finite_tets; /* live finite tetrahedra */
     uint32_t n_tets;       /* live tetrahedra, finite and infinite */
 
     /* Scratch of one insertion, carved at init. */
@@ -97,13 +100,13 @@ typedef struct dffd_delaunay {
     uint32_t inf_tag;      /* the tag of the vertex at infinity */
     uint32_t vert_epoch;   /* epoch of the vertex tags */
     uint32_t edge_stamp;   /* marks the edge table's buckets of the current insertion */
-    uint32_t cav_face_cap;
-    uint32_t edge_mask;
+    uint32_t cav_face_cap; /* boundary faces cav_faces holds */
+    uint32_t edge_mask;    /* edge table buckets - 1 (a power of two less one) */
 
     uint32_t last_tet;     /* a finite tetrahedron: where the next walk starts */
     uint32_t rng;          /* state of the walk's face-order generator (deterministic) */
-    int built;
-    dffd_delaunay_stats stats;
+    int built;             /* nonzero after a successful build */
+    dffd_delaunay_stats stats; /* of the last build (and, in a Sibson object, its queries) */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
 } dffd_delaunay;

@@ -42,15 +42,18 @@ typedef struct dffd_binding_limits {
     uint32_t max_triangles; /* model triangles kept with the binding (0: none) */
 } dffd_binding_limits;
 
+/* A frozen model: the caller reads every field (the rows, the rest positions) and changes none
+ * but through the calls below (or by filling triangles of a binding loaded without them). Empty
+ * (n_vertices 0) after init and after a failed freeze or load. */
 typedef struct dffd_binding {
-    dffd_binding_limits limits;
-    uint32_t n_vertices;
+    dffd_binding_limits limits; /* as given to dffd_binding_init */
+    uint32_t n_vertices;      /* model vertices (rows) */
     uint32_t n_controls;      /* control points, corners included */
     uint32_t n_mesh_controls; /* the first n_mesh_controls are the control mesh's vertices */
-    uint32_t n_entries;
-    uint32_t n_triangles;
+    uint32_t n_entries;       /* natural neighbours summed over the rows */
+    uint32_t n_triangles;     /* model triangles kept (0: none) */
     uint32_t flags;           /* DFFD_BINDING_CORNERS */
-    double box_scale;
+    double box_scale;         /* the corners' enlargement (0 without corners) */
     uint32_t* row_start;      /* n_vertices + 1: row k is [row_start[k], row_start[k+1]) */
     uint32_t* col;            /* control index of each entry, increasing within a row */
     double* weight;           /* Sibson coordinate of each entry; a row sums to 1 */

@@ -29,7 +29,7 @@ typedef struct dffd_parallel {
      * workers at once (w < max_workers; max_workers <= workers), and returns when all have
      * returned. Called from the thread that called the core, never from inside a task. */
     void (*run)(void* user, uint32_t n_tasks, uint32_t max_workers, dffd_task_fn fn, void* ctx);
-    void* user;
+    void* user;       /* passed to run as its first argument */
 } dffd_parallel;
 
 #ifdef __cplusplus

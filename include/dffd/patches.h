@@ -55,7 +55,7 @@ typedef struct dffd_patch {
     double normal[3]; /* unit; oriented away from the cloud's centroid */
     double rms;       /* inliers' RMS distance to the plane */
     uint32_t points;  /* points in the cell */
-    uint32_t inliers;
+    uint32_t inliers; /* of them, the plane's inliers */
 } dffd_patch;
 
 typedef struct dffd_patches_stats {
@@ -68,15 +68,17 @@ typedef struct dffd_patches_stats {
     uint32_t inliers;         /* inliers of the kept patches */
 } dffd_patches_stats;
 
+/* A caller reads out, n_out and stats after a run and changes nothing; the other arrays are the
+ * run's scratch. */
 typedef struct dffd_patches {
-    dffd_patches_limits limits;
+    dffd_patches_limits limits; /* as given to dffd_patches_init */
     uint64_t* key;        /* per point: its cell's grid key, then sorted with the points */
     uint32_t* order;      /* per point: the points sorted by cell */
     double* dist;         /* per point of a cell: its distance to the plane (scratch) */
     double* sel;          /* per point of a cell: selection scratch for the medians */
-    dffd_patch* out;      /* max_patches */
-    uint32_t n_out;
-    dffd_patches_stats stats;
+    dffd_patch* out;      /* max_patches: the last run's patches */
+    uint32_t n_out;       /* patches of the last run (0 after a refused one) */
+    dffd_patches_stats stats; /* of the last run */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
 } dffd_patches;

@@ -25,7 +25,7 @@ typedef struct dffd_problem_limits {
     uint32_t max_control_triangles; /* control-mesh triangles */
     uint32_t max_observations;      /* 3D attractors */
     uint32_t max_observations2d;    /* 2D observations */
-    uint32_t max_cameras;
+    uint32_t max_cameras;           /* cameras of the 2D observations */
     uint32_t max_workers;           /* parallel workers (0 or 1: one) */
     /* Natural neighbours summed over the model's vertices (the binding's entries). 0: 32 per
      * vertex (the bundled head averages 11.7, at most 19 with 10^4 control points); a freeze
@@ -39,9 +39,9 @@ typedef struct dffd_problem_limits {
 
 typedef struct dffd_problem {
     dffd_problem_limits limits; /* as given to dffd_problem_init */
-    dffd_binding binding;
-    dffd_sibson sibson; /* the freeze's workspace (and dffd_deform_point's) */
-    dffd_fit fit;
+    dffd_binding binding;       /* the frozen model (dffd_freeze fills it) */
+    dffd_sibson sibson;         /* the freeze's workspace (and dffd_deform_point's) */
+    dffd_fit fit;               /* the fit of the binding (dffd_fit_run) */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
 } dffd_problem;

@@ -41,14 +41,14 @@ typedef struct dffd_sibson_limits {
 void dffd_sibson_limits_default(dffd_sibson_limits* l, uint32_t n_sites);
 
 typedef struct dffd_sibson_stats {
-    uint64_t queries;
+    uint64_t queries;         /* queries asked (valid arguments) */
     uint64_t inside;          /* queries with coordinates (on a site included) */
     uint64_t on_site;         /* queries exactly on a site */
     uint64_t outside;         /* queries outside the hull or on its boundary */
     uint64_t neighbors;       /* natural neighbours returned, summed over queries */
     uint64_t cavity_tets;     /* conflict tetrahedra, summed */
-    uint32_t max_neighbors_seen;
-    uint32_t max_cavity_seen;
+    uint32_t max_neighbors_seen; /* most natural neighbours of one query */
+    uint32_t max_cavity_seen;    /* largest conflict cavity of one query */
 } dffd_sibson_stats;
 
 /* The fields are the implementation's (src/sibson.cpp), documented for reading: a caller reads

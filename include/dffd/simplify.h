@@ -83,25 +83,25 @@ typedef enum dffd_simplify_outcome {
 } dffd_simplify_outcome;
 
 typedef struct dffd_simplify_report {
-    dffd_simplify_outcome outcome;
-    uint32_t vertices_in; /* input vertices used by a triangle */
-    uint32_t triangles_in;
-    uint32_t vertices_out;
-    uint32_t triangles_out;
-    uint32_t collapses;
+    dffd_simplify_outcome outcome; /* NOT_RUN after a refused run */
+    uint32_t vertices_in;   /* input vertices used by a triangle */
+    uint32_t triangles_in;  /* input triangles */
+    uint32_t vertices_out;  /* output vertices */
+    uint32_t triangles_out; /* output triangles */
+    uint32_t collapses;     /* edges collapsed */
     uint32_t heap_high_water; /* most candidates held at once */
-    uint64_t heap_pushes;
+    uint64_t heap_pushes;   /* candidates pushed */
     uint64_t stale_pops;        /* candidates dropped by their version stamps */
     uint64_t rejected_topology; /* link condition failed */
     uint64_t rejected_flip;     /* placements refused by the orientation guard */
     uint64_t rejected_shape;    /* placements refused by the shape guard */
     uint64_t deferred;          /* candidates re-queued with the cost of a fallback placement */
-    uint32_t heap_compactions;
-    uint32_t boundary_vertices_out;
+    uint32_t heap_compactions;      /* full heaps compacted (stale candidates dropped) */
+    uint32_t boundary_vertices_out; /* output vertices on an open boundary */
     /* Error of an output vertex v: sqrt(Q_v(v) / W_v), the weighted RMS distance from v to the
      * planes merged into it (W_v the summed weights), in the caller's units. */
-    double max_error;
-    double mean_error;
+    double max_error;  /* the largest over the output vertices */
+    double mean_error; /* their mean */
     double min_angle_in_deg;  /* smallest triangle angle of the input */
     double min_angle_out_deg; /* smallest triangle angle of the output */
 } dffd_simplify_report;
@@ -109,13 +109,15 @@ typedef struct dffd_simplify_report {
 /* One candidate collapse in the heap: valid while both vertices are alive and their version
  * stamps unchanged (lazy invalidation). */
 typedef struct dffd_simplify_candidate {
-    double cost;
-    uint32_t a, b; /* a < b; b collapses into a */
-    uint32_t version_a, version_b;
+    double cost;                   /* the collapse's quadric error at its placement */
+    uint32_t a, b;                 /* a < b; b collapses into a */
+    uint32_t version_a, version_b; /* the vertices' version stamps when it was pushed */
 } dffd_simplify_candidate;
 
+/* A caller reads limits, the output of the last successful run and its report, and changes
+ * nothing; the working mesh is the implementation's (src/simplify/), documented for reading. */
 typedef struct dffd_simplify {
-    dffd_simplify_limits limits;
+    dffd_simplify_limits limits; /* as given to dffd_simplify_init */
 
     /* Working mesh (internal coordinates: (x - centre) / scale, scale a power of two). */
     double* pos;       /* 3 per vertex */
@@ -124,33 +126,33 @@ typedef struct dffd_simplify {
     uint32_t* origin;  /* per vertex: the input vertex whose position it has, or 0xffffffff */
     uint32_t* head;    /* per vertex: first corner (3 t + k) of its list, or 0xffffffff */
     uint32_t* mark;    /* per vertex scratch stamps */
-    uint32_t* mark2;
+    uint32_t* mark2;   /* per vertex: a second set of stamps, or edge counts */
     uint32_t* list;        /* per vertex scratch: vertex lists, the nearest-vertex order */
     uint8_t* vflags;       /* per vertex: alive, boundary */
     uint32_t* tri;         /* 3 per triangle: current vertex of each corner */
     uint32_t* corner_next; /* per corner: next corner of the same vertex */
     uint32_t* fmark;       /* per triangle scratch stamps */
     uint8_t* falive;       /* per triangle */
-    dffd_simplify_candidate* heap;
-    uint32_t heap_capacity;
-    uint32_t heap_size;
-    uint32_t stamp, fstamp, stamp2;
+    dffd_simplify_candidate* heap; /* the candidates, a binary min-heap by (cost, a, b) */
+    uint32_t heap_capacity;        /* 3 max_triangles + 16 */
+    uint32_t heap_size;            /* candidates held */
+    uint32_t stamp, fstamp, stamp2; /* the last stamps of mark, fmark and mark2 */
 
     /* Output of the last successful run. */
     double* out_xyz;      /* 3 per output vertex */
     uint32_t* out_tri;    /* 3 per output triangle */
     uint32_t* out_source; /* per output vertex: the nearest input vertex */
     double* out_error;    /* per output vertex: error as in the report */
-    uint32_t n_out_vertices;
-    uint32_t n_out_triangles;
+    uint32_t n_out_vertices;  /* 0 after a failed run */
+    uint32_t n_out_triangles; /* 0 after a failed run */
 
-    dffd_simplify_report report;
+    dffd_simplify_report report; /* of the last run (zero after a refused one) */
 
     dffd_simplify_options options; /* of the current run */
     uint32_t n_vertices;           /* of the current input */
-    uint32_t n_triangles;
-    double centre[3];
-    double scale;
+    uint32_t n_triangles;          /* of the current input */
+    double centre[3];              /* internal coordinates: (x - centre) / scale */
+    double scale;                  /* a power of two at least the used vertices' box diagonal */
     uint32_t initialised;  /* set by a successful init; a call on an object without it returns
                               DFFD_ERR_STATE */
 } dffd_simplify;

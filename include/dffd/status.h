@@ -53,8 +53,8 @@ typedef struct dffd_error {
     const char* message; /* static, never NULL after a call: what was wrong ("ok": nothing) */
     uint32_t item;       /* dffd_error_item: what index is */
     uint32_t item2;      /* dffd_error_item: what index2 is (DFFD_ITEM_NONE: nothing) */
-    uint64_t index;
-    uint64_t index2;
+    uint64_t index;      /* the position (or value) item names; 0 for DFFD_ITEM_NONE */
+    uint64_t index2;     /* the same for item2 */
 } dffd_error;
 
 /* Static name of an item ("vertex", "triangle", "point", "byte", "value", "count"; "" for

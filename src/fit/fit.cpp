@@ -107,13 +107,10 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
 // The working memory's struct, then its arrays (object.h); on the caller's arena f->work.
 dffd_status fit_layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
-    dffd_fit_work* w = nullptr;
     dffd::Carver carve(a);
-    carve(w, 1, alignof(dffd_fit_work));
-    if (carve.status != DFFD_OK) return carve.status;
-    dffd_fit_work scratch;  // a measuring arena's carves have no memory
-    w = a->measuring ? &scratch : new (w) dffd_fit_work;
-    memset(w, 0, sizeof *w);
+    dffd_fit_work scratch;
+    dffd_fit_work* w = dffd::carve_work(carve, &scratch);
+    if (!w) return carve.status;
     const dffd_status st = layout(w, a, l);
     if (st != DFFD_OK || a->measuring) return st;
     memset(w->facet_used, 0, l->max_triangles);
