@@ -63,7 +63,9 @@ add_library(dffd_core STATIC
   src/sibson.cpp
   src/dffd.cpp
   src/binding.cpp
-  src/simplify.cpp
+  src/simplify/simplify.cpp
+  src/simplify/collapse.cpp
+  src/simplify/output.cpp
   src/closest/triangle.cpp
   src/closest/build.cpp
   src/closest/query.cpp
