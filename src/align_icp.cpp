@@ -470,7 +470,6 @@ size_t dffd_icp_size(const dffd_icp_limits* limits) {
 }
 
 dffd_status dffd_icp_init(dffd_icp* icp, dffd_arena* arena, const dffd_icp_limits* limits) {
-    if (!icp || !arena || !icp_limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(icp, arena, limits, icp_layout);
 }
 

@@ -105,6 +105,20 @@ dffd_status layout(dffd_delaunay* dt, dffd_arena* a, const dffd_delaunay_limits*
     return DFFD_OK;
 }
 
+// An empty triangulation of the vertices in place, before its first simplex: the counters, the
+// free list, the walk's generator and the tags' epochs start again.
+void restart(dffd_delaunay* dt) {
+    memset(&dt->stats, 0, sizeof dt->stats);
+    dt->n_duplicates = 0;
+    dt->n_tets = 0;
+    dt->slots_used = 0;
+    dt->free_head = FREE;
+    dt->free_count = 0;
+    dt->rng = 0x2545f491u;
+    dt->inf_tag = 0;
+    dt->vert_epoch = 0;
+}
+
 inline uint32_t next_rng(dffd_delaunay* dt) {
     // xorshift32 (Marsaglia 2003): the walk's face order, reproducible.
     uint32_t x = dt->rng;
@@ -682,7 +696,6 @@ size_t dffd_delaunay_size(const dffd_delaunay_limits* limits) {
 
 dffd_status dffd_delaunay_init(dffd_delaunay* dt, dffd_arena* arena,
                                const dffd_delaunay_limits* limits) {
-    if (!dt || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(dt, arena, limits, layout);
 }
 
@@ -698,16 +711,10 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
     // the tetrahedron array; any triangulation of n points needs more than n slots anyway.
     if (32ull * dt->limits.max_tets < 20ull * n) return DFFD_ERR_CAPACITY;
 
-    memset(&dt->stats, 0, sizeof dt->stats);
+    restart(dt);
     dt->n_points = n;
-    dt->n_duplicates = 0;
     dt->n_vertices = 0;
     dt->n_finite_tets = 0;
-    dt->n_tets = 0;
-    dt->slots_used = 0;
-    dt->free_head = FREE;
-    dt->free_count = 0;
-    dt->rng = 0x2545f491u;
 
     uint64_t* scratch = (uint64_t*)(void*)dt->tets;
     uint32_t* order = (uint32_t*)(void*)(scratch + 2 * (size_t)n);
@@ -721,8 +728,6 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
         d->input = order[k];
         d->tag = 0;
     }
-    dt->inf_tag = 0;
-    dt->vert_epoch = 0;
     if (dt->limits.max_tets < 5) return DFFD_ERR_CAPACITY;
     dffd_status s = first_simplex(dt);
     if (s != DFFD_OK) return s;
@@ -748,15 +753,7 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
             dt->verts[k].input &= ~DFFD_DUPLICATE_BIT;
             dt->verts[k].tag = 0;
         }
-        memset(&dt->stats, 0, sizeof dt->stats);
-        dt->n_duplicates = 0;
-        dt->n_tets = 0;
-        dt->slots_used = 0;
-        dt->free_head = FREE;
-        dt->free_count = 0;
-        dt->rng = 0x2545f491u;
-        dt->inf_tag = 0;
-        dt->vert_epoch = 0;
+        restart(dt);
         s = first_simplex(dt);  // the same first four points, already in front
         if (s != DFFD_OK) return s;
         relabel = false;

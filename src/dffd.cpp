@@ -178,7 +178,6 @@ size_t dffd_binding_size(const dffd_binding_limits* limits) {
 }
 
 dffd_status dffd_binding_init(dffd_binding* b, dffd_arena* arena, const dffd_binding_limits* limits) {
-    if (!b || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(b, arena, limits, layout);
 }
 

@@ -72,6 +72,14 @@ inline DD div(DD a, DD b) {
 // The exact difference a - b (barring overflow) as a double-double.
 inline DD diff(double a, double b) { return two_sum(a, -b); }
 
+// 3-vectors of double-doubles: x . y, and r = x X y.
+inline DD dot(const DD* x, const DD* y) { return add(add(mul(x[0], y[0]), mul(x[1], y[1])), mul(x[2], y[2])); }
+inline void cross(const DD* x, const DD* y, DD* r) {
+    r[0] = sub(mul(x[1], y[2]), mul(x[2], y[1]));
+    r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
+    r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
+}
+
 }  // namespace dd
 }  // namespace dffd
 

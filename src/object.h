@@ -5,7 +5,8 @@
 //     writing nothing into the arrays on a measuring arena (whose carves have no memory);
 //   - the size query runs it on a measuring arena (measure): the bytes init takes, exactly;
 //   - the init runs it on the caller's arena (init): all or nothing, and on success it records
-//     the limits and that the init succeeded (o->initialised);
+//     the limits and that the init succeeded (o->initialised); the layout checks the limits
+//     (DFFD_ERR_INVALID_ARGUMENT, which the size query turns into 0);
 //   - every call on the object starts with DFFD_REQUIRE_INIT(o): DFFD_ERR_INVALID_ARGUMENT for
 //     NULL, DFFD_ERR_STATE for an object no init succeeded on (zeroed, or cleared by a failed
 //     init), before anything else is read;
@@ -47,10 +48,12 @@ size_t measure(const Limits* limits, Layout layout) {
     return m.high_water;
 }
 
-// Clears o and lays it out on the arena. On failure the arena gets its bytes back and o stays
-// cleared (not initialised); on success o holds the limits and is initialised.
+// Clears o and lays it out on the arena. On failure (DFFD_ERR_INVALID_ARGUMENT for NULL o or
+// arena, or the layout's: invalid limits, a carve that does not fit) the arena gets its bytes
+// back and o stays cleared (not initialised); on success o holds the limits and is initialised.
 template <class Object, class Limits, class Layout>
 dffd_status init(Object* o, dffd_arena* arena, const Limits* limits, Layout layout) {
+    if (!o || !arena) return DFFD_ERR_INVALID_ARGUMENT;
     memset(o, 0, sizeof *o);
     const size_t mark = dffd_arena_mark(arena);
     const dffd_status st = layout(o, arena, limits);

@@ -135,7 +135,6 @@ size_t dffd_patches_size(const dffd_patches_limits* limits) {
 }
 
 dffd_status dffd_patches_init(dffd_patches* p, dffd_arena* arena, const dffd_patches_limits* limits) {
-    if (!p || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(p, arena, limits, layout);
 }
 

@@ -224,14 +224,20 @@ static inline int insphere_lifted(const double* ra, const double* rb, const doub
     return ok ? (det > 0 ? 1 : -1) : 0;
 }
 
+/* The four lifted rows of a, b, c, d relative to e (lifted_row): both filters' input. */
+static inline void lifted_rows(const double* a, const double* b, const double* c, const double* d,
+                               const double* e, double r[4][4]) {
+    lifted_row(a, e, r[0]);
+    lifted_row(b, e, r[1]);
+    lifted_row(c, e, r[2]);
+    lifted_row(d, e, r[3]);
+}
+
 static inline int insphere(const double* a, const double* b, const double* c, const double* d,
                            const double* e) {
-    double ra[4], rb[4], rc[4], rd[4];
-    lifted_row(a, e, ra);
-    lifted_row(b, e, rb);
-    lifted_row(c, e, rc);
-    lifted_row(d, e, rd);
-    return insphere_lifted(ra, rb, rc, rd);
+    double r[4][4];
+    lifted_rows(a, b, c, d, e, r);
+    return insphere_lifted(r[0], r[1], r[2], r[3]);
 }
 
 /* The dynamic second stage (derivation above): the same determinant, certified against its
@@ -239,11 +245,9 @@ static inline int insphere(const double* a, const double* b, const double* c, co
 static const double kCID = 16.0 * kU, kAbsID = 0x1p-1066, kMaxLiftID = 0x1p+378;
 static inline int insphere_dynamic(const double* a, const double* b, const double* c, const double* d,
                                    const double* e) {
-    double ra[4], rb[4], rc[4], rd[4];
-    lifted_row(a, e, ra);
-    lifted_row(b, e, rb);
-    lifted_row(c, e, rc);
-    lifted_row(d, e, rd);
+    double r[4][4];
+    lifted_rows(a, b, c, d, e, r);
+    const double *ra = r[0], *rb = r[1], *rc = r[2], *rd = r[3];
     const double ax = ra[0], ay = ra[1], az = ra[2], wa = ra[3];
     const double bx = rb[0], by = rb[1], bz = rb[2], wb = rb[3];
     const double cx = rc[0], cy = rc[1], cz = rc[2], wc = rc[3];
@@ -334,19 +338,12 @@ static inline int insphere_sos_unfiltered(const double* a, const double* b, cons
 static inline int insphere_sos(const double* a, const double* b, const double* c,
                                const double* d, const double* e, uint32_t ia, uint32_t ib,
                                uint32_t ic, uint32_t id, uint32_t ie, dffd_predicate_stats* st) {
-    int s = filter::insphere(a, b, c, d, e);
-    if (s == 0) s = filter::insphere_dynamic(a, b, c, d, e);
+    const int s = filter::insphere(a, b, c, d, e);
     if (s != 0) {
         ++st->insphere_filter;
         return s;
     }
-    s = exact::insphere(a, b, c, d, e);
-    if (s != 0) {
-        ++st->insphere_exact;
-        return s;
-    }
-    ++st->insphere_perturbed;
-    return exact::insphere_perturbed(a, b, c, d, e, ia, ib, ic, id, ie);
+    return insphere_sos_unfiltered(a, b, c, d, e, ia, ib, ic, id, ie, st);
 }
 
 }  // namespace pred

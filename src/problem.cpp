@@ -88,7 +88,6 @@ extern "C" {
 size_t dffd_problem_size(const dffd_problem_limits* l) { return dffd::measure<dffd_problem>(l, layout); }
 
 dffd_status dffd_problem_init(dffd_problem* p, dffd_arena* arena, const dffd_problem_limits* l) {
-    if (!p || !arena || !valid(l) || !dffd_problem_size(l)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(p, arena, l, layout);
 }
 

@@ -73,6 +73,27 @@ inline double det3(const double* a, const double* b, const double* c) {
            a[2] * (b[0] * c[1] - b[1] * c[0]);
 }
 
+// The circumcentre's numerator and determinant of (o, p1, p2, p3) in double-double, from the
+// exact differences a = p1 - o, b = p2 - o, c = p3 - o: K = |a|^2 (b x c) + |b|^2 (c x a) +
+// |c|^2 (a x b) and det[a, b, c] (the centre relative to o is K / (2 det)).
+void centre_terms(const double* o, const double* p1, const double* p2, const double* p3, dffd::dd::DD* K,
+                  dffd::dd::DD* det) {
+    using namespace dffd::dd;
+    DD A[3], B[3], C[3];
+    for (int k = 0; k < 3; ++k) {
+        A[k] = diff(p1[k], o[k]);
+        B[k] = diff(p2[k], o[k]);
+        C[k] = diff(p3[k], o[k]);
+    }
+    DD xbc[3], xca[3], xab[3];
+    cross(B, C, xbc);
+    cross(C, A, xca);
+    cross(A, B, xab);
+    const DD xla = dot(A, A), xlb = dot(B, B), xlc = dot(C, C);
+    *det = dot(A, xbc);
+    for (int k = 0; k < 3; ++k) K[k] = add(add(mul(xla, xbc[k]), mul(xlb, xca[k])), mul(xlc, xab[k]));
+}
+
 // The circumcentre of (o, p1, p2, p3), relative to o:
 // (|a|^2 (b x c) + |b|^2 (c x a) + |c|^2 (a x b)) / (2 det[a, b, c]) with a = p1 - o, ... A
 // near-degenerate tetrahedron (its determinant small against the product of its edge lengths)
@@ -97,28 +118,12 @@ bool circumcentre_accurate(const double* o, const double* p1, const double* p2, 
         return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
     }
     using namespace dffd::dd;
-    DD A[3], B[3], C[3];
-    for (int k = 0; k < 3; ++k) {
-        A[k] = diff(p1[k], o[k]);
-        B[k] = diff(p2[k], o[k]);
-        C[k] = diff(p3[k], o[k]);
-    }
-    auto dot = [](const DD* x, const DD* y) { return add(add(mul(x[0], y[0]), mul(x[1], y[1])), mul(x[2], y[2])); };
-    auto cross = [](const DD* x, const DD* y, DD* r) {
-        r[0] = sub(mul(x[1], y[2]), mul(x[2], y[1]));
-        r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
-        r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
-    };
-    DD xbc[3], xca[3], xab[3];
-    cross(B, C, xbc);
-    cross(C, A, xca);
-    cross(A, B, xab);
-    const DD xla = dot(A, A), xlb = dot(B, B), xlc = dot(C, C);
-    const DD twice_det = mul(DD{2.0, 0.0}, dot(A, xbc));
+    DD num[3], xdet;
+    centre_terms(o, p1, p2, p3, num, &xdet);
+    const DD twice_det = mul(DD{2.0, 0.0}, xdet);
     if (twice_det.hi == 0.0) return false;
     for (int k = 0; k < 3; ++k) {
-        const DD num = add(add(mul(xla, xbc[k]), mul(xlb, xca[k])), mul(xlc, xab[k]));
-        const DD v = div(num, twice_det);
+        const DD v = div(num[k], twice_det);
         out[k] = v.hi + v.lo;
     }
     return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
@@ -254,28 +259,11 @@ void sphere_and_centre(const double* v0, const double* v1, const double* v2, con
         return;
     }
     using namespace dffd::dd;
-    DD B[3], C[3], D[3];
-    for (int k = 0; k < 3; ++k) {
-        B[k] = diff(v1[k], v0[k]);
-        C[k] = diff(v2[k], v0[k]);
-        D[k] = diff(v3[k], v0[k]);
-    }
-    auto dot = [](const DD* x, const DD* y) { return add(add(mul(x[0], y[0]), mul(x[1], y[1])), mul(x[2], y[2])); };
-    auto cross = [](const DD* x, const DD* y, DD* r) {
-        r[0] = sub(mul(x[1], y[2]), mul(x[2], y[1]));
-        r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
-        r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
-    };
-    DD xcd[3], xdb[3], xbc[3];
-    cross(C, D, xcd);
-    cross(D, B, xdb);
-    cross(B, C, xbc);
-    const DD xO = dot(B, xcd);
-    const DD xlb = dot(B, B), xlc = dot(C, C), xld = dot(D, D);
+    DD xK[3], xO;
+    centre_terms(v0, v1, v2, v3, xK, &xO);
     const DD twice = add(xO, xO);
     for (int k = 0; k < 3; ++k) {
-        const DD xK = add(add(mul(xlb, xcd[k]), mul(xlc, xdb[k])), mul(xld, xbc[k]));
-        const DD cc = div(xK, twice);
+        const DD cc = div(xK[k], twice);
         centre[k] = cc.hi + cc.lo;
     }
 }
@@ -394,21 +382,26 @@ inline void cross3(const double* a, const double* b, double* out) {
 
 inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
-    uint32_t* cav = dt->cav_tets;
-    uint8_t* inner = dt->cav_inner;  // moves with its tetrahedron
-    for (uint32_t i = 1; i < nc; ++i) {
-        const uint32_t x = cav[i];
-        const uint8_t m = inner[i];
+// Insertion sort of key[0, n) in increasing order, each val[i] moving with its key (stable; the
+// lists are a query's, short).
+template <class Key, class Val>
+void sort_with(Key* key, Val* val, uint32_t n) {
+    for (uint32_t i = 1; i < n; ++i) {
+        const Key k = key[i];
+        const Val v = val[i];
         uint32_t j = i;
-        while (j > 0 && cav[j - 1] > x) {
-            cav[j] = cav[j - 1];
-            inner[j] = inner[j - 1];
+        while (j > 0 && key[j - 1] > k) {
+            key[j] = key[j - 1];
+            val[j] = val[j - 1];
             --j;
         }
-        cav[j] = x;
-        inner[j] = m;
+        key[j] = k;
+        val[j] = v;
     }
+}
+
+void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
+    sort_with(dt->cav_tets, dt->cav_inner, nc);  // the inner-face bits move with their tetrahedron
     uint32_t* f = dt->cav_faces;
     for (uint32_t i = 1; i < nf; ++i) {
         uint32_t rec[kFaceWords];
@@ -419,21 +412,6 @@ void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
             --j;
         }
         memcpy(f + kFaceWords * (size_t)j, rec, sizeof rec);
-    }
-}
-
-void sort_by_index(uint32_t* index, double* weight, uint32_t n) {
-    for (uint32_t i = 1; i < n; ++i) {
-        const uint32_t ki = index[i];
-        const double wi = weight[i];
-        uint32_t j = i;
-        while (j > 0 && index[j - 1] > ki) {
-            index[j] = index[j - 1];
-            weight[j] = weight[j - 1];
-            --j;
-        }
-        index[j] = ki;
-        weight[j] = wi;
     }
 }
 
@@ -541,7 +519,6 @@ size_t dffd_sibson_size(const dffd_sibson_limits* limits) {
 }
 
 dffd_status dffd_sibson_init(dffd_sibson* s, dffd_arena* arena, const dffd_sibson_limits* limits) {
-    if (!s || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(s, arena, limits, layout);
 }
 
@@ -671,7 +648,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
     }
     for (int k = 0; k < 3; ++k)
         if (!(fabs(residual[k]) <= kLinearPrecisionTol * reach)) return DFFD_ERR_NUMERIC;
-    sort_by_index(index, weight, nv);
+    sort_with(index, weight, nv);
     *count = nv;
     *volume = total / 12.0;  // stolen_volumes sums 12 x the volumes
     s->stats.inside++;

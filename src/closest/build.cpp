@@ -190,6 +190,18 @@ void fill_boxes(dffd_closest* c, const dffd::Workers& workers) {
 
 bool valid_parallel(const dffd_parallel* par) { return !par || par->run; }
 
+// The checks of a build's or refit's mesh: within the limits, every coordinate usable, every
+// index in range.
+dffd_status check_mesh(const dffd_closest* c, const double* xyz, uint32_t n_vertices, const uint32_t* triangles,
+                       uint32_t n_triangles) {
+    if (n_vertices > c->limits.max_vertices || n_triangles > c->limits.max_triangles) return DFFD_ERR_CAPACITY;
+    for (size_t i = 0; i < 3 * (size_t)n_vertices; ++i)
+        if (!coord_ok(xyz[i])) return DFFD_ERR_INVALID_ARGUMENT;
+    for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
+        if (triangles[i] >= n_vertices) return DFFD_ERR_INVALID_ARGUMENT;
+    return DFFD_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -199,7 +211,6 @@ size_t dffd_closest_size(const dffd_closest_limits* limits) {
 }
 
 dffd_status dffd_closest_init(dffd_closest* c, dffd_arena* arena, const dffd_closest_limits* limits) {
-    if (!c || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(c, arena, limits, layout);
 }
 
@@ -218,12 +229,8 @@ dffd_status dffd_closest_build_parallel(dffd_closest* c, const double* xyz, uint
     c->n_triangles = 0;
     c->max_depth = 0;
     if (!xyz || !triangles || n_triangles == 0) return DFFD_ERR_INVALID_ARGUMENT;
-    if (n_vertices > c->limits.max_vertices || n_triangles > c->limits.max_triangles)
-        return DFFD_ERR_CAPACITY;
-    for (size_t i = 0; i < 3 * (size_t)n_vertices; ++i)
-        if (!coord_ok(xyz[i])) return DFFD_ERR_INVALID_ARGUMENT;
-    for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
-        if (triangles[i] >= n_vertices) return DFFD_ERR_INVALID_ARGUMENT;
+    const dffd_status st = check_mesh(c, xyz, n_vertices, triangles, n_triangles);
+    if (st != DFFD_OK) return st;
 
     // Morton order of the box centres (the leaf order).
     uint32_t* code = c->scratch;
@@ -332,11 +339,8 @@ dffd_status dffd_closest_refit_parallel(dffd_closest* c, const double* xyz, uint
     DFFD_REQUIRE_INIT(c);
     if (!c->built) return DFFD_ERR_STATE;
     if (!xyz || !triangles || n_triangles != c->n_triangles) return DFFD_ERR_INVALID_ARGUMENT;
-    if (n_vertices > c->limits.max_vertices) return DFFD_ERR_CAPACITY;
-    for (size_t i = 0; i < 3 * (size_t)n_vertices; ++i)
-        if (!coord_ok(xyz[i])) return DFFD_ERR_INVALID_ARGUMENT;
-    for (size_t i = 0; i < 3 * (size_t)n_triangles; ++i)
-        if (triangles[i] >= n_vertices) return DFFD_ERR_INVALID_ARGUMENT;
+    const dffd_status st = check_mesh(c, xyz, n_vertices, triangles, n_triangles);
+    if (st != DFFD_OK) return st;
     fill_leaves(c, xyz, triangles, n_triangles, dffd::workers_of(par, max_workers));
     fill_boxes(c, dffd::workers_of(par, max_workers));
     return DFFD_OK;

@@ -384,7 +384,6 @@ void dffd_fit_options_default(dffd_fit_options* o) {
 size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
 
 dffd_status dffd_fit_init(dffd_fit* f, dffd_arena* arena, const dffd_fit_limits* limits) {
-    if (!f || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(f, arena, limits, fit_layout);
 }
 

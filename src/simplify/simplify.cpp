@@ -180,7 +180,6 @@ size_t dffd_simplify_size(const dffd_simplify_limits* limits) {
 }
 
 dffd_status dffd_simplify_init(dffd_simplify* s, dffd_arena* arena, const dffd_simplify_limits* limits) {
-    if (!s || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
     return dffd::init(s, arena, limits, layout);
 }
 
