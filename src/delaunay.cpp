@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "delaunay_internal.h"
+#include "object.h"
 #include "predicates_inline.h"
 #include "spatial_sort.h"
 
@@ -79,31 +80,43 @@ bool limits_valid(const dffd_delaunay_limits* l) {
            l->max_tets <= kMaxTets && l->max_cavity >= 1 && l->max_cavity <= (1u << 24);
 }
 
-// Carves every array in a fixed order; on a measuring arena nothing is written.
+// Carves every array in a fixed order (object.h); on a measuring arena nothing is written.
 dffd_status layout(dffd_delaunay* dt, dffd_arena* a, const dffd_delaunay_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const size_t np = l->max_points, nt = l->max_tets;
     const uint32_t face_cap = cavity_face_capacity(l->max_cavity);
     const uint32_t buckets = edge_table_buckets(face_cap);
-    void* p = nullptr;
-    dffd_status s;
-#define DFFD_CARVE(field, type, count, align)                                  \
-    s = dffd_arena_carve(a, sizeof(type) * (size_t)(count), align, &p);       \
-    if (s != DFFD_OK) return s;                                               \
-    dt->field = (type*)p;
-    DFFD_CARVE(verts, dffd_delaunay_vertex, np, 16);
+    dffd::Carver carve(a);
+    carve(dt->verts, np, 16);
     // 32-byte records; the array doubles as the spatial sort's scratch.
-    DFFD_CARVE(tets, uint32_t, 8 * nt, 16);
+    carve(dt->tets, 8 * nt, 16);
     // 4 spare entries each: the cavity search writes one entry ahead in both lists.
-    DFFD_CARVE(cav_tets, uint32_t, (size_t)l->max_cavity + 4, 4);
-    DFFD_CARVE(cav_faces, uint32_t, (size_t)kFaceWords * (face_cap + 4), 4);
-    DFFD_CARVE(cav_local, uint8_t, 4 * (size_t)face_cap, 4);
-    DFFD_CARVE(cav_inner, uint8_t, (size_t)l->max_cavity + 4, 4);
-    DFFD_CARVE(local_table, uint32_t, (size_t)kLocalMax * kLocalMax, 16);
-    DFFD_CARVE(edge_table, uint32_t, 4 * (size_t)buckets, 16);
-#undef DFFD_CARVE
+    carve(dt->cav_tets, (size_t)l->max_cavity + 4, 4);
+    carve(dt->cav_faces, (size_t)kFaceWords * (face_cap + 4), 4);
+    carve(dt->cav_local, 4 * (size_t)face_cap, 4);
+    carve(dt->cav_inner, (size_t)l->max_cavity + 4, 4);
+    carve(dt->local_table, (size_t)kLocalMax * kLocalMax, 16);
+    carve(dt->edge_table, 4 * (size_t)buckets, 16);
+    if (carve.status != DFFD_OK) return carve.status;
     dt->cav_face_cap = face_cap;
     dt->edge_mask = buckets - 1;
+    dt->free_head = FREE;
+    if (!a->measuring) memset(dt->edge_table, 0, sizeof(uint32_t) * 4 * (size_t)buckets);
     return DFFD_OK;
+}
+
+// An empty triangulation of the vertices in place, before its first simplex: the counters, the
+// free list, the walk's generator and the tags' epochs start again.
+void restart(dffd_delaunay* dt) {
+    memset(&dt->stats, 0, sizeof dt->stats);
+    dt->n_duplicates = 0;
+    dt->n_tets = 0;
+    dt->slots_used = 0;
+    dt->free_head = FREE;
+    dt->free_count = 0;
+    dt->rng = 0x2545f491u;
+    dt->inf_tag = 0;
+    dt->vert_epoch = 0;
 }
 
 inline uint32_t next_rng(dffd_delaunay* dt) {
@@ -485,7 +498,7 @@ dffd_status insert_points(dffd_delaunay* dt, bool* relabel) {
             dt->stats.hull_insertions++;
         }
         uint32_t nc = 0, nf = 0;
-        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf);
+        s = dffd::dt_conflict_cavity(dt, p, perturbation_index(dt, k), k, t, &nc, &nf, nullptr);
         if (s != DFFD_OK) return s;
         s = fill_cavity(dt, nc, nf);
         if (s != DFFD_OK) return s;
@@ -553,12 +566,11 @@ void dt_clear_cavity_marks(dffd_delaunay* dt, uint32_t n_tets, uint32_t n_faces)
 
 dffd_status dt_conflict_cavity(dffd_delaunay* dt, const double* p, uint32_t p_index,
                                uint32_t new_vertex, uint32_t seed, uint32_t* n_tets,
-                               uint32_t* n_faces) {
+                               uint32_t* n_faces, const double* spheres) {
     // Marks live in bit 31 of the neighbour words: word 4 "in the cavity", word 5 "tested, not
     // in conflict"; they are cleared when the cavity is filled (or by dt_clear_cavity_marks).
     const uint32_t max_cav = dt->limits.max_cavity, face_cap = dt->cav_face_cap;
     uint32_t* cav = dt->cav_tets;
-    const double* spheres = dt->spheres;
     uint32_t nc = 1, nf = 0;
     uint32_t n_inf = T(dt, seed)[3] == INF ? 1u : 0u;  // infinite tetrahedra in the cavity
     cav[0] = seed;
@@ -679,35 +691,16 @@ void dffd_delaunay_limits_default(dffd_delaunay_limits* l, uint32_t n_points) {
 }
 
 size_t dffd_delaunay_size(const dffd_delaunay_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_delaunay scratch;
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_delaunay>(limits, layout);
 }
 
 dffd_status dffd_delaunay_init(dffd_delaunay* dt, dffd_arena* arena,
                                const dffd_delaunay_limits* limits) {
-    if (!dt || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(dt, 0, sizeof *dt);
-    const size_t mark = dffd_arena_mark(arena);
-    dffd_status s = layout(dt, arena, limits);
-    if (s != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(dt, 0, sizeof *dt);
-        return s;
-    }
-    dt->limits = *limits;
-    if (!arena->measuring)
-        memset(dt->edge_table, 0, sizeof(uint32_t) * 4 * ((size_t)dt->edge_mask + 1));
-    dt->free_head = FREE;
-    return DFFD_OK;
+    return dffd::init(dt, arena, limits, layout);
 }
 
 dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n) {
-    if (!dt) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!dt->tets) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(dt);
     dt->built = 0;
     if (!xyz && n) return DFFD_ERR_INVALID_ARGUMENT;
     for (size_t i = 0; i < 3 * (size_t)n; ++i)
@@ -718,17 +711,10 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
     // the tetrahedron array; any triangulation of n points needs more than n slots anyway.
     if (32ull * dt->limits.max_tets < 20ull * n) return DFFD_ERR_CAPACITY;
 
-    memset(&dt->stats, 0, sizeof dt->stats);
-    dt->spheres = nullptr;  // they describe the old tetrahedra
+    restart(dt);
     dt->n_points = n;
-    dt->n_duplicates = 0;
     dt->n_vertices = 0;
     dt->n_finite_tets = 0;
-    dt->n_tets = 0;
-    dt->slots_used = 0;
-    dt->free_head = FREE;
-    dt->free_count = 0;
-    dt->rng = 0x2545f491u;
 
     uint64_t* scratch = (uint64_t*)(void*)dt->tets;
     uint32_t* order = (uint32_t*)(void*)(scratch + 2 * (size_t)n);
@@ -742,8 +728,6 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
         d->input = order[k];
         d->tag = 0;
     }
-    dt->inf_tag = 0;
-    dt->vert_epoch = 0;
     if (dt->limits.max_tets < 5) return DFFD_ERR_CAPACITY;
     dffd_status s = first_simplex(dt);
     if (s != DFFD_OK) return s;
@@ -769,15 +753,7 @@ dffd_status dffd_delaunay_build(dffd_delaunay* dt, const double* xyz, uint32_t n
             dt->verts[k].input &= ~DFFD_DUPLICATE_BIT;
             dt->verts[k].tag = 0;
         }
-        memset(&dt->stats, 0, sizeof dt->stats);
-        dt->n_duplicates = 0;
-        dt->n_tets = 0;
-        dt->slots_used = 0;
-        dt->free_head = FREE;
-        dt->free_count = 0;
-        dt->rng = 0x2545f491u;
-        dt->inf_tag = 0;
-        dt->vert_epoch = 0;
+        restart(dt);
         s = first_simplex(dt);  // the same first four points, already in front
         if (s != DFFD_OK) return s;
         relabel = false;

@@ -38,6 +38,7 @@
 
 #include "delaunay_internal.h"
 #include "double_double.h"
+#include "object.h"
 #include "predicates_inline.h"
 
 namespace {
@@ -72,6 +73,27 @@ inline double det3(const double* a, const double* b, const double* c) {
            a[2] * (b[0] * c[1] - b[1] * c[0]);
 }
 
+// The circumcentre's numerator and determinant of (o, p1, p2, p3) in double-double, from the
+// exact differences a = p1 - o, b = p2 - o, c = p3 - o: K = |a|^2 (b x c) + |b|^2 (c x a) +
+// |c|^2 (a x b) and det[a, b, c] (the centre relative to o is K / (2 det)).
+void centre_terms(const double* o, const double* p1, const double* p2, const double* p3, dffd::dd::DD* K,
+                  dffd::dd::DD* det) {
+    using namespace dffd::dd;
+    DD A[3], B[3], C[3];
+    for (int k = 0; k < 3; ++k) {
+        A[k] = diff(p1[k], o[k]);
+        B[k] = diff(p2[k], o[k]);
+        C[k] = diff(p3[k], o[k]);
+    }
+    DD xbc[3], xca[3], xab[3];
+    cross(B, C, xbc);
+    cross(C, A, xca);
+    cross(A, B, xab);
+    const DD xla = dot(A, A), xlb = dot(B, B), xlc = dot(C, C);
+    *det = dot(A, xbc);
+    for (int k = 0; k < 3; ++k) K[k] = add(add(mul(xla, xbc[k]), mul(xlb, xca[k])), mul(xlc, xab[k]));
+}
+
 // The circumcentre of (o, p1, p2, p3), relative to o:
 // (|a|^2 (b x c) + |b|^2 (c x a) + |c|^2 (a x b)) / (2 det[a, b, c]) with a = p1 - o, ... A
 // near-degenerate tetrahedron (its determinant small against the product of its edge lengths)
@@ -96,28 +118,12 @@ bool circumcentre_accurate(const double* o, const double* p1, const double* p2, 
         return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
     }
     using namespace dffd::dd;
-    DD A[3], B[3], C[3];
-    for (int k = 0; k < 3; ++k) {
-        A[k] = diff(p1[k], o[k]);
-        B[k] = diff(p2[k], o[k]);
-        C[k] = diff(p3[k], o[k]);
-    }
-    auto dot = [](const DD* x, const DD* y) { return add(add(mul(x[0], y[0]), mul(x[1], y[1])), mul(x[2], y[2])); };
-    auto cross = [](const DD* x, const DD* y, DD* r) {
-        r[0] = sub(mul(x[1], y[2]), mul(x[2], y[1]));
-        r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
-        r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
-    };
-    DD xbc[3], xca[3], xab[3];
-    cross(B, C, xbc);
-    cross(C, A, xca);
-    cross(A, B, xab);
-    const DD xla = dot(A, A), xlb = dot(B, B), xlc = dot(C, C);
-    const DD twice_det = mul(DD{2.0, 0.0}, dot(A, xbc));
+    DD num[3], xdet;
+    centre_terms(o, p1, p2, p3, num, &xdet);
+    const DD twice_det = mul(DD{2.0, 0.0}, xdet);
     if (twice_det.hi == 0.0) return false;
     for (int k = 0; k < 3; ++k) {
-        const DD num = add(add(mul(xla, xbc[k]), mul(xlb, xca[k])), mul(xlc, xab[k]));
-        const DD v = div(num, twice_det);
+        const DD v = div(num[k], twice_det);
         out[k] = v.hi + v.lo;
     }
     return isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]);
@@ -253,28 +259,11 @@ void sphere_and_centre(const double* v0, const double* v1, const double* v2, con
         return;
     }
     using namespace dffd::dd;
-    DD B[3], C[3], D[3];
-    for (int k = 0; k < 3; ++k) {
-        B[k] = diff(v1[k], v0[k]);
-        C[k] = diff(v2[k], v0[k]);
-        D[k] = diff(v3[k], v0[k]);
-    }
-    auto dot = [](const DD* x, const DD* y) { return add(add(mul(x[0], y[0]), mul(x[1], y[1])), mul(x[2], y[2])); };
-    auto cross = [](const DD* x, const DD* y, DD* r) {
-        r[0] = sub(mul(x[1], y[2]), mul(x[2], y[1]));
-        r[1] = sub(mul(x[2], y[0]), mul(x[0], y[2]));
-        r[2] = sub(mul(x[0], y[1]), mul(x[1], y[0]));
-    };
-    DD xcd[3], xdb[3], xbc[3];
-    cross(C, D, xcd);
-    cross(D, B, xdb);
-    cross(B, C, xbc);
-    const DD xO = dot(B, xcd);
-    const DD xlb = dot(B, B), xlc = dot(C, C), xld = dot(D, D);
+    DD xK[3], xO;
+    centre_terms(v0, v1, v2, v3, xK, &xO);
     const DD twice = add(xO, xO);
     for (int k = 0; k < 3; ++k) {
-        const DD xK = add(add(mul(xlb, xcd[k]), mul(xlc, xdb[k])), mul(xld, xbc[k]));
-        const DD cc = div(xK, twice);
+        const DD cc = div(xK[k], twice);
         centre[k] = cc.hi + cc.lo;
     }
 }
@@ -346,30 +335,27 @@ dffd_status build_grid(dffd_sibson* s) {
     return DFFD_OK;
 }
 
+// Carves the triangulation, then the arrays of the queries (object.h).
 dffd_status layout(dffd_sibson* s, dffd_arena* a, const dffd_sibson_limits* l) {
+    if (!limits_valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
     const dffd_delaunay_limits dl = dt_limits(l);
-    dffd_status st = dffd_delaunay_init(&s->dt, a, &dl);
+    const dffd_status st = dffd_delaunay_init(&s->dt, a, &dl);
     if (st != DFFD_OK) return st;
     const size_t face_cap = s->dt.cav_face_cap;
-    void* p = nullptr;
-#define DFFD_CARVE(field, type, count, align)                                   \
-    st = dffd_arena_carve(a, sizeof(type) * (size_t)(count), align, &p);       \
-    if (st != DFFD_OK) return st;                                              \
-    s->field = (type*)p;
-    DFFD_CARVE(circumcentre, double, 3 * (size_t)l->max_tets, 8);
-    DFFD_CARVE(sphere, double, 4 * (size_t)l->max_tets, 8);
-    DFFD_CARVE(face_centre, double, 3 * face_cap, 8);
-    DFFD_CARVE(pair_table, uint32_t, (size_t)l->max_neighbors * l->max_neighbors, 4);
-    DFFD_CARVE(stolen, double, l->max_neighbors, 8);
-    DFFD_CARVE(neighbor, uint32_t, l->max_neighbors, 4);
-    DFFD_CARVE(rel, double, 3 * (size_t)l->max_neighbors, 8);
-    DFFD_CARVE(face_local, uint32_t, 3 * face_cap, 4);
-    DFFD_CARVE(out_index, uint32_t, l->max_neighbors, 4);
+    dffd::Carver carve(a);
+    carve(s->circumcentre, 3 * (size_t)l->max_tets, 8);
+    carve(s->sphere, 4 * (size_t)l->max_tets, 8);
+    carve(s->face_centre, 3 * face_cap, 8);
+    carve(s->pair_table, (size_t)l->max_neighbors * l->max_neighbors, 4);
+    carve(s->stolen, l->max_neighbors, 8);
+    carve(s->neighbor, l->max_neighbors, 4);
+    carve(s->rel, 3 * (size_t)l->max_neighbors, 8);
+    carve(s->face_local, 3 * face_cap, 4);
+    carve(s->out_index, l->max_neighbors, 4);
     s->grid_n = grid_cells(l->max_tets);
-    DFFD_CARVE(grid, uint32_t, (size_t)s->grid_n * s->grid_n * s->grid_n, 4);
-    DFFD_CARVE(out_weight, double, l->max_neighbors, 8);
-#undef DFFD_CARVE
-    return DFFD_OK;
+    carve(s->grid, (size_t)s->grid_n * s->grid_n * s->grid_n, 4);
+    carve(s->out_weight, l->max_neighbors, 8);
+    return carve.status;
 }
 
 // Local number of vertex v in the current query (its tag holds (epoch << 10) | number).
@@ -396,21 +382,26 @@ inline void cross3(const double* a, const double* b, double* out) {
 
 inline double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
-    uint32_t* cav = dt->cav_tets;
-    uint8_t* inner = dt->cav_inner;  // moves with its tetrahedron
-    for (uint32_t i = 1; i < nc; ++i) {
-        const uint32_t x = cav[i];
-        const uint8_t m = inner[i];
+// Insertion sort of key[0, n) in increasing order, each val[i] moving with its key (stable; the
+// lists are a query's, short).
+template <class Key, class Val>
+void sort_with(Key* key, Val* val, uint32_t n) {
+    for (uint32_t i = 1; i < n; ++i) {
+        const Key k = key[i];
+        const Val v = val[i];
         uint32_t j = i;
-        while (j > 0 && cav[j - 1] > x) {
-            cav[j] = cav[j - 1];
-            inner[j] = inner[j - 1];
+        while (j > 0 && key[j - 1] > k) {
+            key[j] = key[j - 1];
+            val[j] = val[j - 1];
             --j;
         }
-        cav[j] = x;
-        inner[j] = m;
+        key[j] = k;
+        val[j] = v;
     }
+}
+
+void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
+    sort_with(dt->cav_tets, dt->cav_inner, nc);  // the inner-face bits move with their tetrahedron
     uint32_t* f = dt->cav_faces;
     for (uint32_t i = 1; i < nf; ++i) {
         uint32_t rec[kFaceWords];
@@ -421,21 +412,6 @@ void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
             --j;
         }
         memcpy(f + kFaceWords * (size_t)j, rec, sizeof rec);
-    }
-}
-
-void sort_by_index(uint32_t* index, double* weight, uint32_t n) {
-    for (uint32_t i = 1; i < n; ++i) {
-        const uint32_t ki = index[i];
-        const double wi = weight[i];
-        uint32_t j = i;
-        while (j > 0 && index[j - 1] > ki) {
-            index[j] = index[j - 1];
-            weight[j] = weight[j - 1];
-            --j;
-        }
-        index[j] = ki;
-        weight[j] = wi;
     }
 }
 
@@ -539,32 +515,21 @@ void dffd_sibson_limits_default(dffd_sibson_limits* l, uint32_t n_sites) {
 }
 
 size_t dffd_sibson_size(const dffd_sibson_limits* limits) {
-    if (!limits_valid(limits)) return 0;
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_sibson scratch;
-    memset(&scratch, 0, sizeof scratch);
-    if (layout(&scratch, &m, limits) != DFFD_OK) return 0;
-    return m.high_water;
+    return dffd::measure<dffd_sibson>(limits, layout);
 }
 
 dffd_status dffd_sibson_init(dffd_sibson* s, dffd_arena* arena, const dffd_sibson_limits* limits) {
-    if (!s || !arena || !limits_valid(limits)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(s, 0, sizeof *s);
-    const size_t mark = dffd_arena_mark(arena);
-    const dffd_status st = layout(s, arena, limits);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(s, 0, sizeof *s);
-        return st;
-    }
-    s->limits = *limits;
+    return dffd::init(s, arena, limits, layout);
+}
+
+dffd_status dffd_sibson_use_sphere_cache(dffd_sibson* s, int enabled) {
+    DFFD_REQUIRE_INIT(s);
+    s->no_sphere_cache = enabled ? 0u : 1u;
     return DFFD_OK;
 }
 
 dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
-    if (!s) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!s->circumcentre) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(s);
     s->built = 0;
     memset(&s->stats, 0, sizeof s->stats);
     dffd_status st = dffd_delaunay_build(&s->dt, sites, n);
@@ -583,7 +548,6 @@ dffd_status dffd_sibson_build(dffd_sibson* s, const double* sites, uint32_t n) {
         for (int k = 0; k < 3; ++k) c[k] = P(dt, v[0])[k] + rel[k];
         if (!isfinite(c[0]) || !isfinite(c[1]) || !isfinite(c[2])) return DFFD_ERR_NUMERIC;
     }
-    dt->spheres = s->sphere;  // queries test conflicts against these first
     // Local numbering below uses its own tag encoding: start from clean tags.
     dffd::dt_reset_tags(dt);
     s->hint = dt->last_tet;
@@ -599,6 +563,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
         return DFFD_ERR_INVALID_ARGUMENT;
     *count = 0;
     *volume = 0.0;
+    DFFD_REQUIRE_INIT(s);
     if (!s->built) return DFFD_ERR_STATE;
     if (!isfinite(q[0]) || !isfinite(q[1]) || !isfinite(q[2])) return DFFD_ERR_INVALID_ARGUMENT;
     dffd_delaunay* dt = &s->dt;
@@ -641,7 +606,8 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
         }
     }
     uint32_t nc = 0, nf = 0;
-    st = dffd::dt_conflict_cavity(dt, q, dffd::kQueryIndex, kQueryVertex, t, &nc, &nf);
+    st = dffd::dt_conflict_cavity(dt, q, dffd::kQueryIndex, kQueryVertex, t, &nc, &nf,
+                                  s->no_sphere_cache ? nullptr : s->sphere);
     if (st != DFFD_OK) return st;
     // A conflict with an infinite tetrahedron: q is outside the hull or on its boundary.
     if (dt->cav_infinite) {
@@ -682,7 +648,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
     }
     for (int k = 0; k < 3; ++k)
         if (!(fabs(residual[k]) <= kLinearPrecisionTol * reach)) return DFFD_ERR_NUMERIC;
-    sort_by_index(index, weight, nv);
+    sort_with(index, weight, nv);
     *count = nv;
     *volume = total / 12.0;  // stolen_volumes sums 12 x the volumes
     s->stats.inside++;

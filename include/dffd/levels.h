@@ -76,6 +76,8 @@ struct dffd_levels_work;
 typedef struct dffd_levels {
     dffd_levels_limits limits;      /* as given to dffd_levels_init */
     struct dffd_levels_work* work;  /* NULL before a successful dffd_levels_init */
+    uint32_t initialised;           /* set by a successful init; a call on an object without it
+                                       returns DFFD_ERR_STATE */
 } dffd_levels;
 
 /* Exact arena bytes dffd_levels_init carves (buffer aligned to DFFD_ARENA_ALIGN); 0 if the limits

@@ -1,6 +1,8 @@
 // dffd: coarse-to-fine fits by levels of control meshes (include/dffd/levels.h).
 #include "dffd/levels.h"
 
+#include "../object.h"
+
 #include <string.h>
 
 #include <new>
@@ -34,8 +36,6 @@ namespace {
 
 const uint32_t kCorners = 8;
 const uint64_t kDefaultEntriesPerVertex = 32;
-
-size_t align_up(size_t n) { return (n + (DFFD_ARENA_ALIGN - 1)) & ~(size_t)(DFFD_ARENA_ALIGN - 1); }
 
 uint32_t max_controls(const dffd_levels_limits* l) {
     uint32_t m = 0;
@@ -97,19 +97,40 @@ dffd_status carve_arrays(dffd_levels_work* w, dffd_arena* a, const dffd_levels_l
     return DFFD_OK;
 }
 
-size_t arrays_size(const dffd_levels_limits* l) {
-    dffd_arena m;
-    dffd_arena_init_measure(&m);
-    dffd_levels_work scratch;
-    memset(&scratch, 0, sizeof scratch);
-    return carve_arrays(&scratch, &m, l) == DFFD_OK ? m.high_water : 0;
-}
-
 // Pads the arena to DFFD_ARENA_ALIGN, so that each part is laid out from an aligned base as its
 // own size query assumes: the parts' sizes add up exactly.
 dffd_status align_arena(dffd_arena* a) {
     void* unused = nullptr;
     return dffd_arena_carve(a, 0, DFFD_ARENA_ALIGN, &unused);
+}
+
+// The layout (src/object.h): the working struct, the levels' arrays, then the parts, each from an
+// aligned base: the simplification, each level's binding, the Sibson object and the fit.
+dffd_status levels_layout(dffd_levels* lv, dffd_arena* a, const dffd_levels_limits* l) {
+    if (!valid(l)) return DFFD_ERR_INVALID_ARGUMENT;
+    dffd::Carver carve(a);
+    if ((carve.status = align_arena(a)) != DFFD_OK) return carve.status;
+    dffd_levels_work scratch;
+    dffd_levels_work* w = dffd::carve_work(carve, &scratch);
+    if (!w) return carve.status;
+    lv->work = w;
+    dffd_status st = align_arena(a);
+    if (st == DFFD_OK) st = carve_arrays(w, a, l);
+    const dffd_simplify_limits sl{l->max_vertices, l->max_triangles};
+    const dffd_sibson_limits sib = sibson_limits(l);
+    const dffd_fit_limits fl = fit_limits(l);
+    if (st == DFFD_OK) st = align_arena(a);
+    if (st == DFFD_OK) st = dffd_simplify_init(&w->simplify, a, &sl);
+    for (uint32_t k = 0; k < l->n_levels && st == DFFD_OK; ++k) {
+        const dffd_binding_limits bl = binding_limits(l, k);
+        st = align_arena(a);
+        if (st == DFFD_OK) st = dffd_binding_init(&w->binding[k], a, &bl);
+    }
+    if (st == DFFD_OK) st = align_arena(a);
+    if (st == DFFD_OK) st = dffd_sibson_init(&w->sibson, a, &sib);
+    if (st == DFFD_OK) st = align_arena(a);
+    if (st == DFFD_OK) st = dffd_fit_init(&w->fit, a, &fl);
+    return st;
 }
 
 // Level k's control mesh from level k - 1's, fitted: its control points moved by their
@@ -161,7 +182,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
                             const uint32_t* iterations, const dffd_freeze_options* freeze, double* vertices,
                             dffd_levels_report* report, dffd_error* err) {
     if (!lv || !model || !triangles || !data || !vertices || !report) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!lv->work) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(lv);
     if ((!control && n_control) || (!control_triangles && n_control_triangles)) return DFFD_ERR_INVALID_ARGUMENT;
     dffd_levels_work* w = lv->work;
     const dffd_levels_limits& l = lv->limits;
@@ -221,61 +242,10 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
 
 extern "C" {
 
-size_t dffd_levels_size(const dffd_levels_limits* l) {
-    if (!valid(l)) return 0;
-    const dffd_simplify_limits sl{l->max_vertices, l->max_triangles};
-    const dffd_sibson_limits sib = sibson_limits(l);
-    const dffd_fit_limits fl = fit_limits(l);
-    size_t parts[3 + DFFD_LEVELS_MAX] = {dffd_simplify_size(&sl), dffd_sibson_size(&sib), dffd_fit_size(&fl)};
-    for (uint32_t k = 0; k < l->n_levels; ++k) {
-        const dffd_binding_limits bl = binding_limits(l, k);
-        parts[3 + k] = dffd_binding_size(&bl);
-    }
-    // In the order dffd_levels_init carves them, each from an aligned base; the fit comes last.
-    const size_t arrays = arrays_size(l);
-    size_t total = align_up(sizeof(dffd_levels_work)) + align_up(arrays);
-    for (uint32_t k = 0; k < 3 + l->n_levels; ++k)
-        if (parts[k] == 0 || parts[k] > SIZE_MAX / 16) return 0;
-    total += align_up(parts[0]);
-    for (uint32_t k = 0; k < l->n_levels; ++k) total += align_up(parts[3 + k]);
-    total += align_up(parts[1]) + parts[2];
-    return arrays ? total : 0;
-}
+size_t dffd_levels_size(const dffd_levels_limits* l) { return dffd::measure<dffd_levels>(l, levels_layout); }
 
 dffd_status dffd_levels_init(dffd_levels* lv, dffd_arena* arena, const dffd_levels_limits* l) {
-    if (!lv || !arena || !valid(l) || !dffd_levels_size(l)) return DFFD_ERR_INVALID_ARGUMENT;
-    memset(lv, 0, sizeof *lv);
-    if (arena->measuring) return DFFD_ERR_INVALID_ARGUMENT;  // dffd_levels_size is the query
-    const size_t mark = dffd_arena_mark(arena);
-    void* p = nullptr;
-    dffd_status st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_arena_carve(arena, sizeof(dffd_levels_work), DFFD_ARENA_ALIGN, &p);
-    dffd_levels_work* w = st == DFFD_OK ? new (p) dffd_levels_work : nullptr;
-    if (w) memset(w, 0, sizeof *w);
-    if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = carve_arrays(w, arena, l);
-    const dffd_simplify_limits sl{l->max_vertices, l->max_triangles};
-    const dffd_sibson_limits sib = sibson_limits(l);
-    const dffd_fit_limits fl = fit_limits(l);
-    if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_simplify_init(&w->simplify, arena, &sl);
-    for (uint32_t k = 0; k < l->n_levels && st == DFFD_OK; ++k) {
-        const dffd_binding_limits bl = binding_limits(l, k);
-        st = align_arena(arena);
-        if (st == DFFD_OK) st = dffd_binding_init(&w->binding[k], arena, &bl);
-    }
-    if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_sibson_init(&w->sibson, arena, &sib);
-    if (st == DFFD_OK) st = align_arena(arena);
-    if (st == DFFD_OK) st = dffd_fit_init(&w->fit, arena, &fl);
-    if (st != DFFD_OK) {
-        dffd_arena_release(arena, mark);
-        memset(lv, 0, sizeof *lv);
-        return st;
-    }
-    lv->limits = *l;
-    lv->work = w;
-    return DFFD_OK;
+    return dffd::init(lv, arena, l, levels_layout);
 }
 
 dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_vertices, const uint32_t* triangles,
@@ -292,7 +262,8 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
 
 dffd_status dffd_levels_merged_limits(const dffd_levels* lv, dffd_binding_limits* limits) {
     if (!lv || !limits) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!lv->work || lv->work->levels_run == 0) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(lv);
+    if (lv->work->levels_run == 0) return DFFD_ERR_STATE;
     const dffd_levels_work* w = lv->work;
     uint64_t controls = 0, entries = 0;
     for (uint32_t k = 0; k < w->levels_run; ++k) {
@@ -309,7 +280,7 @@ dffd_status dffd_levels_merged_limits(const dffd_levels* lv, dffd_binding_limits
 
 dffd_status dffd_levels_merge(const dffd_levels* lv, dffd_binding* out) {
     if (!lv || !out) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!out->row_start) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(out);
     dffd_binding_limits need;
     const dffd_status st = dffd_levels_merged_limits(lv, &need);
     if (st != DFFD_OK) return st;
@@ -359,7 +330,8 @@ dffd_status dffd_levels_merge(const dffd_levels* lv, dffd_binding* out) {
 
 dffd_status dffd_levels_merged_displacements(const dffd_levels* lv, double* out, uint32_t n_controls) {
     if (!lv || !out) return DFFD_ERR_INVALID_ARGUMENT;
-    if (!lv->work || lv->work->levels_run == 0) return DFFD_ERR_STATE;
+    DFFD_REQUIRE_INIT(lv);
+    if (lv->work->levels_run == 0) return DFFD_ERR_STATE;
     const dffd_levels_work* w = lv->work;
     uint32_t first = 0;
     for (uint32_t l = 0; l < w->levels_run; ++l) first += w->binding[l].n_controls;
@@ -393,17 +365,17 @@ double dffd_fit_lambda_default(uint32_t n_observations) {
 }
 
 const dffd_binding* dffd_levels_binding(const dffd_levels* lv, uint32_t level) {
-    return lv && lv->work && level < lv->work->levels_run ? &lv->work->binding[level] : nullptr;
+    return dffd::init_state(lv) == DFFD_OK && level < lv->work->levels_run ? &lv->work->binding[level] : nullptr;
 }
 
 const uint32_t* dffd_levels_control_triangles(const dffd_levels* lv, uint32_t level, uint32_t* n_triangles) {
-    if (!lv || !lv->work || level >= lv->work->levels_run) return nullptr;
+    if (dffd::init_state(lv) != DFFD_OK || level >= lv->work->levels_run) return nullptr;
     if (n_triangles) *n_triangles = lv->work->n_control_tri[level];
     return lv->work->control_tri[level];
 }
 
 const double* dffd_levels_displacements(const dffd_levels* lv, uint32_t level) {
-    return lv && lv->work && level < lv->work->levels_run ? lv->work->displacement[level] : nullptr;
+    return dffd::init_state(lv) == DFFD_OK && level < lv->work->levels_run ? lv->work->displacement[level] : nullptr;
 }
 
 }  // extern "C"
