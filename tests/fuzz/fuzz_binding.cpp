@@ -4,6 +4,13 @@
 // of the rest. Without the second load almost every mutation would stop at the checksum and the
 // content checks behind it would never run. A load that succeeds must give a binding that
 // satisfies the documented invariants and saves back to exactly the bytes it was loaded from.
+//
+// The oracle fails on a false failure too (issue 14): judge() decides from the bytes alone,
+// by the stream format (src/binding.cpp's table) and the binding's documented invariants
+// (dffd.h), whether the header is one peek must accept and whether the stream is one load must
+// accept; peek and load must agree with it both ways. Then the input drives a generator of a
+// valid binding, encoded here (not by dffd_binding_save): it must load, and save back to the
+// same bytes.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -13,6 +20,7 @@
 #include "dffd/dffd.h"
 #include "fuzz_binding_check.h"
 #include "fuzz_check.h"
+#include "fuzz_gen.h"
 
 namespace {
 
@@ -30,6 +38,89 @@ uint64_t fnv1a(const unsigned char* p, size_t n) {
     return h;
 }
 
+// ---------------------------------------------------------------------------------------------
+// The independent verdict. Version 1, little-endian: magic "DFFDBIND", u32 version 1, u32 flags
+// (1 corners, 2 triangles, 4 16-bit indices; no other bit), u32 N, M, mesh M, E, T, u32 reserved
+// 0, f64 box_scale; u32 row_start[N + 1], col[E] (u16 or u32), zeros to a multiple of 8, f64
+// weight[E], rest[3N], control_rest[3M], triangles[3T] (u16 or u32), zeros to a multiple of 8,
+// u64 FNV-1a of all that.
+
+uint64_t le(const unsigned char* p, int n) {
+    uint64_t v = 0;
+    for (int i = n; i-- > 0;) v = v << 8 | p[i];
+    return v;
+}
+
+double le_f64(const unsigned char* p) {
+    const uint64_t u = le(p, 8);
+    double d;
+    std::memcpy(&d, &u, 8);
+    return d;
+}
+
+uint64_t round8(uint64_t x) { return (x + 7) / 8 * 8; }
+
+struct Verdict {
+    bool header = false;  // peek must accept
+    bool stream = false;  // load must accept
+    dffd_binding_limits need{};
+};
+
+Verdict judge(const unsigned char* d, size_t size) {
+    Verdict v;
+    if (size < 56 || std::memcmp(d, "DFFDBIND", 8) != 0 || le(d + 8, 4) != 1) return v;
+    const uint64_t flags = le(d + 12, 4), n = le(d + 16, 4), m = le(d + 20, 4), mesh_m = le(d + 24, 4),
+                   e = le(d + 28, 4), t = le(d + 32, 4);
+    if (le(d + 36, 4) != 0 || (flags & ~7ull) != 0) return v;
+    const uint64_t w = (flags & 4) ? 2 : 4;
+    const uint64_t cols_end = 48 + 4 * (n + 1) + w * e, values = round8(cols_end);
+    const uint64_t tris_end = values + 8 * e + 24 * n + 24 * m + 3 * w * t, sum_at = round8(tris_end);
+    if (sum_at + 8 != size) return v;
+    v.header = true;
+    v.need.max_vertices = static_cast<uint32_t>(n);
+    v.need.max_controls = static_cast<uint32_t>(m);
+    v.need.max_entries = static_cast<uint32_t>(e);
+    v.need.max_triangles = static_cast<uint32_t>(t);
+    // The checksum, the counts' consistency, then the content.
+    uint64_t h = 1469598103934665603ull;
+    for (size_t i = 0; i < size - 8; ++i) h = (h ^ d[i]) * 1099511628211ull;
+    if (h != le(d + size - 8, 8)) return v;
+    const bool corners = flags & 1;
+    const double box_scale = le_f64(d + 40);
+    if (n == 0 || m < 4 || mesh_m > m || (corners ? m - mesh_m != 8 : m != mesh_m)) return v;
+    if (((flags & 2) != 0) != (t != 0) || ((flags & 4) != 0) != (n <= 65535 && m <= 65535)) return v;
+    if (corners ? !(box_scale > 1.0 && std::isfinite(box_scale)) : box_scale != 0.0) return v;
+    for (uint64_t i = cols_end; i < values; ++i)
+        if (d[i]) return v;
+    for (uint64_t i = tris_end; i < sum_at; ++i)
+        if (d[i]) return v;
+    const unsigned char* rows = d + 48;
+    const unsigned char* cols = rows + 4 * (n + 1);
+    const unsigned char* weights = d + values;
+    if (le(rows, 4) != 0 || le(rows + 4 * n, 4) != e) return v;
+    for (uint64_t k = 0; k < n; ++k) {
+        const uint64_t a = le(rows + 4 * k, 4), z = le(rows + 4 * (k + 1), 4);
+        if (z < a || z > e) return v;
+        double sum = 0;
+        for (uint64_t j = a; j < z; ++j) {
+            const uint64_t col = le(cols + w * j, static_cast<int>(w));
+            if (col >= m || (j > a && col <= le(cols + w * (j - 1), static_cast<int>(w)))) return v;
+            const double wt = le_f64(weights + 8 * j);
+            if (!(wt >= 0.0 && wt <= 1.0)) return v;
+            sum += wt;
+        }
+        if (!(std::fabs(sum - 1.0) <= 1e-9)) return v;
+    }
+    const unsigned char* positions = weights + 8 * e;
+    for (uint64_t i = 0; i < 3 * (n + m); ++i)
+        if (!std::isfinite(le_f64(positions + 8 * i))) return v;
+    const unsigned char* tris = positions + 24 * (n + m);
+    for (uint64_t i = 0; i < 3 * t; ++i)
+        if (le(tris + w * i, static_cast<int>(w)) >= n) return v;
+    v.stream = true;
+    return v;
+}
+
 // The limits init accepts (at least 1 vertex, 4 controls, 1 entry) that cover `need`.
 dffd_binding_limits usable(dffd_binding_limits l) {
     if (l.max_vertices < 1) l.max_vertices = 1;
@@ -39,14 +130,18 @@ dffd_binding_limits usable(dffd_binding_limits l) {
 }
 
 void load_one(const unsigned char* data, size_t size) {
+    const Verdict verdict = judge(data, size);
     dffd_binding_limits need;
     const char* detail = nullptr;
     const dffd_status peeked = dffd_binding_peek(data, size, &need, &detail);
     FUZZ_CHECK(detail != nullptr);
+    FUZZ_CHECK((peeked == DFFD_OK) == verdict.header);
     if (peeked != DFFD_OK) {
         FUZZ_CHECK(peeked == DFFD_ERR_CORRUPT);
         return;
     }
+    FUZZ_CHECK(need.max_vertices == verdict.need.max_vertices && need.max_controls == verdict.need.max_controls &&
+               need.max_entries == verdict.need.max_entries && need.max_triangles == verdict.need.max_triangles);
     const dffd_binding_limits lim = usable(need);
     const size_t bytes = dffd_binding_size(&lim);
     if (bytes == 0 || bytes > kMaxBindingBytes) return;
@@ -56,6 +151,7 @@ void load_one(const unsigned char* data, size_t size) {
     detail = nullptr;
     const dffd_status st = dffd_binding_load(&b, data, size, &detail);
     FUZZ_CHECK(detail != nullptr);
+    FUZZ_CHECK((st == DFFD_OK) == verdict.stream);
     if (st != DFFD_OK) {
         // The limits come from the stream itself, so only corruption can refuse it; a refused
         // load leaves the binding empty.
@@ -82,6 +178,81 @@ void load_one(const unsigned char* data, size_t size) {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// A valid binding from the choices, encoded by the format above: 1 to 12 vertices, 4 to 16
+// controls (with or without the 8 corners), rows of 1 to 5 increasing columns whose weights are
+// multiples of 2^-20 summing to exactly 1, finite positions, 0 to 6 triangles.
+
+struct Stream {
+    std::vector<unsigned char> b;
+    void u(uint64_t v, int n) {
+        for (int i = 0; i < n; ++i) b.push_back(static_cast<unsigned char>(v >> (8 * i)));
+    }
+    void f(double d) {
+        uint64_t v;
+        std::memcpy(&v, &d, 8);
+        u(v, 8);
+    }
+    void pad() {
+        while (b.size() % 8) b.push_back(0);
+    }
+};
+
+std::vector<unsigned char> generate(fuzz::Choices& c) {
+    const bool corners = c.one_in(2);
+    const uint32_t n = 1 + c.below(12), mesh_m = (corners ? 0 : 4) + c.below(9), m = mesh_m + (corners ? 8 : 0);
+    const uint32_t t = c.one_in(2) ? c.below(7) : 0;
+    std::vector<uint32_t> rows{0}, cols;
+    std::vector<double> weights;
+    for (uint32_t k = 0; k < n; ++k) {
+        std::vector<uint32_t> picked;
+        for (uint32_t j = 0; j < m; ++j)
+            if (c.one_in(4)) picked.push_back(j);
+        if (picked.empty()) picked.push_back(c.below(m));
+        if (picked.size() > 5) picked.resize(5);
+        uint32_t left = 1u << 20;
+        for (size_t j = 0; j < picked.size(); ++j) {
+            const uint32_t part = j + 1 == picked.size() ? left : c.below(left + 1);
+            left -= part;
+            cols.push_back(picked[j]);
+            weights.push_back(std::ldexp(static_cast<double>(part), -20));
+        }
+        rows.push_back(static_cast<uint32_t>(cols.size()));
+    }
+    const uint32_t e = static_cast<uint32_t>(cols.size());
+    Stream s;
+    for (char ch : std::string("DFFDBIND")) s.b.push_back(static_cast<unsigned char>(ch));
+    s.u(1, 4);
+    s.u((corners ? 1u : 0u) | (t ? 2u : 0u) | 4u, 4);  // n, m < 65536: 16-bit indices
+    for (uint32_t v : {n, m, mesh_m, e, t, 0u}) s.u(v, 4);
+    s.f(corners ? 1.0 + std::ldexp(static_cast<double>(1 + c.below(255)), -6) : 0.0);
+    for (uint32_t r : rows) s.u(r, 4);
+    for (uint32_t col : cols) s.u(col, 2);
+    s.pad();
+    for (double wt : weights) s.f(wt);
+    for (uint32_t i = 0; i < 3 * (n + m); ++i) s.f(fuzz::real(c).value);
+    for (uint32_t i = 0; i < 3 * t; ++i) s.u(c.below(n), 2);
+    s.pad();
+    uint64_t h = 1469598103934665603ull;
+    for (unsigned char byte : s.b) h = (h ^ byte) * 1099511628211ull;
+    s.u(h, 8);
+    return s.b;
+}
+
+void check_generated(fuzz::Choices& c) {
+    const std::vector<unsigned char> stream = generate(c);
+    FUZZ_CHECK(judge(stream.data(), stream.size()).stream);
+    dffd_binding_limits need;
+    FUZZ_CHECK(dffd_binding_peek(stream.data(), stream.size(), &need, nullptr) == DFFD_OK);
+    fuzz::Arena a(dffd_binding_size(&need));
+    dffd_binding b;
+    FUZZ_CHECK(dffd_binding_init(&b, &a.arena, &need) == DFFD_OK);
+    if (dffd_binding_load(&b, stream.data(), stream.size(), nullptr) != DFFD_OK)
+        FUZZ_FAIL("false failure: a valid binding stream refused");
+    fuzz::check_binding(b);
+    FUZZ_CHECK(fuzz::check_round_trip(b) == stream);
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -92,5 +263,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         for (int i = 0; i < 8; ++i) fixed[size - 8 + (size_t)i] = (unsigned char)(h >> (8 * i));
         if (std::memcmp(fixed.data(), data, size) != 0) load_one(fixed.data(), size);
     }
+    fuzz::Choices c(data, size);
+    check_generated(c);
     return 0;
 }

@@ -16,4 +16,11 @@
         }                                                                                     \
     } while (0)
 
+// An invariant that failed where the code found it: the message says which.
+#define FUZZ_FAIL(what)                                                                       \
+    do {                                                                                      \
+        std::fprintf(stderr, "fuzz invariant failed: %s (%s:%d)\n", what, __FILE__, __LINE__); \
+        std::abort();                                                                         \
+    } while (0)
+
 #endif

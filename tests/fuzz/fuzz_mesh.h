@@ -1,42 +1,145 @@
-// The checks the four mesh-reader targets share: what dffd/io/mesh.h promises about a parse, success
-// or failure.
+// The checks the four mesh-reader targets share: what dffd/io/mesh.h promises about a parse,
+// success or failure, and the two oracles against a false failure (issue 14):
+//   - a generated file (fuzz_gen.h): valid by the format's documentation, so the reader must
+//     accept it and give back exactly its values;
+//   - the writer's output (OBJ and PLY): a mesh the reader accepted, written by dffd_io's
+//     writer, must read back to the same bits (a refusal there is a false failure too).
 #ifndef DFFD_TESTS_FUZZ_MESH_H
 #define DFFD_TESTS_FUZZ_MESH_H
+
+#include <unistd.h>
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <string>
 
-#include "fuzz_check.h"
+#include "dffd/io/file.h"
 #include "dffd/io/mesh.h"
+#include "fuzz_check.h"
+#include "fuzz_gen.h"
 
 namespace fuzz {
 
-using MeshParser = bool (*)(const char*, size_t, const std::string&, dffd_io::Mesh&, std::string&);
+// A parser over bytes in memory with the read options (the PLY colours).
+using MeshParse = bool (*)(const char*, size_t, const std::string&, const dffd_io::ReadOptions&, dffd_io::Mesh&,
+                           std::string&);
 
-// Parses the bytes (never NUL-terminated: libFuzzer and the replay hand over exactly `size`
-// bytes, so ASan sees any read past the end) and checks the result.
-inline int run_mesh_parser(MeshParser parse, const uint8_t* data, size_t size) {
-    static const std::string name = "fuzz";
-    dffd_io::Mesh m;
-    // A stale mesh in `out` must be replaced, not appended to.
-    m.xyz.assign(3, 7.0);
-    m.tri.assign(3, 99u);
-    std::string err = "stale";
-    const bool ok = parse(reinterpret_cast<const char*>(data), size, name, m, err);
+// What a parse must satisfy: on failure a message that starts with the name and nothing in
+// `out`; on success whole vertices and triangles, at least one vertex, finite coordinates,
+// triangle indices in range, and colours either absent or one per vertex.
+inline void check_mesh_result(bool ok, const std::string& name, const dffd_io::Mesh& m, const std::string& err) {
     if (!ok) {
-        // Failure: a message that starts with the name, and nothing in `out`.
         FUZZ_CHECK(err.size() > name.size() && err.compare(0, name.size(), name) == 0);
-        FUZZ_CHECK(m.xyz.empty() && m.tri.empty());
-        return 0;
+        FUZZ_CHECK(m.xyz.empty() && m.tri.empty() && m.attributes.rgb.empty());
+        return;
     }
     FUZZ_CHECK(m.xyz.size() % 3 == 0 && m.tri.size() % 3 == 0);
     FUZZ_CHECK(!m.xyz.empty());  // every reader refuses a file without vertices
     for (double v : m.xyz) FUZZ_CHECK(std::isfinite(v));
     const size_t nv = m.vertex_count();
     for (uint32_t i : m.tri) FUZZ_CHECK(i < nv);
-    return 0;
+    FUZZ_CHECK(m.attributes.rgb.empty() || m.attributes.rgb.size() == m.xyz.size());
+}
+
+// Parses and checks. A stale mesh in `out` must be replaced, not appended to.
+inline bool parse_checked(MeshParse parse, const char* data, size_t size, const std::string& name,
+                          const dffd_io::ReadOptions& options, dffd_io::Mesh& m, std::string& err) {
+    m.xyz.assign(3, 7.0);
+    m.tri.assign(3, 99u);
+    m.attributes.rgb.assign(3, 5);
+    err = "stale";
+    const bool ok = parse(data, size, name, options, m, err);
+    check_mesh_result(ok, name, m, err);
+    return ok;
+}
+
+// The same mesh, bit for bit (a -0 is not a 0).
+inline void check_same_mesh(const dffd_io::Mesh& got, const dffd_io::Mesh& want) {
+    FUZZ_CHECK(same_bits(got.xyz, want.xyz));
+    FUZZ_CHECK(got.tri == want.tri);
+    FUZZ_CHECK(got.attributes.rgb == want.attributes.rgb);
+}
+
+// A scratch directory for the writers' round trips (tmpfs when there is one), removed at exit.
+inline const std::string& scratch_dir() {
+    static std::string dir = [] {
+        char tmpl[64];
+        std::snprintf(tmpl, sizeof tmpl, "%s", access("/dev/shm", W_OK) == 0 ? "/dev/shm/dffd_fuzz_XXXXXX"
+                                                                               : "/tmp/dffd_fuzz_XXXXXX");
+        const char* d = mkdtemp(tmpl);
+        FUZZ_CHECK(d != nullptr);
+        return std::string(d);
+    }();
+    static bool registered = [] {
+        std::atexit([] {
+            for (const char* f : {"/rt.obj", "/rt.ply", "/rt_ascii.ply", "/list.txt"}) std::remove((dir + f).c_str());
+            rmdir(dir.c_str());
+        });
+        return true;
+    }();
+    (void)registered;
+    return dir;
+}
+
+// Writes m with `write` to the scratch file `file`, reads it back with `parse` and checks that
+// the reader accepts the writer's output and gives back the same mesh.
+template <class Write>
+void check_written(const dffd_io::Mesh& m, const char* file, Write write, MeshParse parse,
+                   const dffd_io::ReadOptions& options) {
+    const std::string path = scratch_dir() + file;
+    std::string err;
+    if (!write(path, m, err)) {
+        std::fprintf(stderr, "fuzz: the writer refused a mesh the reader accepted: %s\n", err.c_str());
+        FUZZ_FAIL("writer refused a parsed mesh");
+    }
+    dffd_io::FileBytes f;
+    FUZZ_CHECK(dffd_io::read_file(path, f, err));
+    dffd_io::Mesh back;
+    if (!parse_checked(parse, f.chars(), f.size(), path, options, back, err)) {
+        std::fprintf(stderr, "fuzz: the reader refused the writer's output: %s\n", err.c_str());
+        FUZZ_FAIL("reader refused the writer's output");
+    }
+    check_same_mesh(back, m);
+}
+
+// A generator: a valid file from the choices, and the mesh the reader must give back for it
+// (with the read options `options`).
+struct Generated {
+    std::string file;
+    dffd_io::Mesh mesh;
+};
+
+// The generated file must parse, to exactly the generator's mesh.
+inline void check_generated(MeshParse parse, const Generated& g, const dffd_io::ReadOptions& options) {
+    const Exact bytes(g.file);
+    dffd_io::Mesh m;
+    std::string err;
+    if (!parse_checked(parse, bytes.data(), bytes.size(), "generated", options, m, err)) {
+        show_false_failure(g.file, err);
+        FUZZ_FAIL("false failure: a valid file refused");
+    }
+    check_same_mesh(m, g.mesh);
+}
+
+// The fan triangulation dffd/io/mesh.h documents: corners c0 .. ck give (c0, c(i-1), ci).
+inline void fan(const std::vector<uint32_t>& corners, std::vector<uint32_t>& tri) {
+    for (size_t i = 2; i < corners.size(); ++i) {
+        tri.push_back(corners[0]);
+        tri.push_back(corners[i - 1]);
+        tri.push_back(corners[i]);
+    }
+}
+
+// The parsers of the mesh formats by name, with options (parse_xyz etc. take none).
+inline const dffd_io::MeshFormat& format_named(const char* file_name) {
+    const dffd_io::MeshFormat* f = dffd_io::mesh_format_for(file_name);
+    FUZZ_CHECK(f != nullptr);
+    return *f;
 }
 
 }  // namespace fuzz
