@@ -7,7 +7,21 @@
 # With DFFD_FUZZ (clang only, see the top-level CMakeLists.txt): fuzz_<name>, the libFuzzer
 # binaries, e.g.
 #     build-fuzz/tests/fuzz/fuzz_obj -max_total_time=600 -max_len=16384 NEW_DIR tests/fuzz/corpus/obj
-set(DFFD_FUZZ_TARGETS xyz obj off ply landmarks binding geometry)
+# (tests/fuzz/campaign.sh runs one campaign and merges its finds into the corpus).
+#
+# Every fuzz_<name>.cpp here is a target: a new reader's target is its file, and its corpus
+# directory (the seeds of make_seeds.py to start with).
+file(GLOB DFFD_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+set(DFFD_FUZZ_TARGETS)
+foreach(source IN LISTS DFFD_FUZZ_SOURCES)
+  get_filename_component(stem ${source} NAME_WE)
+  string(REGEX REPLACE "^fuzz_" "" name ${stem})
+  if(NOT IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    message(FATAL_ERROR "tests/fuzz/${stem}.cpp has no corpus: add tests/fuzz/corpus/${name}/ "
+                        "(python3 tests/fuzz/make_seeds.py writes seeds to start from)")
+  endif()
+  list(APPEND DFFD_FUZZ_TARGETS ${name})
+endforeach()
 
 foreach(name IN LISTS DFFD_FUZZ_TARGETS)
   set(sources fuzz_${name}.cpp)

@@ -115,6 +115,24 @@ put("ply", "ascii_order", "ply\nformat ascii 1.0\nelement face 1\nproperty list 
     "element vertex 3\nproperty double z\nproperty double y\nproperty double x\nproperty int flags\n"
     "end_header\n3 2 1 0\n0 0 0 1\n0 0 1 2\n0 1 0 3\n")
 
+# vertex colours (fuzz_ply asks for them too): the types and their scaling, and refusals
+put("ply", "colours_ascii", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+    "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nelement face 1\n"
+    "property list uchar int vertex_indices\nend_header\n0 0 0 255 0 0\n1 0 0 0 255 0\n0 1 0 0 0 255\n3 0 1 2\n")
+put("ply", "colours_types", "ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\n"
+    "property double z\nproperty ushort red\nproperty float green\nproperty int blue\nend_header\n"
+    "0 0 0 65535 0.5 7\n1 2 3 257 1e9 0\n")
+put("ply", "colours_out_of_range", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+    "property float z\nproperty short red\nproperty short green\nproperty short blue\nend_header\n0 0 0 300 -1 5\n")
+put("ply", "colours_nan", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+    "property float z\nproperty float red\nproperty float green\nproperty float blue\nend_header\n0 0 0 nan 0 1\n")
+put("ply", "colours_list", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+    "property float z\nproperty list uchar uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
+    "0 0 0 1 9 0 1\n")
+put("ply", "colours_bin_be", b"ply\nformat binary_big_endian 1.0\nelement vertex 2\nproperty double x\n"
+    b"property double y\nproperty double z\nproperty float red\nproperty double green\nproperty uint8 blue\n"
+    b"end_header\n" + struct.pack(">dddfdB", 0, 0, 0, 0.25, -3.0, 9) + struct.pack(">dddfdB", 1, 1, 1, 2.0, 0.5, 200))
+
 # --- landmarks (all four text formats go to the same target)
 put("landmarks", "landmarks3d", "# k x y z\n0 0.5 8 0\n12 -1e-3 2.5e2 +3\n1486 1 2 3\n")
 put("landmarks", "landmarks3d_dup", "3 0 0 0\n3 1 1 1\n")
@@ -224,4 +242,24 @@ put("geometry", "tame", bytes([1 | 32 | (2 << 2), 0, 0]) +
     b"".join(struct.pack("<3d", math.sin(i), math.cos(3 * i), math.sin(7 * i + 1)) for i in range(40)))
 put("geometry", "tame_nocorners", bytes([1 | 2 | 32, 0, 0]) +
     b"".join(struct.pack("<3d", math.sin(i), math.cos(3 * i), math.sin(7 * i + 1)) for i in range(12)))
+# --- pnm (dffd texture --images): the four formats, 8 and 16 bits, comments, and refusals
+put("pnm", "p2", "P2\n# grey\n3 2\n255\n0 128 255\n1 2 3\n")
+put("pnm", "p3", "P3 2 1 65535 0 1 2 65535 300 7\n")
+put("pnm", "p5", b"P5\n2 2\n255\n\x00\x7f\x80\xff")
+put("pnm", "p6_16", b"P6 1 2 1023\n" + struct.pack(">6H", 0, 1023, 512, 1, 2, 3))
+put("pnm", "p5_comments", b"P5#c\n#d\n 2#e\n1\n#f\n255\t\x01\x02trailing")
+put("pnm", "bad_truncated", b"P6\n4 4\n255\n\x01\x02\x03")
+put("pnm", "bad_sample", "P2 2 1 10 3 11\n")
+put("pnm", "bad_huge", "P5 40000 40000 255\n")
+put("pnm", "bad_maxval", "P5 1 1 65536\n\x00\x00")
+put("pnm", "bad_magic", "P4 1 1\n\x00")
+put("pnm", "bad_no_space", b"P5 1 1 255#c\n\x00")
+
+# --- image lists
+put("image_list", "list", "# views\nimg/front.ppm\n\n  side.pgm  \n/abs/top.ppm\n# end\n")
+put("image_list", "list_bom_crlf", b"\xef\xbb\xbfa.ppm\r\nb c.ppm\r\n")
+put("image_list", "list_hash", "a#b.ppm\n #not a comment?\n")
+put("image_list", "list_empty", "# nothing\n\n")
+put("image_list", "list_control", "a.ppm\nb\x01.ppm\n")
+put("image_list", "list_utf8", "caf\xc3\xa9.ppm\n\xff\xfe.pgm\n".encode("latin-1"))
 print("seeds in", OUT)
