@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Bad input, degenerate geometry and output faults, end to end (issue 6). Argument: the dffd
-# binary. Every subcommand gets every bad file of tests/bad_input/ (listed, with the expected
-# exit code and message, in tests/bad_input/cases.txt) in every input position where it is
-# bad, plus a directory and a missing file in every input position, and bad output paths for
+# binary. Every subcommand but animate gets every bad file of tests/bad_input/ (listed, with the
+# expected exit code and message, in tests/bad_input/cases.txt) in every input position where it
+# is bad, plus a directory and a missing file in every input position, and bad output paths for
 # every output. Each run must:
 #   - exit with the expected code (never 0, never a signal: below 128; a hang of 20 s fails);
 #   - say on stderr which file is wrong (its path) and what is wrong (the expected pattern);
@@ -38,7 +38,7 @@ fail() {
 
 # The output directory: empty but for subdirectories to write to (adir.obj, adir.txt, ...: an
 # output path that is a directory, with the extension its command wants).
-dirs="adir.obj adir.txt adir.bind adir.json"
+dirs="adir.obj adir.txt adir.bind adir.json adir.png adir.ply"
 reset_out() {
     local f
     for f in "$out"/*; do [[ ${f##*/} == adir.* ]] || rm -rf "$f"; done
@@ -121,12 +121,24 @@ position() {
         synth) cmd=(synth "$f" -o "$out/s.xyz" --truth "$out/t.obj" --points 100) outs="s.xyz t.obj" ;;
         compare.a) cmd=(compare "$f" "$M") outs="" ;;
         compare.b) cmd=(compare "$M" "$f") outs="" ;;
+        patches) cmd=(patches "$f" -o "$out/o.xyz" --cell 0.5 --min-points 3) outs="o.xyz" ;;
+        render.mesh) cmd=(render "$f" --size 64x48 -o "$out/o.png") outs="o.png" ;;
+        render.points) cmd=(render "$M" --points "$f" --size 64x48 -o "$out/o.png") outs="o.png" ;;
+        render.camera) cmd=(render "$M" --camera "$f" --size 64x48 -o "$out/o.png") outs="o.png" ;;
+        render.colors) cmd=(render "$f" --colors --size 64x48 -o "$out/o.png") outs="o.png" ;;
+        texture.model) cmd=(texture "$f" --images "$G/images.txt" --cameras "$G/view_cams.txt" -o "$out/o.ply")
+                       outs="o.ply" ;;
+        texture.list) cmd=(texture "$M" --images "$f" --cameras "$G/view_cams.txt" -o "$out/o.ply") outs="o.ply" ;;
+        texture.image)  # the image second in a list beside a good one
+            printf '%s\n%s\n' "$G/view.ppm" "$f" >"$tmp/images.txt"
+            cmd=(texture "$M" --images "$tmp/images.txt" --cameras "$G/view_cams.txt" -o "$out/o.ply") outs="o.ply" ;;
+        texture.cams) cmd=(texture "$M" --images "$G/images.txt" --cameras "$f" -o "$out/o.ply") outs="o.ply" ;;
         *) echo "unknown position $1" >&2; exit 2 ;;
     esac
 }
 points_positions="delaunay sibson.controls sibson.queries freeze.control align.points fit.control fit.points fit.truth
-                  compare.a compare.b"
-mesh_positions="controls freeze.model align.model fit.model synth"
+                  compare.a compare.b patches render.points"
+mesh_positions="controls freeze.model align.model fit.model synth render.mesh texture.model"
 declare -A kind_positions=(
     [geom]="$points_positions $mesh_positions"
     [mesh]="$mesh_positions"
@@ -135,21 +147,30 @@ declare -A kind_positions=(
     [lm3]="align.lm3"
     [obs2d]="align.obs2d fit.obs2d"
     [obs2d_align]="align.obs2d"
-    [cams]="align.cams fit.cams"
+    [cams]="align.cams fit.cams render.camera texture.cams"
     [pp]="align.ppmodel align.pptarget"
+    [image]="texture.image"
+    [list]="texture.list"
+    [colors]="render.colors"
 )
+# Every position but those of the mesh and point files, for the loops below.
+side_positions="deform.binding deform.disp align.lm3 align.obs2d align.cams align.ppmodel align.pptarget fit.binding
+                fit.obs2d fit.cams render.camera render.colors texture.list texture.image texture.cams"
 
 # Sanity: the good files work in every position (else the failures below would prove nothing).
-for p in $points_positions $mesh_positions deform.binding deform.disp align.lm3 align.obs2d align.cams \
-    align.ppmodel align.pptarget fit.binding fit.obs2d fit.cams; do
+for p in $points_positions $mesh_positions $side_positions; do
     case $p in
-        delaunay | sibson.queries | align.points | fit.points) good=$G/points.xyz ;;
+        delaunay | sibson.queries | align.points | fit.points | patches | render.points) good=$G/points.xyz ;;
         sibson.controls | freeze.control | fit.control) good=$G/control.obj ;;
         deform.binding | fit.binding) good=$G/model.bind ;;
         deform.disp) good=$G/disp.txt ;;
         align.lm3) good=$G/lm3.txt ;;
         align.obs2d | fit.obs2d) good=$G/obs2d.txt ;;
-        align.cams | fit.cams) good=$G/cams.txt ;;
+        align.cams | fit.cams | render.camera) good=$G/cams.txt ;;
+        texture.cams) good=$G/view_cams.txt ;;
+        texture.list) good=$G/images.txt ;;
+        texture.image) good=$G/view16.pgm ;;
+        render.colors) good=$G/model_colors.ply ;;
         align.ppmodel) good=$G/model.pp ;;
         align.pptarget) good=$G/target.pp ;;
         *) good=$G/model.obj ;;
@@ -181,14 +202,15 @@ while read -r file kind code pattern; do
 done <"$corpus/cases.txt"
 [ "$n_listed" -gt 100 ] || fail "cases.txt lists only $n_listed files"
 
-# Special paths in every input position: a directory, a missing file.
-for p in $points_positions $mesh_positions deform.binding deform.disp align.lm3 align.obs2d align.cams \
-    align.ppmodel align.pptarget fit.binding fit.obs2d fit.cams; do
+# Special paths in every input position: a directory, a missing file, an empty name (not for
+# an image, which is named in a list: an empty line there is skipped).
+for p in $points_positions $mesh_positions $side_positions; do
     position "$p" "$tmp/adir"
     expect_fail 3 ': is a directory' "$tmp/adir" "$quiet" "$outs" -- "$dffd" "${cmd[@]}"
     position "$p" "$tmp/no_such_file.obj"
     expect_fail 3 ': cannot open: No such file or directory' "$tmp/no_such_file.obj" "$quiet" "$outs" -- \
         "$dffd" "${cmd[@]}"
+    [ "$p" != texture.image ] || continue
     position "$p" ""
     expect_fail 2 'empty' "" "$quiet" "" -- "$dffd" "${cmd[@]}"
 done
@@ -211,13 +233,17 @@ output_cmd() {
         fit.report) cmd=(fit "$M" "$C" "$P" -o "$out/o.obj" --report "$b") outs="o.obj" ;;
         synth.o) cmd=(synth "$M" -o "$b" --truth "$out/t.obj" --points 100) outs="t.obj" ;;
         synth.truth) cmd=(synth "$M" -o "$out/s.xyz" --truth "$b" --points 100) outs="s.xyz" ;;
+        render) cmd=(render "$M" --size 64x48 -o "$b") outs="" ;;
+        texture) cmd=(texture "$M" --images "$G/images.txt" --cameras "$G/view_cams.txt" -o "$b") outs="" ;;
     esac
 }
-for o in delaunay controls freeze deform align.o align.matrix fit.o fit.report synth.o synth.truth; do
+for o in delaunay controls freeze deform align.o align.matrix fit.o fit.report synth.o synth.truth render texture; do
     case $o in
         delaunay | align.matrix | synth.o) ext=txt ;;
         freeze) ext=bind ;;
         fit.report) ext=json ;;
+        render) ext=png ;;
+        texture) ext=ply ;;
         *) ext=obj ;;
     esac
     output_cmd "$o" "$out/adir.$ext"
@@ -271,6 +297,9 @@ limited=(bash -c 'trap "" XFSZ; ulimit -f "$0" && exec "$@"')
 expect_fail 7 'File too large' "$out/o.txt" quiet "o.txt" -- "${limited[@]}" 1 "$dffd" delaunay "$P" -o "$out/o.txt"
 expect_fail 7 'File too large' "$out/o.bind" quiet "o.bind" -- \
     "${limited[@]}" 2 "$dffd" freeze "$M" "$C" -o "$out/o.bind"
+expect_fail 7 'File too large' "$out/o.png" quiet "o.png" -- "${limited[@]}" 1 "$dffd" render "$M" -o "$out/o.png"
+expect_fail 7 'File too large' "$out/o.ply" quiet "o.ply" -- \
+    "${limited[@]}" 1 "$dffd" texture "$M" --images "$G/images.txt" --cameras "$G/view_cams.txt" -o "$out/o.ply"
 # Twice each: one of the two runs starts with the first output present (expect_fail alternates).
 for k in 1 2; do
     expect_fail 7 'File too large' "$out/t.obj" quiet "s.xyz t.obj" -- \
@@ -292,6 +321,7 @@ finite() {
                            END { exit bad }' "$f" ;;
         *.json) ! grep -Eiq '": *-?(nan|inf)' "$f" ;;
         *.ply) "$dffd" compare "$f" "$f" >/dev/null 2>&1 ;;
+        *.png) [ "$(head -c 8 "$f" | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] ;;
         *.bind)
             : >"$tmp/none.txt"
             "$dffd" deform "$f" --displacements "$tmp/none.txt" -o "$tmp/check.obj" 2>/dev/null &&
@@ -337,6 +367,7 @@ accept_cmd() {  # accept_cmd BASE FILE: sets cmd and outs
         cams.txt) cmd=(align "$M" --landmarks2d "$G/obs2d.txt" --cameras "$f" -o "$out/o.obj") outs="o.obj" ;;
         model.pp) cmd=(align "$M" --pp-model "$f" --pp-target "$G/target.pp" -o "$out/o.obj") outs="o.obj" ;;
         target.pp) cmd=(align "$M" --pp-model "$G/model.pp" --pp-target "$f" -o "$out/o.obj") outs="o.obj" ;;
+        images.txt) cmd=(texture "$M" --images "$f" --cameras "$G/view_cams.txt" -o "$out/o.ply") outs="o.ply" ;;
     esac
 }
 n_accept=0
@@ -359,7 +390,14 @@ for f in "$corpus"/accept/*; do
     done
     n_accept=$((n_accept + 1))
 done
-[ "$n_accept" = 30 ] || fail "expected 30 accepted variants, found $n_accept"
+[ "$n_accept" = 33 ] || fail "expected 33 accepted variants, found $n_accept"
+
+# The colour files are bad only for --colors: as meshes they are good.
+while read -r file kind code pattern; do
+    case $file in "" | \#*) continue ;; esac
+    [ "$kind" = colors ] || continue
+    expect_ok '' "o.png" -- "$dffd" render "$corpus/$file" --size 64x48 -o "$out/o.png"
+done <"$corpus/cases.txt"
 
 # ---------------------------------------------------------------------------------------------
 # C. Degenerate geometry: the documented error, or the documented fallback with finite outputs.

@@ -120,6 +120,50 @@ def rechecksum(b):
     return b[:-8] + struct.pack("<Q", fnv1a(b[:-8]))
 
 
+# --------------------------------------------------------------------------------------------
+# Images (dffd texture --images) and vertex colours (dffd render --colors).
+
+def pnm(magic, w, h, maxval, samples, comment=""):
+    """A Netpbm image: P5/P6 raw (1 or 2 bytes a sample), P2/P3 plain."""
+    head = "P%s\n%s%d %d\n%d\n" % (magic, comment, w, h, maxval)
+    if magic in ("2", "3"):
+        per = len(samples) // h
+        rows = [" ".join(str(v) for v in samples[r * per:(r + 1) * per]) for r in range(h)]
+        return (head + "\n".join(rows) + "\n").encode()
+    fmt = ">%dH" % len(samples) if maxval >= 256 else "%dB" % len(samples)
+    return head.encode() + struct.pack(fmt, *samples)
+
+
+def png(w, h, rgb):
+    """A PNG file (8-bit RGB), for the case of a PNG given where a PGM or PPM is read."""
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    raw = b"".join(b"\0" + bytes(rgb[3 * w * y:3 * w * (y + 1)]) for y in range(h))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def ply_colour_text(v, f, types=("uchar", "uchar", "uchar"), colours=None, list_red=False):
+    """Ascii PLY with red, green, blue vertex properties of the given types (None: left out)."""
+    s = ("ply\nformat ascii 1.0\ncomment dffd bad-input corpus\nelement vertex %d\nproperty float x\n"
+         "property float y\nproperty float z\n" % len(v))
+    for name, t in zip(("red", "green", "blue"), types):
+        if t is None:
+            continue
+        s += ("property list uchar %s %s\n" if list_red and name == "red" else "property %s %s\n") % (t, name)
+    s += "element face %d\nproperty list uchar int vertex_indices\nend_header\n" % len(f)
+    for i, p in enumerate(v):
+        c = colours[i] if colours else ((i * 37) % 256, (i * 91) % 256, (i * 53) % 256)
+        vals = [str(x) for x, t in zip(c, types) if t is not None]
+        if list_red:
+            vals[0] = "1 " + vals[0]
+        s += "%s %s %s %s\n" % (num(p[0]), num(p[1]), num(p[2]), " ".join(vals))
+    s += "".join("3 %d %d %d\n" % t for t in f)
+    return s
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit("usage: make_corpus.py DFFD_BINARY")
@@ -342,6 +386,97 @@ def main():
     }
     for name, data in side.items():
         put("bad/" + name, data)
+
+    # ----------------------------------------------------------------------------------------
+    # Images, image lists and colours. Two good views of the model (16 x 12 pixels): an 8-bit
+    # PPM and a 16-bit PGM, listed in good/images.txt, with a camera each in good/view_cams.txt
+    # (10 units in front, f = 50 px); a PLY model with colours for render --colors.
+    W, H = 16, 12
+    rgb = [(x * 16 + c * 40) % 256 if c < 2 else (y * 20) % 256 for y in range(H) for x in range(W) for c in range(3)]
+    put("good/view.ppm", pnm("6", W, H, 255, rgb, "# dffd bad-input corpus\n"))
+    put("good/view16.pgm", pnm("5", W, H, 65535, [(x * 4000 + y * 300) % 65536 for y in range(H) for x in range(W)]))
+    images = "# the views of the model, relative to this list\nview.ppm\nview16.pgm\n"
+    put("good/images.txt", images)
+    cam = [50, 0, -7.5, 7.5 * 10, 0, -50, -5.5, 5.5 * 10, 0, 0, -1, 10]
+    put("good/view_cams.txt", "# one camera per image\n" + (" ".join(num(x) for x in cam) + "\n") * 2)
+    put("good/model_colors.ply", ply_colour_text(V, F))
+    accepted_list = images.replace("view", "../good/view")
+    put("accept/images_crlf.txt", accepted_list.replace("\n", "\r\n"))
+    put("accept/images_bom.txt", BOM + accepted_list.encode())
+    put("accept/images_bom_crlf.txt", BOM + accepted_list.replace("\n", "\r\n").encode())
+
+    img = {
+        "img_empty.ppm": b"",
+        "img_magic_only.ppm": b"P6",
+        "img_text.pgm": b"hello, not an image\n",
+        "img_garbage.ppm": garbage,
+        "img_bad_magic_p4.pbm": b"P4\n8 2\n\x0f\xf0",
+        "img_bad_magic_p7.pam": b"P7\nWIDTH 1\nHEIGHT 1\nDEPTH 3\nMAXVAL 255\nTUPLTYPE RGB\nENDHDR\n\x01\x02\x03",
+        "img_png.png": png(2, 2, [255, 0, 0, 0, 255, 0, 0, 0, 255, 9, 9, 9]),
+        "img_no_space_magic.pgm": b"P52 2 255\n\x01\x02\x03\x04",
+        "img_width_junk.ppm": b"P6\nabc 4\n255\n",
+        "img_width_negative.ppm": b"P6 -4 4 255\n",
+        "img_header_truncated.ppm": b"P6\n4 4\n",
+        "img_huge_side.ppm": b"P6\n40000 10\n255\n" + garbage,
+        "img_huge_pixels.pgm": b"P5 32768 32768 255\n" + garbage,
+        "img_zero_width.pgm": b"P5 0 4 255\n",
+        "img_maxval_zero.pgm": b"P5 2 2 0\n\x00\x00\x00\x00",
+        "img_maxval_big.ppm": b"P6 2 2 65536\n" + b"\x00" * 24,
+        "img_no_space_maxval.pgm": b"P5 2 2 255",
+        "img_truncated_p6.ppm": b"P6\n4 4\n255\n" + garbage[:20],
+        "img_truncated_p5_16.pgm": b"P5\n4 4\n65535\n" + garbage[:20],
+        "img_truncated_p2.pgm": b"P2\n3 3\n255\n1 2 3\n4 5\n",
+        "img_truncated_p3.ppm": b"P3 3 1 255\n1 2 3 4 5 6 7        \n",
+        "img_depth_grey_as_rgb.ppm": b"P6\n4 4\n255\n" + bytes(range(16)),
+        "img_depth_8_as_16.pgm": b"P5\n4 4\n65535\n" + bytes(range(16)),
+        "img_lying_header.ppm": b"P6\n100 100\n255\n" + bytes(garbage[:300]),
+        "img_sample_above.pgm": b"P5 2 2 100\n\x0a\xc8\x03\x04",
+        "img_sample_above_16.ppm": b"P6 1 1 1000\n\x03\xe8\xff\xff\x00\x00",
+        "img_sample_above_plain.ppm": b"P3 1 1 10\n3 11 2\n",
+        "img_plain_junk.pgm": b"P2 2 2 255\n1 2 x 4\n",
+    }
+    for name, data in img.items():
+        put("bad/" + name, data)
+    lists = {
+        "list_empty.txt": "",
+        "list_comments_only.txt": "# no views\n\n   \n",
+        "list_control_byte.txt": "../good/view.ppm\nview\x01.ppm\n",
+        "list_binary.txt": garbage,
+        "list_missing_image.txt": "../good/view.ppm\nno_such_image.ppm\n",
+        "list_directory.txt": "../good/view.ppm\n../good\n",
+        "list_bad_image.txt": "../good/view.ppm\n# the second view\nimg_truncated_p6.ppm\n",
+        "list_too_many.txt": "../good/view.ppm\n../good/view16.pgm\n../good/view.ppm\n",
+        "list_too_few.txt": "../good/view.ppm\n",
+    }
+    for name, data in lists.items():
+        put("bad/" + name, data)
+    nan = float("nan")
+    col = {
+        "colors_out_of_range.ply": ply_colour_text(T4, [(0, 1, 2)], ("int", "uchar", "uchar"),
+                                                   [(300, 0, 0), (1, 2, 3), (4, 5, 6), (7, 8, 9)]),
+        "colors_negative.ply": ply_colour_text(T4, [(0, 1, 2)], ("short", "short", "short"),
+                                               [(0, 0, 0), (1, 2, 3), (4, -1, 6), (7, 8, 9)]),
+        "colors_nan_ascii.ply": ply_colour_text(T4, [(0, 1, 2)], ("float", "float", "float"),
+                                                [(0, 0, 0), (0.5, 1, "nan"), (1, 1, 1), (0, 0, 1)]),
+        "colors_list.ply": ply_colour_text(T4, [(0, 1, 2)], list_red=True),
+        "colors_partial.ply": ply_colour_text(T4, [(0, 1, 2)], ("uchar", "uchar", None)),
+        "colors_none.ply": ply_ascii_text(T4, [(0, 1, 2)]),
+        "colors_obj.obj": "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 0 0 1 1 1 1\nf 1 2 3\n",
+        "colors_off.off": "COFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 255\n"
+                          "0 0 1 9 9 9 255\n3 0 1 2\n",
+    }
+    head = ("ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+            "property float z\nproperty float red\nproperty float green\nproperty float blue\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n")
+    body = b"".join(struct.pack("<6f", p[0], p[1], p[2], nan if i == 3 else 0.5, 0.25, 1.0) for i, p in enumerate(T4))
+    col["colors_nan_binary.ply"] = head.encode() + body + struct.pack("<B3i", 3, 0, 1, 2)
+    for name, data in col.items():
+        put("bad/" + name, data)
+    # Bad everywhere (kind geom): a colour value outside its declared type, a truncated
+    # binary file with colours.
+    put("bad/ply_colour_type_range.ply", ply_colour_text(T4, [(0, 1, 2)], ("ushort", "ushort", "ushort"),
+                                                         [(0, 0, 0), (1, 2, 3), (70000, 5, 6), (7, 8, 9)]))
+    put("bad/ply_colour_truncated.ply", (head.encode() + body)[:-30])
 
     # ----------------------------------------------------------------------------------------
     # Degenerate geometry (well-formed files): the script's section C.
