@@ -62,11 +62,20 @@ bool parse_cameras_impl(const char* d, size_t n, const text::Report& report, std
         double P[12];
         for (int c = 0; c < 12; ++c)
             if (!finite(t[c], P[c])) return report.line(line, t[c].q() + " is not a finite number");
-        const double det = P[0] * (P[5] * P[10] - P[6] * P[9]) - P[1] * (P[4] * P[10] - P[6] * P[8]) +
-                           P[2] * (P[4] * P[9] - P[5] * P[8]);
-        double f2 = 0;
+        // The test is scale-free: it runs on the left 3x3 scaled by a power of two to a largest
+        // entry in [1, 2), so that |M|_F^3 neither overflows (entries beyond about 1e102) nor
+        // underflows (below about 1e-103), which refused such cameras as singular.
+        double big = 0;
         for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) f2 += P[4 * i + j] * P[4 * i + j];
+            for (int j = 0; j < 3; ++j) big = std::fmax(big, std::fabs(P[4 * i + j]));
+        const int e = big > 0 ? std::ilogb(big) : 0;
+        double M[9];
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) M[3 * i + j] = std::ldexp(P[4 * i + j], -e);
+        const double det = M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) +
+                           M[2] * (M[3] * M[7] - M[4] * M[6]);
+        double f2 = 0;
+        for (double m : M) f2 += m * m;
         const double f = std::sqrt(f2);
         if (!(std::fabs(det) > 1e-12 * f * f * f))
             return report.line(line, "the camera's left 3x3 is singular (not a finite projective camera)");
