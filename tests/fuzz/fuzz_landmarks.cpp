@@ -4,7 +4,9 @@
 // .pp) as it is: each refuses the others' formats within a few bytes, so this costs little and
 // lets one corpus entry reach any of them. Checked: finite values, line numbers within the
 // file, a camera that is not singular by the documented rule, a failure with the file name and
-// nothing left behind. The range and duplicate checks then run on whatever parsed, against an
+// nothing left behind; and, for the three record formats, agreement both ways with a reference
+// written from landmarks.h (below): a file it finds valid must parse to exactly its records, one
+// it finds invalid must be refused at the line it names. The range and duplicate checks then run on whatever parsed, against an
 // independent verdict: they must fail exactly when some record is out of range (vertex >= 1000,
 // camera >= 4) or repeats an earlier one (the same vertex; the same vertex and camera), and then
 // name the line of such a record.
@@ -96,12 +98,192 @@ void check_observation_checks(const std::vector<dffd_io::Observation2d>& o) {
     if (!ok) FUZZ_CHECK((range.empty() ? dup : range).count(message_line(why, kName)) == 1);
 }
 
+// ---------------------------------------------------------------------------------------------
+// The reference for the three record formats, from landmarks.h alone: a UTF-8 BOM skipped; lines
+// end at LF; '#' starts a comment; a control byte (below 0x20 but tab, VT, FF, CR; or DEL)
+// before it is an error; tokens are separated by space, tab, CR, VT, FF; blank lines skipped.
+// Indices are decimal digits (at most 2^32 - 1); numbers are decimals ([+-] digits [. digits]
+// or . digits, then [eE] [+-] digits) whose value (strtod) is finite, an underflow reading as
+// a signed zero. Cameras: 12 numbers, and the documented |det M| > 1e-12 |M|_F^3, decided in
+// long double with a margin (unsure within a factor of 2 of the bound); at least one camera.
+
+enum class Ref { Valid, Invalid, Unsure };
+
+struct Record {
+    size_t line;
+    std::vector<std::string> tokens;
+};
+
+struct Records {
+    std::vector<Record> records;
+    size_t bad_line = 0;  // a control byte's line, or 0
+};
+
+Records records_of(const char* d, size_t n) {
+    Records r;
+    size_t i = n >= 3 && static_cast<unsigned char>(d[0]) == 0xEF && static_cast<unsigned char>(d[1]) == 0xBB &&
+                       static_cast<unsigned char>(d[2]) == 0xBF
+                   ? 3
+                   : 0;
+    for (size_t line = 1; i < n; ++line) {
+        size_t e = i;
+        while (e < n && d[e] != '\n') ++e;
+        size_t c = i;
+        while (c < e && d[c] != '#') ++c;
+        Record rec{line, {}};
+        std::string tok;
+        for (size_t k = i; k < c; ++k) {
+            const unsigned char ch = static_cast<unsigned char>(d[k]);
+            if ((ch < 0x20 && ch != '\t' && ch != '\v' && ch != '\f' && ch != '\r') || ch == 0x7f) {
+                r.bad_line = line;
+                return r;
+            }
+            if (ch == ' ' || ch == '\t' || ch == '\v' || ch == '\f' || ch == '\r') {
+                if (!tok.empty()) rec.tokens.push_back(tok);
+                tok.clear();
+            } else {
+                tok += static_cast<char>(ch);
+            }
+        }
+        if (!tok.empty()) rec.tokens.push_back(tok);
+        if (!rec.tokens.empty()) r.records.push_back(rec);
+        i = e + 1;
+    }
+    return r;
+}
+
+bool ref_index(const std::string& t, uint32_t& v) {
+    if (t.empty()) return false;
+    uint64_t x = 0;
+    for (char ch : t) {
+        if (ch < '0' || ch > '9') return false;
+        x = x > 0xFFFFFFFFull ? x : x * 10 + static_cast<uint64_t>(ch - '0');
+    }
+    if (x > 0xFFFFFFFFull) return false;
+    v = static_cast<uint32_t>(x);
+    return true;
+}
+
+bool ref_number(const std::string& t, double& v) {
+    size_t i = 0;
+    if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+    size_t digits = 0;
+    while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i, ++digits;
+    if (i < t.size() && t[i] == '.') {
+        ++i;
+        while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i, ++digits;
+    }
+    if (digits == 0) return false;
+    if (i < t.size() && (t[i] == 'e' || t[i] == 'E')) {
+        ++i;
+        if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+        const size_t start = i;
+        while (i < t.size() && t[i] >= '0' && t[i] <= '9') ++i;
+        if (i == start) return false;
+    }
+    if (i != t.size()) return false;
+    v = std::strtod(t.c_str(), nullptr);
+    return std::isfinite(v);
+}
+
+// The line a failure must name for a Ref::Invalid (0: a whole-file message).
+Ref ref_landmarks(const Records& r, std::vector<dffd_io::Landmark3d>& out, size_t& line) {
+    line = r.bad_line;
+    for (const Record& rec : r.records) {
+        if (r.bad_line && rec.line > r.bad_line) break;
+        dffd_io::Landmark3d m;
+        m.line = rec.line;
+        if (rec.tokens.size() != 4 || !ref_index(rec.tokens[0], m.vertex) || !ref_number(rec.tokens[1], m.xyz[0]) ||
+            !ref_number(rec.tokens[2], m.xyz[1]) || !ref_number(rec.tokens[3], m.xyz[2])) {
+            line = rec.line;
+            return Ref::Invalid;
+        }
+        out.push_back(m);
+    }
+    return r.bad_line ? Ref::Invalid : Ref::Valid;
+}
+
+Ref ref_observations(const Records& r, std::vector<dffd_io::Observation2d>& out, size_t& line) {
+    line = r.bad_line;
+    for (const Record& rec : r.records) {
+        if (r.bad_line && rec.line > r.bad_line) break;
+        dffd_io::Observation2d o;
+        o.line = rec.line;
+        if (rec.tokens.size() != 4 || !ref_index(rec.tokens[0], o.vertex) || !ref_index(rec.tokens[1], o.camera) ||
+            !ref_number(rec.tokens[2], o.u) || !ref_number(rec.tokens[3], o.v)) {
+            line = rec.line;
+            return Ref::Invalid;
+        }
+        out.push_back(o);
+    }
+    return r.bad_line ? Ref::Invalid : Ref::Valid;
+}
+
+Ref ref_cameras(const Records& r, std::vector<double>& out, size_t& line) {
+    line = r.bad_line;
+    bool unsure = false;
+    for (const Record& rec : r.records) {
+        if (r.bad_line && rec.line > r.bad_line) break;
+        double P[12];
+        bool ok = rec.tokens.size() == 12;
+        for (size_t k = 0; ok && k < 12; ++k) ok = ref_number(rec.tokens[k], P[k]);
+        if (!ok) {
+            line = rec.line;
+            return unsure ? Ref::Unsure : Ref::Invalid;
+        }
+        const long double q = camera_ratio(P);
+        if (q <= 0.5e-12L) {
+            line = rec.line;
+            return unsure ? Ref::Unsure : Ref::Invalid;
+        }
+        unsure = unsure || q <= 2e-12L;
+        out.insert(out.end(), P, P + 12);
+    }
+    if (r.bad_line) return unsure ? Ref::Unsure : Ref::Invalid;
+    if (out.empty()) return Ref::Invalid;  // "no cameras", line 0
+    return unsure ? Ref::Unsure : Ref::Valid;
+}
+
+// A parse against its reference: valid, the same values; invalid, a refusal at the line.
+template <class T, class Same>
+void check_against(Ref ref, bool ok, const std::vector<T>& got, const std::vector<T>& want, size_t line,
+                   const std::string& err, const char* what, Same same) {
+    if (ref == Ref::Unsure) return;
+    if (ref == Ref::Valid && !ok) {
+        std::fprintf(stderr, "fuzz: the %s parser refused a valid file: %s\n", what, err.c_str());
+        FUZZ_FAIL("false failure: valid records refused");
+    }
+    if (ref == Ref::Invalid) {
+        if (ok) std::fprintf(stderr, "fuzz: the %s parser accepted an invalid file (line %zu)\n", what, line);
+        FUZZ_CHECK(!ok);
+        if (line) FUZZ_CHECK(message_line(err, kName) == line);
+        else FUZZ_CHECK(message_line(err, kName) == 0);
+        return;
+    }
+    FUZZ_CHECK(got.size() == want.size());
+    for (size_t i = 0; i < got.size(); ++i) FUZZ_CHECK(same(got[i], want[i]));
+}
+
+bool same_landmark(const dffd_io::Landmark3d& a, const dffd_io::Landmark3d& b) {
+    return a.vertex == b.vertex && a.line == b.line && std::memcmp(a.xyz, b.xyz, sizeof a.xyz) == 0;
+}
+bool same_observation(const dffd_io::Observation2d& a, const dffd_io::Observation2d& b) {
+    return a.vertex == b.vertex && a.camera == b.camera && a.line == b.line && std::memcmp(&a.u, &b.u, 8) == 0 &&
+           std::memcmp(&a.v, &b.v, 8) == 0;
+}
+bool same_double(const double& a, const double& b) { return std::memcmp(&a, &b, 8) == 0; }
+
 void check_raw(const char* d, size_t size) {
     const size_t lines = line_count(d, size);
     std::string err;
+    const Records recs = records_of(d, size);
+    size_t ref_line = 0;
 
-    std::vector<dffd_io::Landmark3d> l;
-    if (dffd_io::parse_landmarks3d(d, size, kName, l, err)) {
+    std::vector<dffd_io::Landmark3d> l, l_ref;
+    const Ref rl = ref_landmarks(recs, l_ref, ref_line);
+    const bool ok_l = dffd_io::parse_landmarks3d(d, size, kName, l, err);
+    check_against(rl, ok_l, l, l_ref, ref_line, err, "landmark", same_landmark);
+    if (ok_l) {
         for (const dffd_io::Landmark3d& x : l) {
             FUZZ_CHECK(x.line >= 1 && x.line <= lines);
             for (double v : x.xyz) FUZZ_CHECK(std::isfinite(v));
@@ -112,9 +294,12 @@ void check_raw(const char* d, size_t size) {
         FUZZ_CHECK(l.empty());
     }
 
-    std::vector<dffd_io::Observation2d> o;
+    std::vector<dffd_io::Observation2d> o, o_ref;
     err.clear();
-    if (dffd_io::parse_observations2d(d, size, kName, o, err)) {
+    const Ref ro = ref_observations(recs, o_ref, ref_line);
+    const bool ok_o = dffd_io::parse_observations2d(d, size, kName, o, err);
+    check_against(ro, ok_o, o, o_ref, ref_line, err, "observation", same_observation);
+    if (ok_o) {
         for (const dffd_io::Observation2d& x : o) {
             FUZZ_CHECK(x.line >= 1 && x.line <= lines);
             FUZZ_CHECK(std::isfinite(x.u) && std::isfinite(x.v));
@@ -125,9 +310,12 @@ void check_raw(const char* d, size_t size) {
         FUZZ_CHECK(o.empty());
     }
 
-    std::vector<double> cams;
+    std::vector<double> cams, cams_ref;
     err.clear();
-    if (dffd_io::parse_cameras(d, size, kName, cams, err)) {
+    const Ref rc = ref_cameras(recs, cams_ref, ref_line);
+    const bool ok_c = dffd_io::parse_cameras(d, size, kName, cams, err);
+    check_against(rc, ok_c, cams, cams_ref, ref_line, err, "camera", same_double);
+    if (ok_c) {
         FUZZ_CHECK(!cams.empty() && cams.size() % 12 == 0);
         for (double v : cams) FUZZ_CHECK(std::isfinite(v));
         for (size_t c = 0; c < cams.size(); c += 12) FUZZ_CHECK(camera_ratio(cams.data() + c) > 0.999e-12L);
@@ -245,12 +433,14 @@ void check_generated_observations(fuzz::Choices& c) {
 }
 
 // Cameras: a left 3x3 with a dominant diagonal (|det| / |M|_F^3 above 1e-2, far from the
-// documented 1e-12) scaled by a power of ten, and any finite fourth column.
+// documented 1e-12) scaled by a power of ten (10^-150 .. 10^150), and any finite fourth column.
 void check_generated_cameras(fuzz::Choices& c) {
     RecordFile f(c);
     std::vector<double> want;
     for (uint32_t n = 1 + c.below(6); n-- > 0;) {
-        const double scale = std::pow(10.0, static_cast<double>(c.range(-30, 30)));
+        // Mostly moderate scales; sometimes beyond 1e102, where |M|_F^3 overflows a double (and
+        // below 1e-103, where it underflows).
+        const double scale = std::pow(10.0, static_cast<double>(c.one_in(8) ? c.range(-150, 150) : c.range(-30, 30)));
         std::vector<std::string> t;
         double exact[12], P[12];
         for (int i = 0; i < 12; ++i) {
