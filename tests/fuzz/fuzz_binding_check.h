@@ -24,24 +24,34 @@ struct Arena {
 };
 
 // Rows in order and within the entries, columns increasing and below n_controls, weights finite,
-// in [0, 1] and summing to 1 (1e-9), finite positions, triangle indices in range, and zero
-// displacements giving the rest positions bit for bit.
+// in [0, 1] and each level's (a freeze's binding has one; a merged one 2 to 4, dffd.h) summing to
+// 1 (1e-9), the levels' control points adding up to n_controls, finite positions, triangle
+// indices in range, and zero displacements giving the rest positions bit for bit.
 inline void check_binding(const dffd_binding& b) {
     FUZZ_CHECK(b.n_vertices >= 1 && b.n_mesh_controls <= b.n_controls);
     FUZZ_CHECK(b.n_vertices <= b.limits.max_vertices && b.n_controls <= b.limits.max_controls &&
                b.n_entries <= b.limits.max_entries && b.n_triangles <= b.limits.max_triangles);
+    FUZZ_CHECK(b.n_levels >= 1 && b.n_levels <= DFFD_BINDING_MAX_LEVELS);
+    uint64_t level_sum = 0;
+    for (uint32_t l = 0; l < b.n_levels; ++l) level_sum += b.level_controls[l];
+    FUZZ_CHECK(level_sum == b.n_controls && b.level_mesh_controls[0] == b.n_mesh_controls);
     FUZZ_CHECK(b.row_start[0] == 0 && b.row_start[b.n_vertices] == b.n_entries);
     for (uint32_t k = 0; k < b.n_vertices; ++k) {
         const uint32_t a = b.row_start[k], z = b.row_start[k + 1];
         FUZZ_CHECK(a <= z && z <= b.n_entries);
-        double sum = 0.0;
         for (uint32_t e = a; e < z; ++e) {
             FUZZ_CHECK(b.col[e] < b.n_controls);
             FUZZ_CHECK(e == a || b.col[e] > b.col[e - 1]);
             FUZZ_CHECK(std::isfinite(b.weight[e]) && b.weight[e] >= 0.0 && b.weight[e] <= 1.0);
-            sum += b.weight[e];
         }
-        FUZZ_CHECK(std::fabs(sum - 1.0) <= 1e-9);
+        uint32_t first = 0;
+        for (uint32_t l = 0; l < b.n_levels; ++l) {
+            double sum = 0.0;
+            for (uint32_t e = a; e < z; ++e)
+                if (b.col[e] >= first && b.col[e] - first < b.level_controls[l]) sum += b.weight[e];
+            FUZZ_CHECK(std::fabs(sum - 1.0) <= 1e-9);
+            first += b.level_controls[l];
+        }
     }
     for (size_t i = 0; i < 3 * (size_t)b.n_vertices; ++i) FUZZ_CHECK(std::isfinite(b.rest[i]));
     for (size_t i = 0; i < 3 * (size_t)b.n_controls; ++i) FUZZ_CHECK(std::isfinite(b.control_rest[i]));
