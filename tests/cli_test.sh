@@ -67,7 +67,7 @@ expect 2 'usage' -- "$dffd"
 expect 2 'unknown command' -- "$dffd" frobnicate
 expect 2 'unknown option' -- "$dffd" delaunay "$head" --bogus
 expect 2 'needs a value' -- "$dffd" delaunay "$head" -o
-"$dffd" delaunay --help | grep -q 'usage: dffd delaunay' || fail "delaunay --help"
+grep -q 'usage: dffd delaunay' <<< "$("$dffd" delaunay --help)" || fail "delaunay --help"
 # The version, from project(dffd VERSION ...) in CMakeLists.txt (generated dffd/version.h).
 want_version=$(sed -n 's/^project(dffd VERSION \([0-9.]*\) .*/\1/p' "$root/CMakeLists.txt")
 [ "$("$dffd" --version)" = "dffd $want_version" ] || fail "dffd --version: '$("$dffd" --version)', not 'dffd $want_version'"
@@ -97,7 +97,7 @@ printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 2 4\n
 expect 5 'fin.obj: degenerate input: non-manifold edge \(edge 0-1' -- "$dffd" controls "$tmp/fin.obj" -n 4 -o "$tmp/c.obj"
 [ ! -e "$tmp/c.obj" ] || fail "controls wrote output for bad input"
 expect 7 'cannot' -- "$dffd" controls "$head" -n 30 -o "$tmp/no/such/dir/c.obj"
-"$dffd" controls --help | grep -q 'usage: dffd controls' || fail "controls --help"
+grep -q 'usage: dffd controls' <<< "$("$dffd" controls --help)" || fail "controls --help"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 # --- sibson ---------------------------------------------------------------------------------
@@ -160,8 +160,8 @@ printf '\x55' | dd of="$tmp/flip.bind" bs=1 seek=5000 conv=notrunc 2>/dev/null
 expect 3 'flip.bind: corrupt binding: checksum' -- "$dffd" deform "$tmp/flip.bind" --displacements "$tmp/one.txt" -o "$tmp/d.obj"
 expect 3 'corrupt binding: not a dffd binding' -- "$dffd" deform "$head" --displacements "$tmp/one.txt" -o "$tmp/d.obj"
 [ ! -e "$tmp/d.obj" ] || fail "deform wrote output for bad input"
-"$dffd" freeze --help | grep -q 'usage: dffd freeze' || fail "freeze --help"
-"$dffd" deform --help | grep -q 'usage: dffd deform' || fail "deform --help"
+grep -q 'usage: dffd freeze' <<< "$("$dffd" freeze --help)" || fail "freeze --help"
+grep -q 'usage: dffd deform' <<< "$("$dffd" deform --help)" || fail "deform --help"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 # --- align ----------------------------------------------------------------------------------
@@ -248,7 +248,7 @@ expect 2 'go together' -- "$dffd" align "$head" --pp-target "$tmp/target.pp" -o 
 expect 2 'must end in .obj or .ply' -- "$dffd" align "$head" --landmarks3d "$tmp/lm3.txt" -o "$tmp/bad.xyz"
 expect 7 'cannot' -- "$dffd" align "$head" --landmarks3d "$tmp/lm3.txt" -o "$tmp/no/such/dir/m.obj" --matrix "$tmp/bad.txt"
 [ ! -e "$tmp/bad.obj" ] && [ ! -e "$tmp/bad.txt" ] || fail "align wrote output for bad input"
-"$dffd" align --help | grep -q 'usage: dffd align' || fail "align --help"
+grep -q 'usage: dffd align' <<< "$("$dffd" align --help)" || fail "align --help"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 # --- synth, fit, compare ----------------------------------------------------------------------
@@ -385,7 +385,7 @@ expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.o
 expect 3 'vertices' -- "$dffd" compare "$head" "$tmp/fc.obj"
 "$dffd" compare "$tmp/fit.obj" "$tmp/ft.obj" | grep -qE '^compare: vertices=1487 rms=[0-9.e+-]+ max=[0-9.e+-]+ rms_relative=[0-9.e+-]+ surface_rms=[0-9.e+-]+ surface_max=' ||
     fail "compare output"
-"$dffd" fit --help | grep -q 'usage: dffd fit' || fail "fit --help"
+grep -q 'usage: dffd fit' <<< "$("$dffd" fit --help)" || fail "fit --help"
 
 # patches: a dense raw cloud (a synthetic scan with 30% outliers) to attractors, and the fit to
 # them about as good as the fit to the raw cloud.
@@ -406,7 +406,7 @@ expect 5 'no cell holds a flat piece' -- "$dffd" patches "$tmp/raw.xyz" -o "$tmp
 expect 2 'cell must be' -- "$dffd" patches "$tmp/raw.xyz" -o "$tmp/bad.xyz" --cell -1
 expect 3 'nonexistent.xyz' -- "$dffd" patches "$tmp/nonexistent.xyz" -o "$tmp/bad.xyz"
 [ ! -e "$tmp/bad.xyz" ] || fail "patches wrote output for bad input"
-"$dffd" patches --help | grep -q 'usage: dffd patches' || fail "patches --help"
+grep -q 'usage: dffd patches' <<< "$("$dffd" patches --help)" || fail "patches --help"
 ls "$tmp" | grep -q '\.tmp' && fail "temporary files left behind: $(ls "$tmp")"
 
 if [ "$fails" = 0 ]; then echo "cli: all checks passed"; else echo "cli: $fails checks failed"; exit 1; fi

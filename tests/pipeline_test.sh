@@ -72,7 +72,7 @@ expect 3 'cam1.txt: has 1 camera, --camera-index is 4' -- "$dffd" render "$head"
 expect 3 'head_cgal.obj: --colors needs a PLY' -- "$dffd" render "$head" --colors -o "$tmp/x.png"
 expect 7 'cannot' -- "$dffd" render "$head" -o "$tmp/no/such/dir/x.png"
 [ ! -e "$tmp/x.png" ] || fail "render wrote output for bad input"
-"$dffd" render --help | grep -q 'usage: dffd render' || fail "render --help"
+grep -q 'usage: dffd render' <<< "$("$dffd" render --help)" || fail "render --help"
 no_leftovers "$tmp"
 
 # --- texture --------------------------------------------------------------------------------
@@ -155,7 +155,7 @@ printf "$ply_header"'element face 1\nproperty list uchar int vertex_indices\nend
     >"$tmp/nocol.ply"
 expect 3 'nocol.ply: has no per-vertex colours' -- "$dffd" render "$tmp/nocol.ply" --colors -o "$tmp/x.png"
 [ ! -e "$tmp/x.png" ] || fail "render wrote output for bad input"
-"$dffd" texture --help | grep -q 'usage: dffd texture' || fail "texture --help"
+grep -q 'usage: dffd texture' <<< "$("$dffd" texture --help)" || fail "texture --help"
 no_leftovers "$tmp"
 
 # --- editing a fitted model, and animate -----------------------------------------------------
@@ -216,7 +216,7 @@ head -c 500 "$tmp/fit.bind" >"$tmp/trunc.bind"
 expect 3 'trunc.bind: corrupt binding' -- "$dffd" animate "$tmp/trunc.bind" --displacements-dir "$tmp/frames.in" -o "$tmp/frames3"
 [ ! -e "$tmp/frames3" ] || fail "animate created its output directory for a bad binding"
 expect 7 'cannot create the directory' -- "$dffd" animate "$tmp/fit.bind" --displacements-dir "$tmp/frames.in" -o "$tmp/no/dir"
-"$dffd" animate --help | grep -q 'usage: dffd animate' || fail "animate --help"
+grep -q 'usage: dffd animate' <<< "$("$dffd" animate --help)" || fail "animate --help"
 "$dffd" --help | grep -q 'render MESH' && "$dffd" --help | grep -q 'texture MODEL' && "$dffd" --help | grep -q 'animate BINDING' ||
     fail "dffd --help does not list render, texture and animate"
 no_leftovers "$tmp"
