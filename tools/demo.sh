@@ -6,9 +6,11 @@
 #      misalignment, sampled with noise 0.5% of its size, 20% outliers, the back missing;
 #   2. align: a robust ICP (rigid + scale) of the generic head to the scan;
 #   3. an automatic control mesh of 60 vertices on the aligned head;
-#   4. fit: freeze, then 3 iterations of the regularised least-squares DFFD fit (lambda 1);
-#   5. the error to the truth before and after;
-#   6. pictures of the head before and after the fit, the scan's points on the first.
+#   4. fit with the defaults: coarse to fine (the control mesh, 2 iterations, then its
+#      subdivision, 1 iteration), the robust kernel, lambda n / 10^4;
+#   5. the paper's method on the same inputs (one level, exp weights, lambda 1, 3 iterations);
+#   6. the error to the truth before and after;
+#   7. pictures of the head before and after the fit, the scan's points on the first.
 set -euo pipefail
 dffd=$1
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -28,15 +30,16 @@ echo "   wrote out/head_aligned.obj and out/align_matrix.txt"
 echo "== 3. An automatic control mesh of 60 vertices (quadric edge collapse of the aligned head)"
 "$dffd" controls "$out/head_aligned.obj" -n 60 -o "$out/control60.obj" --stats 2>&1 | sed 's/^/   /'
 
-echo "== 4. Fit with the defaults: lambda 1, 3 iterations (the paper's timing setting), robust weights"
+echo "== 4. Fit with the defaults: coarse to fine (60 controls, 2 iterations; subdivided, 1), robust weights, lambda auto"
 "$dffd" fit "$out/head_aligned.obj" "$out/control60.obj" "$out/scan.xyz" -o "$out/head_fitted.obj" \
     --report "$out/report.json" --stats 2>&1 | sed 's/^/   /'
 echo "   wrote out/head_fitted.obj and out/report.json"
 
-echo "== 5. A softer, longer fit: lambda 0.1, 10 iterations"
-"$dffd" fit "$out/head_aligned.obj" "$out/control60.obj" "$out/scan.xyz" -o "$out/head_fitted_soft.obj" \
-    --lambda 0.1 --iterations 10 --report "$out/report_soft.json" --stats 2>&1 | sed 's/^/   /'
-echo "   wrote out/head_fitted_soft.obj and out/report_soft.json"
+echo "== 5. The paper's method on the same inputs: one level, exp weights, lambda 1, 3 iterations"
+"$dffd" fit "$out/head_aligned.obj" "$out/control60.obj" "$out/scan.xyz" -o "$out/head_fitted_paper.obj" \
+    --levels 1 --weights exp --lambda 1 --iterations 3 --report "$out/report_paper.json" --stats 2>&1 |
+    sed 's/^/   /'
+echo "   wrote out/head_fitted_paper.obj and out/report_paper.json"
 
 echo "== 6. Error to the truth over the 1487 vertices (the back of the head had no data)"
 echo "   vertex: RMS distance to the same vertex of the truth; surface: RMS distance to the truth's surface"
@@ -48,8 +51,8 @@ row() {  # label mesh
 }
 row "generic head as given" "$model"
 row "after align" "$out/head_aligned.obj"
-row "after fit (lambda 1, 3 it.)" "$out/head_fitted.obj"
-row "after fit (lambda 0.1, 10 it.)" "$out/head_fitted_soft.obj"
+row "after fit (the defaults)" "$out/head_fitted.obj"
+row "after fit (the paper's method)" "$out/head_fitted_paper.obj"
 
 echo "== 7. Pictures: the aligned head with the scan's points (red; hidden where behind the surface), and the fit"
 "$dffd" render "$out/head_aligned.obj" --points "$out/scan.xyz" --point-radius 0.8 -o "$out/render_before.png"
