@@ -12,6 +12,8 @@
 #                               whole suite under qemu-user, then tools/cross_compare.sh: the CLI's
 #                               outputs there and from an x86-64 build (build-cross-host) must hash
 #                               the same
+#   tools/run.sh figures        build, then write bench/results/readme_figures.txt: the README's
+#                               figures that are not benchmarks (tools/readme_figures.sh)
 #   tools/run.sh baremetal      the core for a Cortex-M7 with a double FPU (arm-none-eabi, newlib
 #                               nano), its example run under qemu-system-arm (MPS2-AN500): the
 #                               same output as the x86-64 build's (tools/baremetal.sh)
@@ -29,7 +31,7 @@ jobs=$(nproc 2>/dev/null || echo 2)
 
 usage() {
     echo "usage: tools/run.sh demo | test | bench [--quick] [--only NAMES] [--no-peers] [--out DIR] |" \
-        "cross aarch64|armhf | baremetal" >&2
+        "figures | cross aarch64|armhf | baremetal" >&2
     exit 2
 }
 
@@ -110,6 +112,14 @@ case "$mode" in
             -DCMAKE_BUILD_TYPE=RelWithDebInfo
         (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
             ctest --output-on-failure -j "$jobs" -LE no_sanitize)
+        ;;
+    figures)
+        ensure_packages
+        configure_build build
+        mkdir -p "$root/bench/results"
+        bash "$root/tools/readme_figures.sh" "$root/build" >"$root/bench/results/readme_figures.txt.tmp"
+        mv "$root/bench/results/readme_figures.txt.tmp" "$root/bench/results/readme_figures.txt"
+        cat "$root/bench/results/readme_figures.txt"
         ;;
     bench)
         ensure_packages
