@@ -381,6 +381,11 @@ expect 3 'fsw3.txt: 3 weights for the [0-9]+ points' -- "$dffd" fit "$head" "$tm
 expect 2 'levels must be an integer in 1..4' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --levels 5
 expect 2 'iterations: 3 numbers for 2 levels' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --iterations 2,1,1
 expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --weights tukey
+# A model too small for the subdivided level: the error names the counts.
+"$dffd" controls "$head" -n 24 -o "$tmp/m24.obj" 2>/dev/null && "$dffd" controls "$head" -n 6 -o "$tmp/c6.obj" 2>/dev/null ||
+    fail "controls for the small level test"
+expect 4 'level 2: the subdivided control mesh would have more triangles than the model \(max_triangles\) \([0-9]+ against [0-9]+\)' \
+    -- "$dffd" fit "$tmp/m24.obj" "$tmp/c6.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --levels 2
 [ ! -e "$tmp/bad.obj" ] || fail "fit wrote output for bad input"
 expect 3 'vertices' -- "$dffd" compare "$head" "$tmp/fc.obj"
 "$dffd" compare "$tmp/fit.obj" "$tmp/ft.obj" | grep -qE '^compare: vertices=1487 rms=[0-9.e+-]+ max=[0-9.e+-]+ rms_relative=[0-9.e+-]+ surface_rms=[0-9.e+-]+ surface_max=' ||

@@ -136,12 +136,19 @@ dffd_status levels_layout(dffd_levels* lv, dffd_arena* a, const dffd_levels_limi
 // Level k's control mesh from level k - 1's, fitted: its control points moved by their
 // displacements, each triangle split into four at its edges' midpoints (orientation kept). The
 // new vertices: the old ones, then one per edge in order of first use.
-dffd_status subdivide(dffd_levels_work* w, const dffd_levels_limits& l, uint32_t k, uint32_t* m_out) {
+dffd_status subdivide(dffd_levels_work* w, const dffd_levels_limits& l, uint32_t k, uint32_t* m_out,
+                      dffd_error* err) {
     const dffd_binding& pb = w->binding[k - 1];
     const uint32_t mp = pb.n_mesh_controls, ntp = w->n_control_tri[k - 1];
     const uint32_t* tp = w->control_tri[k - 1];
     double* x = w->control[k];
-    if (mp > l.controls[k] || 4ull * ntp > l.max_triangles) return DFFD_ERR_CAPACITY;
+    if (mp > l.controls[k])
+        return dffd::fail(err, DFFD_ERR_CAPACITY, "the subdivided control mesh has more vertices than the level's limit",
+                          DFFD_ITEM_COUNT, mp, DFFD_ITEM_COUNT, l.controls[k]);
+    if (4ull * ntp > l.max_triangles)
+        return dffd::fail(err, DFFD_ERR_CAPACITY,
+                          "the subdivided control mesh would have more triangles than the model (max_triangles)",
+                          DFFD_ITEM_COUNT, 4ull * ntp, DFFD_ITEM_COUNT, l.max_triangles);
     for (uint32_t i = 0; i < mp; ++i)
         for (int a = 0; a < 3; ++a) x[3 * i + a] = pb.control_rest[3 * i + a] + w->displacement[k - 1][3 * i + a];
     for (uint32_t i = 0; i < mp; ++i) w->edge_head[i] = 0xffffffffu;
@@ -155,7 +162,10 @@ dffd_status subdivide(dffd_levels_work* w, const dffd_levels_limits& l, uint32_t
             uint32_t h = w->edge_head[lo];
             while (h != 0xffffffffu && w->edge_other[h] != hi) h = w->edge_next[h];
             if (h == 0xffffffffu) {  // a new edge: its midpoint is a new control point
-                if (m >= l.controls[k]) return DFFD_ERR_CAPACITY;
+                if (m >= l.controls[k])
+                    return dffd::fail(err, DFFD_ERR_CAPACITY,
+                                      "the subdivided control mesh has more vertices than the level's limit",
+                                      DFFD_ITEM_COUNT, m + 1ull, DFFD_ITEM_COUNT, l.controls[k]);
                 h = half++;
                 w->edge_other[h] = hi;
                 w->edge_next[h] = w->edge_head[lo];
@@ -188,8 +198,11 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
     const dffd_levels_limits& l = lv->limits;
     memset(report, 0, sizeof *report);
     w->levels_run = 0;
-    if (n_vertices > l.max_vertices || n_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
-    if (control && (n_control > l.controls[0] || n_control_triangles > l.max_triangles)) return DFFD_ERR_CAPACITY;
+    if (n_vertices > l.max_vertices || n_triangles > l.max_triangles)
+        return dffd::fail(err, DFFD_ERR_CAPACITY, "the model exceeds the limits (max_vertices, max_triangles)");
+    if (control && (n_control > l.controls[0] || n_control_triangles > l.max_triangles))
+        return dffd::fail(err, DFFD_ERR_CAPACITY,
+                          "the control mesh exceeds the limits (controls[0] vertices, max_triangles triangles)");
     dffd_fit_options defaults;
     dffd_fit_options_default(&defaults);
     const dffd_fit_options* o = options ? options : &defaults;
@@ -206,7 +219,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
             memcpy(w->control_tri[0], control_triangles, sizeof(uint32_t) * 3 * (size_t)n_control_triangles);
             w->n_control_tri[0] = n_control_triangles;
         } else if (k > 0 && l.refine == DFFD_LEVELS_SUBDIVIDE) {
-            const dffd_status st = subdivide(w, l, k, &m);
+            const dffd_status st = subdivide(w, l, k, &m, err);
             if (st != DFFD_OK) return st;
         } else {
             dffd_simplify_options so;
@@ -216,7 +229,9 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
                 dffd_simplify_run(&w->simplify, w->shape, n_vertices, triangles, n_triangles, &so, err);
             if (st != DFFD_OK) return st;
             m = w->simplify.n_out_vertices;
-            if (m > l.controls[k] || w->simplify.n_out_triangles > l.max_triangles) return DFFD_ERR_CAPACITY;
+            if (m > l.controls[k] || w->simplify.n_out_triangles > l.max_triangles)
+                return dffd::fail(err, DFFD_ERR_CAPACITY, "the simplified control mesh exceeds the level's limits",
+                                  DFFD_ITEM_COUNT, m, DFFD_ITEM_COUNT, l.controls[k]);
             memcpy(w->control[k], w->simplify.out_xyz, sizeof(double) * 3 * (size_t)m);
             memcpy(w->control_tri[k], w->simplify.out_tri, sizeof(uint32_t) * 3 * (size_t)w->simplify.n_out_triangles);
             w->n_control_tri[k] = w->simplify.n_out_triangles;

@@ -251,6 +251,8 @@ std::string describe(const dffd_error& e) {
             return m + " (point " + a + ", 0-based)";
         case DFFD_ITEM_OFFSET:
             return m + ", at byte " + a;
+        case DFFD_ITEM_COUNT:
+            return m + (e.item2 == DFFD_ITEM_COUNT ? " (" + a + " against " + b + ")" : " (" + a + ")");
         default:
             return m;
     }
