@@ -31,6 +31,23 @@ if(DFFD_NANOFLANN_DIR)
   target_include_directories(bench_closest SYSTEM PRIVATE ${DFFD_NANOFLANN_DIR})
   target_compile_definitions(bench_closest PRIVATE DFFD_WITH_NANOFLANN=1)
 endif()
+# bench_closest_embree adds Embree 3's rtcPointQuery (Debian's libembree-dev, Apache-2.0; a peer,
+# linked into this benchmark binary only) on the same mesh and queries, in the same run.
+find_package(embree 3 QUIET)
+if(embree_FOUND)
+  message(STATUS "dffd bench: Embree ${embree_VERSION} found: building the Embree comparison")
+  add_executable(bench_closest_embree bench_closest.cpp embree_closest.cpp)
+  target_link_libraries(bench_closest_embree PRIVATE dffd_bench_common embree)
+  target_compile_options(bench_closest_embree PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+  target_compile_definitions(bench_closest_embree PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                          DFFD_WITH_EMBREE=1)
+  if(DFFD_NANOFLANN_DIR)
+    target_include_directories(bench_closest_embree SYSTEM PRIVATE ${DFFD_NANOFLANN_DIR})
+    target_compile_definitions(bench_closest_embree PRIVATE DFFD_WITH_NANOFLANN=1)
+  endif()
+else()
+  message(STATUS "dffd bench: Embree 3 not found: its comparison is skipped")
+endif()
 
 find_package(CGAL QUIET)
 if(CGAL_FOUND)

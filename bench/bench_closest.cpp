@@ -30,6 +30,9 @@
 #ifdef DFFD_WITH_NANOFLANN
 #include <nanoflann.hpp>
 #endif
+#ifdef DFFD_WITH_EMBREE
+#include "embree_closest.h"
+#endif
 
 #ifndef DFFD_BENCH_DATA_DIR
 #define DFFD_BENCH_DATA_DIR "data"
@@ -268,6 +271,15 @@ int main(int argc, char** argv) {
 #else
     std::printf("# peer: nanoflann not found: its rows are missing\n");
 #endif
+#ifdef DFFD_WITH_EMBREE
+    std::printf("# peer: Embree %s rtcPointQuery (one thread, float vertices and a float point-triangle callback);"
+                " embree_vs_dffd: Embree's time per query over ours (unhinted batches; ratio_hinted: over ours hinted by the"
+                " previous answers, as the fit queries), embree_max_disagreement:"
+                " the largest |distance difference| to our exact answers over the diagonal\n",
+                bench::embree_version().c_str());
+#else
+    std::printf("# peer: Embree not built (bench_closest_embree, libembree-dev): its rows are missing\n");
+#endif
     std::printf("impl,points,hint,repeats,build_us,build_us_min,ns_per_query,ns_per_query_min,nodes_per_query,"
                 "triangles_per_query,candidates_per_query,speedup_vs_brute\n");
 
@@ -317,6 +329,7 @@ int main(int argc, char** argv) {
         std::vector<uint32_t> exact(n);
         dffd_closest_query_batch(&c, n, q.data(), nullptr, hits.data(), nullptr);
         for (uint32_t i = 0; i < n; ++i) exact[i] = hits[i].triangle;
+        double hinted_ns = 0;  // mode 1, for the Embree comparison
         for (int mode = 0; mode < 4; ++mode) {
             const uint32_t* h = mode == 0 ? nullptr : mode == 3 ? exact.data() : hints.data();
             std::vector<double> t;
@@ -335,6 +348,7 @@ int main(int argc, char** argv) {
             }
             const bench::Stats ts = bench::summarize(t);
             const double ns = 1e9 * ts.median;
+            if (mode == 1) hinted_ns = ns;
             if (mode == 1 && n == 10000) {
                 fit_query_s = ns * 1e-9 * n;
                 fit_query_min_s = ts.min * n;
@@ -401,6 +415,47 @@ int main(int argc, char** argv) {
             const double ns = 1e9 * median(tq);
             std::printf("nanoflann,%u,none,%d,%.1f,%.1f,%.1f,%.1f,,,%.1f,%.1f\n", n, reps, 1e6 * median(tb),
                         1e6 * bench::summarize(tb).min, ns, 1e9 * bench::summarize(tq).min, cand, brute_ns / ns);
+        }
+#endif
+#ifdef DFFD_WITH_EMBREE
+        {
+            // The same queries on the same deformed head; ours unhinted (mode none) measured again
+            // beside it, interleaved repeat by repeat, so that the ratio holds under load.
+            std::string eerr;
+            std::vector<double> tb, tq, tours;
+            std::vector<uint32_t> etri(n);
+            std::vector<double> edist(n);
+            bool built = true;
+            for (int r = 0; r < reps && built; ++r) {
+                const double t0 = bench::now();
+                bench::EmbreeScene* es = bench::embree_build(moved.data(), nv, head.tri.data(), nt, eerr);
+                tb.push_back(bench::now() - t0);
+                built = es != nullptr;
+                if (!built) break;
+                const double t1 = bench::now();
+                bench::embree_closest(es, q.data(), n, etri.data(), edist.data());
+                tq.push_back((bench::now() - t1) / n);
+                const double t2 = bench::now();
+                dffd_closest_query_batch(&c, n, q.data(), nullptr, hits.data(), nullptr);
+                tours.push_back((bench::now() - t2) / n);
+                bench::embree_free(es);
+            }
+            if (!built) {
+                std::fprintf(stderr, "bench_closest: Embree: %s\n", eerr.c_str());
+                return 1;
+            }
+            double worst = 0;
+            uint32_t other_triangle = 0;
+            for (uint32_t i = 0; i < n; ++i) {
+                worst = std::max(worst, std::fabs(std::sqrt(hits[i].dist2) - edist[i]));
+                other_triangle += etri[i] != hits[i].triangle;
+            }
+            const double ns = 1e9 * median(tq), ours = 1e9 * median(tours);
+            std::printf("embree,%u,none,%d,%.1f,%.1f,%.1f,%.1f,,,,%.1f\n", n, (int)tq.size(), 1e6 * median(tb),
+                        1e6 * bench::summarize(tb).min, ns, 1e9 * bench::summarize(tq).min, brute_ns / ns);
+            std::printf("# embree_vs_dffd,%u,dffd_ns=%.1f,embree_ns=%.1f,ratio=%.2f,dffd_hinted_ns=%.1f,"
+                        "ratio_hinted=%.2f,embree_max_disagreement=%.3g,other_triangle=%u\n",
+                        n, ours, ns, ns / ours, hinted_ns, ns / hinted_ns, worst / diag, other_triangle);
         }
 #endif
     }

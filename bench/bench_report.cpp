@@ -255,6 +255,38 @@ int main(int argc, char** argv) {
                         : "CGAL " + fmt("%.1f", 1e3 * delaunay.num(p[0], "median_s")) + " ms | **" +
                               fmt("%.2fx", delaunay.num(r, "throughput_ratio_vs_cgal")) + "** |\n";
     }
+    // closest.csv's comparison lines with Embree (bench_closest_embree): '# embree_vs_dffd,N,key=value,...'.
+    if (FILE* f = std::fopen((rep.dir + "/closest.csv").c_str(), "r")) {
+        char buf[1024];
+        bool any = false;
+        while (std::fgets(buf, sizeof buf, f)) {
+            const std::string line(buf);
+            if (line.rfind("# embree_vs_dffd,", 0) != 0) continue;
+            const std::vector<std::string> parts = split_csv(line.substr(2));
+            std::string n, ours, hinted, theirs, ratio, ratio_h, worst;
+            for (size_t i = 1; i < parts.size(); ++i) {
+                const size_t eq = parts[i].find('=');
+                const std::string k = eq == std::string::npos ? "" : parts[i].substr(0, eq);
+                std::string v = eq == std::string::npos ? parts[i] : parts[i].substr(eq + 1);
+                while (!v.empty() && (v.back() == '\n' || v.back() == '\r')) v.pop_back();
+                if (i == 1) n = v;
+                else if (k == "dffd_ns") ours = v;
+                else if (k == "dffd_hinted_ns") hinted = v;
+                else if (k == "embree_ns") theirs = v;
+                else if (k == "ratio") ratio = v;
+                else if (k == "ratio_hinted") ratio_h = v;
+                else if (k == "embree_max_disagreement") worst = v;
+            }
+            if (n != "10000" && n != "100000") continue;
+            md += "| closest point on the head, " + n + " noisy queries, 1 thread: unhinted / hinted by the previous "
+                  "answers (exact, double) | " + ours + " / " + hinted + " ns a query | Embree " + theirs +
+                  " ns (float; distances off by up to " + worst + " of the diagonal) | **" + ratio + "x / " + ratio_h +
+                  "x** |\n";
+            any = true;
+        }
+        std::fclose(f);
+        if (!any) md += "| closest point, against Embree | | Embree not run | - |\n";
+    }
     md += "\n";
 
     // ---- Fig. 6(a) --------------------------------------------------------------------------

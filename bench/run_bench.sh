@@ -109,7 +109,9 @@ main() {
     fi
     # Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
     run sibson "$sibson" "${quick[@]}"
-    run closest "$bin/bench_closest" "${quick[@]}"
+    closest=$(pick bench_closest_embree bench_closest)
+    peer_missing bench_closest_embree "Embree (libembree-dev)"
+    run closest "$closest" "${quick[@]}"
 
     # 5. Memory, the plots and the summary.
     "$bin/bench_report" "$out"

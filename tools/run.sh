@@ -37,7 +37,7 @@ usage() {
 
 # --- packages -------------------------------------------------------------------------------
 base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev)
-peer_pkgs=(libcgal-dev libceres-dev)  # bench only, optional
+peer_pkgs=(libcgal-dev libceres-dev libembree-dev)  # bench only, optional
 
 missing_pkgs() {
     local p out=()
