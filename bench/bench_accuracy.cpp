@@ -115,6 +115,7 @@ int main(int argc, char** argv) {
             t.f = &f;
             dffd_fit_options o;
             dffd_fit_options_default(&o);
+            o.kernel = DFFD_FIT_KERNEL_EXP;  // the paper's weights (what Ceres is given; the core's default is the robust kernel)
             o.lambda = lambda;
             o.iterations = iterations;
             o.progress = on_iteration;

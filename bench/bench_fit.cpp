@@ -50,6 +50,7 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
     std::vector<double> disp(3 * (size_t)b->n_controls), verts(3 * (size_t)b->n_vertices);
     dffd_fit_options o;
     dffd_fit_options_default(&o);
+    o.kernel = DFFD_FIT_KERNEL_EXP;  // the paper's weights (what Ceres is given; the core's default is the robust kernel)
     o.lambda = lambda;
     o.iterations = iterations;
     o.parallel = par;
