@@ -90,6 +90,7 @@ main() {
     #    Delaunay against n.
     run scaling_freeze_model "$freeze" --experiment model "${quick[@]}"
     run scaling_freeze_controls "$freeze" --experiment controls "${quick[@]}"
+    run freeze_flat "$freeze" --experiment controls --flat "${quick[@]}"
     if [ ${#quick[@]} -gt 0 ]; then
         run scaling_fit_controls "$bin/bench_fit" --quick --no-peer --controls 30,120 --sizes 10000 --threads "$threads"
     else
