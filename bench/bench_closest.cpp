@@ -329,7 +329,7 @@ int main(int argc, char** argv) {
         std::vector<uint32_t> exact(n);
         dffd_closest_query_batch(&c, n, q.data(), nullptr, hits.data(), nullptr);
         for (uint32_t i = 0; i < n; ++i) exact[i] = hits[i].triangle;
-        double hinted_ns = 0;  // mode 1, for the Embree comparison
+        [[maybe_unused]] double hinted_ns = 0;  // mode 1, for the Embree comparison
         for (int mode = 0; mode < 4; ++mode) {
             const uint32_t* h = mode == 0 ? nullptr : mode == 3 ? exact.data() : hints.data();
             std::vector<double> t;
