@@ -28,9 +28,10 @@ bash "$root/tools/demo.sh" "$dffd" | sed -n '/== 6\./,/== 7\./p' | sed '$d'
 echo "== patches: synth --points 300000 --noise 0.002 --outliers 0.3 --no-misalign, then patches and fits"
 model="$root/data/head_cgal.obj"
 "$dffd" synth "$model" -o "$tmp/raw.xyz" --truth "$tmp/truth.obj" --points 300000 --noise 0.002 --outliers 0.3 \
-    --no-misalign
+    --no-misalign 2>&1
 "$dffd" controls "$model" -n 60 -o "$tmp/c60.obj"
-"$dffd" patches "$tmp/raw.xyz" -o "$tmp/att.xyz" --normals
+TIMEFORMAT='patches_wall_s=%R'
+{ time "$dffd" patches "$tmp/raw.xyz" -o "$tmp/att.xyz" --normals 2>&1; } 2>&1
 echo "raw points: $(grep -vc '^#' "$tmp/raw.xyz")"
 for input in att raw; do
     cols=()
