@@ -124,6 +124,10 @@ inline std::string number_token(Choices& c, double v, bool floats) {
         case 6: tok = fmt("%.17e", v); break;
         default: tok = fmt("%.3g", v); break;
     }
+    // A short form of a value next to the largest double may round beyond it ("%.1e" of
+    // -1.79e308 is "-1.8e+308", which reads as -inf): then the value in full, which reads back
+    // exactly (found by fuzz_landmarks: a camera file the generator meant as valid).
+    if (!std::isfinite(std::strtod(tok.c_str(), nullptr))) tok = fmt("%.17g", v);
     // Variants of the same number: a '+', leading zeros, no digit before or after the point.
     const bool neg = tok[0] == '-';
     std::string body = neg ? tok.substr(1) : tok;
