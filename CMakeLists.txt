@@ -102,14 +102,16 @@ endif()
 # ---------------------------------------------------------------------------------------------
 # Platform layer: the only code that knows about the OS. Host variant.
 find_package(Threads REQUIRED)
-add_library(dffd_platform STATIC platform/host/platform_host.cpp platform/host/pool_host.cpp)
+add_library(dffd_platform STATIC platform/host/platform_host.cpp platform/host/pool_host.cpp
+  platform/host/simple_host.cpp)
 add_library(dffd::platform ALIAS dffd_platform)
 set_target_properties(dffd_platform PROPERTIES OUTPUT_NAME dffd_platform EXPORT_NAME platform)
 target_include_directories(dffd_platform PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/platform/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(dffd_platform PUBLIC Threads::Threads)
+# The one-call fit (platform/include/dffd/simple.h, fitter.hpp) sizes and runs the core's objects.
+target_link_libraries(dffd_platform PUBLIC Threads::Threads dffd_core)
 target_compile_options(dffd_platform PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS} -fno-exceptions -fno-rtti)
 
 # Heap accounting (platform/include/dffd/heap_count.h) for the CLI's --stats and the tests: linked
@@ -166,9 +168,39 @@ if(DFFD_BUILD_CLI)
 endif()
 
 # ---------------------------------------------------------------------------------------------
+# The Python module (python/): on by default when pybind11, Python's headers and numpy are found
+# (Debian: pybind11-dev, python3-dev, python3-numpy). Name the interpreter with
+# -DPython3_EXECUTABLE=/usr/bin/python3 when another comes first on the PATH.
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+set(dffd_python_default OFF)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE dffd_numpy_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(pybind11_FOUND AND dffd_numpy_rc EQUAL 0)
+    set(dffd_python_default ON)
+  endif()
+endif()
+option(DFFD_PYTHON "Build the Python module dffd (pybind11, numpy)" ${dffd_python_default})
+if(DFFD_PYTHON)
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND OR NOT dffd_numpy_rc EQUAL 0)
+    message(FATAL_ERROR "DFFD_PYTHON=ON needs Python 3 with its headers and numpy, and pybind11 "
+                        "(Debian: apt-get install python3-dev python3-numpy pybind11-dev); found: "
+                        "Python3 ${Python3_FOUND} (${Python3_EXECUTABLE}), pybind11 ${pybind11_FOUND}, "
+                        "numpy importable: ${dffd_numpy_rc}")
+  endif()
+  message(STATUS "dffd: the Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}), pybind11 ${pybind11_VERSION}")
+  # The module is a shared object: the libraries it links are built position-independent (the
+  # same objects go into the static CLI; the golden test checks its outputs did not move).
+  set_target_properties(dffd_core dffd_platform dffd_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_subdirectory(python)
+endif()
+
+# ---------------------------------------------------------------------------------------------
 if(DFFD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(examples)
 endif()
 # The corpus replays (with the tests) and the libFuzzer targets (DFFD_FUZZ).
 if(DFFD_BUILD_TESTS OR DFFD_FUZZ)

@@ -19,6 +19,7 @@
 #include "dffd/io/pp.h"
 #include "dffd/levels.h"
 #include "dffd/platform.h"
+#include "dffd/simple.h"
 
 namespace dffd_cli {
 
@@ -193,18 +194,6 @@ void json_final(std::string& j, const dffd_fit_report& r) {
                   r.median_final, r.rms_final, r.mean_final, r.p90_final, r.p95_final, r.max_final,
                   r.landmark_rms_final, r.inverted_final, r.cost_final, r.final_attach_seconds);
     j += buf;
-}
-
-bool finite_report(const dffd_fit_report& r) {
-    bool ok = std::isfinite(r.median_final) && std::isfinite(r.rms_final) && std::isfinite(r.cost_final) &&
-              std::isfinite(r.mean_final) && std::isfinite(r.max_final) && std::isfinite(r.landmark_rms_final);
-    for (uint32_t i = 0; i < r.iterations; ++i) {
-        const dffd_fit_iteration& it = r.it[i];
-        ok = ok && std::isfinite(it.median_distance) && std::isfinite(it.rms_distance) &&
-             std::isfinite(it.cost_before) && std::isfinite(it.cost_after) && std::isfinite(it.mean_weight) &&
-             std::isfinite(it.landmark_rms);
-    }
-    return ok;
 }
 
 }  // namespace
@@ -442,31 +431,27 @@ int cmd_fit(int argc, char** argv) {
     }
     const uint32_t n = (uint32_t)model.vertex_count(), nt = (uint32_t)model.triangle_count();
     const uint32_t m = (uint32_t)control.vertex_count(), nct = (uint32_t)control.triangle_count();
-    if (lambda_arg == "auto") opt.lambda = dffd_fit_lambda_default(np);
-
-    // ---- levels and iterations ----------------------------------------------------------------
-    uint32_t controls[DFFD_LEVELS_MAX] = {m, 0, 0, 0}, its[DFFD_LEVELS_MAX] = {3, 3, 3, 3}, dr = refine;
-    uint32_t L = dffd_levels_default(n, m, controls, its, &dr);
-    if (nct == 0) L = 1;  // nothing to subdivide or to regularise finer levels with
-    if (levels_wanted) {
-        L = levels_wanted;
-        its[0] = L == 1 ? 3 : 2;
-        for (uint32_t k = 1; k < L; ++k) its[k] = 1;
-    }
-    for (uint32_t k = 1; k < L; ++k) {
-        controls[k] = 4 * controls[k - 1];
-        if (controls[k] > kMaxLevelControls || (refine == DFFD_LEVELS_SIMPLIFY && controls[k] >= n))
+    // ---- levels and iterations: planned by the host layer (dffd/simple.h), the messages here ---
+    dffd_simple_options so;
+    dffd_simple_options_default(&so);
+    so.lambda_auto = lambda_arg == "auto" ? 1 : 0;
+    so.n_levels = levels_wanted;
+    so.refine = refine;
+    so.n_iterations = (uint32_t)its_wanted.size();
+    for (size_t k = 0; k < its_wanted.size() && k < DFFD_LEVELS_MAX; ++k) so.iterations[k] = its_wanted[k];
+    so.threads = threads;
+    dffd_simple_info plan;
+    dffd_simple_plan(n, m, nct, &so, &plan, nullptr);
+    const uint32_t L = plan.n_levels;
+    for (uint32_t k = 1; k < L; ++k)
+        if (plan.controls[k] > kMaxLevelControls || (refine == DFFD_LEVELS_SIMPLIFY && plan.controls[k] >= n))
             return fail(cmd, kExitUsage, "--levels " + std::to_string(L) + ": level " + std::to_string(k + 1) +
-                                             " would have about " + std::to_string(controls[k]) +
+                                             " would have about " + std::to_string(plan.controls[k]) +
                                              " control points; coarse to fine goes up to " +
                                              std::to_string(kMaxLevelControls) + " (and below the model's vertices)");
-    }
-    if (!its_wanted.empty()) {
-        if (its_wanted.size() != 1 && its_wanted.size() != L)
-            return fail(cmd, kExitUsage, "--iterations: " + std::to_string(its_wanted.size()) + " numbers for " +
-                                             std::to_string(L) + " levels (give one, or one per level)");
-        for (uint32_t k = 0; k < L; ++k) its[k] = its_wanted[its_wanted.size() == 1 ? 0 : k];
-    }
+    if (!its_wanted.empty() && its_wanted.size() != 1 && its_wanted.size() != L)
+        return fail(cmd, kExitUsage, "--iterations: " + std::to_string(its_wanted.size()) + " numbers for " +
+                                         std::to_string(L) + " levels (give one, or one per level)");
     if (L > 1 && nct == 0)
         return fail(cmd, kExitUsage, control_path + ": no triangles to refine: coarse to fine needs --levels 1");
 
@@ -486,164 +471,108 @@ int cmd_fit(int argc, char** argv) {
 
     Progress prog;
     uint32_t total_its = 0;
-    for (uint32_t k = 0; k < L; ++k) total_its += its[k];
+    for (uint32_t k = 0; k < L; ++k) total_its += plan.iterations[k];
     prog.total = total_its;
     prog.verbose = args.has("--verbose");
     prog.seconds.reserve(total_its);  // the callback must not allocate: it runs inside the fit
     opt.progress = on_iteration;
     opt.progress_user = &prog;
     opt.clock = [](void*) { return now_seconds(); };
-    Pool pool(threads);
-    opt.parallel = pool.hook();
+    so.fit = opt;
 
-    // ---- the fit: one level (a frozen or loaded binding, its exact envelope), or levels ------
-    std::vector<double> fitted(3 * (size_t)n);
-    dffd_levels_report rep;
-    std::memset(&rep, 0, sizeof rep);
-    double freeze_s = 0.0, fit_s = 0.0;
-    size_t arena_bytes = 0;
-    uint64_t heap_after_init = 0;  // allocations inside the freeze and the fit (after their inits)
-    // What the outputs take: the binding (one level's, or the levels' merged) and its displacements.
+    // ---- the binding to reuse (--binding), checked against the model -------------------------
     LoadedBinding loaded;
-    ArenaMemory bmem, fmem, lmem, mmem;
-    dffd_binding single{}, merged{};
-    const dffd_binding* out_binding = nullptr;
-    std::vector<double> out_disp;
-    dffd_status s = DFFD_OK;
-    dffd_error e;
-    if (L == 1) {
-        dffd_binding* b = &single;
-        if (args.has("--binding")) {
-            if (const int rc = load_binding(cmd, args.get("--binding"), loaded); rc != kExitOk) return rc;
-            b = &loaded.b;
-            if (b->n_levels > 1)
-                return fail(cmd, kExitInput, args.get("--binding") + ": a coarse-to-fine fit's merged binding does "
-                                                                     "not fit again (freeze the model anew)");
-            if (b->n_vertices != n || b->n_mesh_controls != m ||
-                std::memcmp(b->rest, model.xyz.data(), sizeof(double) * 3 * (size_t)n) != 0)
-                return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh");
-            if (b->n_triangles != nt ||
-                (nt && std::memcmp(b->triangles, model.tri.data(), sizeof(uint32_t) * 3 * (size_t)nt) != 0)) {
-                if (b->n_triangles != 0)
-                    return fail(cmd, kExitInput, args.get("--binding") + ": the model's faces differ");
-                if (b->limits.max_triangles < nt)
-                    return fail(cmd, kExitInput, args.get("--binding") + ": was saved without the model's faces");
-                std::memcpy(b->triangles, model.tri.data(), sizeof(uint32_t) * 3 * (size_t)nt);
-                b->n_triangles = nt;
-            }
-        } else {
-            dffd_binding_limits bl{n, m + 8, 0, nt};
-            dffd_sibson_limits sl;
-            dffd_freeze_sibson_limits(&sl, &bl);
-            bl.max_entries = n * sl.max_neighbors;
-            const size_t bytes = dffd_binding_size(&bl) + dffd_sibson_size(&sl) + 2 * DFFD_ARENA_ALIGN;
-            if (!bmem.reset(bytes)) return no_memory(cmd, bytes);
-            dffd_sibson sib;
-            s = dffd_binding_init(b, &bmem.arena, &bl);
-            if (s == DFFD_OK) s = dffd_sibson_init(&sib, &bmem.arena, &sl);
-            if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-            const double t0 = now_seconds();
-            const uint64_t h0 = dffd_platform_heap_allocations();
-            s = dffd_freeze(b, &sib, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, nullptr, &e);
-            heap_after_init += dffd_platform_heap_allocations() - h0;
-            freeze_s = now_seconds() - t0;
-            if (s == DFFD_ERR_DEGENERATE)  // with the corners: model and controls are one point
-                return fail(cmd, kExitGeometry, model_path + " and " + control_path +
-                                                     ": every vertex and control point is at the same place");
-            if (s == DFFD_ERR_NUMERIC)
-                return fail(cmd, kExitNumeric, model_path + ": the Sibson coordinates are not finite (coordinates "
-                                                            "too large or too small in magnitude?)");
-            if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("freeze: ") + describe(e));
+    if (args.has("--binding")) {
+        if (const int rc = load_binding(cmd, args.get("--binding"), loaded); rc != kExitOk) return rc;
+        dffd_binding* b = &loaded.b;
+        if (b->n_levels > 1)
+            return fail(cmd, kExitInput, args.get("--binding") + ": a coarse-to-fine fit's merged binding does "
+                                                                 "not fit again (freeze the model anew)");
+        if (b->n_vertices != n || b->n_mesh_controls != m ||
+            std::memcmp(b->rest, model.xyz.data(), sizeof(double) * 3 * (size_t)n) != 0)
+            return fail(cmd, kExitInput, args.get("--binding") + ": was frozen for another model or control mesh");
+        if (b->n_triangles != nt ||
+            (nt && std::memcmp(b->triangles, model.tri.data(), sizeof(uint32_t) * 3 * (size_t)nt) != 0)) {
+            if (b->n_triangles != 0)
+                return fail(cmd, kExitInput, args.get("--binding") + ": the model's faces differ");
+            if (b->limits.max_triangles < nt)
+                return fail(cmd, kExitInput, args.get("--binding") + ": was saved without the model's faces");
+            std::memcpy(b->triangles, model.tri.data(), sizeof(uint32_t) * 3 * (size_t)nt);
+            b->n_triangles = nt;
         }
-        // The normal matrices' envelope for this binding: the limits hold exactly that many blocks.
-        uint64_t blocks = 0;
-        {
-            Buffer scratch(dffd_fit_envelope_scratch(b->n_mesh_controls));
-            if (!scratch.data) return fail(cmd, kExitCapacity, "cannot allocate the envelope's scratch");
-            s = dffd_fit_envelope_blocks(b, control.tri.data(), nct, scratch.data, scratch.size, &blocks);
-            if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("envelope: ") + dffd_status_str(s));
-        }
-        dffd_fit_limits fl{n, nt, b->n_controls, nct, np, (uint32_t)obs.size(), (uint32_t)(cameras.size() / 12),
-                           threads, blocks, (uint32_t)landmarks.size()};
-        const size_t fbytes = dffd_fit_size(&fl);
-        if (!fmem.reset(fbytes)) return no_memory(cmd, fbytes);
-        dffd_fit fit;
-        s = dffd_fit_init(&fit, &fmem.arena, &fl);
-        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-        out_disp.assign(3 * (size_t)b->n_controls, 0.0);
-        opt.iterations = its[0];
-        prog.t0 = prog.last = now_seconds();
-        const double t0 = now_seconds();
-        const uint64_t h0 = dffd_platform_heap_allocations();
-        s = dffd_fit_run(&fit, b, control.tri.data(), nct, &data, &opt, out_disp.data(), fitted.data(), &rep.level[0]);
-        heap_after_init += dffd_platform_heap_allocations() - h0;
-        fit_s = now_seconds() - t0;
-        rep.n_levels = 1;
-        rep.controls[0] = m;
-        arena_bytes = fmem.arena.high_water;
-        out_binding = b;
-    } else {
-        dffd_levels_limits ll{};
-        ll.max_vertices = n;
-        ll.max_triangles = nt;
-        ll.n_levels = L;
-        for (uint32_t k = 0; k < L; ++k) ll.controls[k] = controls[k];
-        ll.max_observations = np;
-        ll.max_observations2d = (uint32_t)obs.size();
-        ll.max_cameras = (uint32_t)(cameras.size() / 12);
-        ll.max_landmarks = (uint32_t)landmarks.size();
-        ll.max_workers = threads;
-        ll.refine = refine;
-        const size_t bytes = dffd_levels_size(&ll);
-        if (!bytes) return fail(cmd, kExitCapacity, "levels: the limits are out of range");
-        if (!lmem.reset(bytes)) return no_memory(cmd, bytes);
-        dffd_levels lv;
-        s = dffd_levels_init(&lv, &lmem.arena, &ll);
-        if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("init: ") + dffd_status_str(s));
-        prog.t0 = prog.last = now_seconds();
-        const double t0 = now_seconds();
-        const uint64_t h0 = dffd_platform_heap_allocations();
-        s = dffd_levels_run(&lv, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m, control.tri.data(),
-                            nct, &data, &opt, its, nullptr, fitted.data(), &rep, &e);
-        heap_after_init += dffd_platform_heap_allocations() - h0;
-        fit_s = now_seconds() - t0;
-        for (uint32_t k = 0; k < rep.n_levels; ++k) freeze_s += rep.freeze_seconds[k];
-        arena_bytes = lmem.arena.high_water;
-        if (s == DFFD_OK) {
-            // The levels' bindings as one, for --save-binding and --displacements.
-            dffd_binding_limits mbl;
-            s = dffd_levels_merged_limits(&lv, &mbl);
-            const size_t mbytes = s == DFFD_OK ? dffd_binding_size(&mbl) + DFFD_ARENA_ALIGN : 0;
-            if (s == DFFD_OK && !mmem.reset(mbytes)) return no_memory(cmd, mbytes);
-            if (s == DFFD_OK) s = dffd_binding_init(&merged, &mmem.arena, &mbl);
-            if (s == DFFD_OK) s = dffd_levels_merge(&lv, &merged);
-            if (s == DFFD_OK) {
-                out_disp.assign(3 * (size_t)merged.n_controls, 0.0);
-                s = dffd_levels_merged_displacements(&lv, out_disp.data(), merged.n_controls);
-            }
-            out_binding = &merged;
-            if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("merging the levels: ") + dffd_status_str(s));
-        } else if (rep.n_levels < L && e.status != DFFD_OK && e.status == s) {
-            return fail(cmd, exit_code_for(s), "level " + std::to_string(rep.n_levels + 1) + ": " + describe(e));
-        }
+        so.binding = b;
     }
+
+    // ---- the fit: the host layer's one call (one level, or levels), as the library's users get it
+    struct Hook {
+        Progress* prog;
+        uint64_t heap_after_init = 0;  // allocations inside the freeze and the fit (after their inits)
+        uint64_t h0 = 0;
+    } hk{&prog};
+    so.hook = [](void* user, uint32_t stage, int after) {
+        Hook* k = (Hook*)user;
+        if (!after) {
+            if (stage != DFFD_SIMPLE_STAGE_FREEZE) k->prog->t0 = k->prog->last = now_seconds();
+            k->h0 = dffd_platform_heap_allocations();
+        } else {
+            k->heap_after_init += dffd_platform_heap_allocations() - k->h0;
+        }
+    };
+    so.hook_user = &hk;
+    struct Handle {
+        dffd_simple* h = dffd_simple_create();
+        ~Handle() { dffd_simple_destroy(h); }
+    } handle;
+    if (!handle.h) return fail(cmd, kExitCapacity, "cannot allocate the fit's memory");
+    dffd_error e;
+    dffd_status s = dffd_simple_run(handle.h, model.xyz.data(), n, model.tri.data(), nt, control.xyz.data(), m,
+                                    control.tri.data(), nct, &data, &so, &e);
+    const dffd_simple_info& info = *dffd_simple_get_info(handle.h);
+    const dffd_levels_report& rep = *dffd_simple_report(handle.h);
+    const double freeze_s = info.freeze_seconds, fit_s = info.fit_seconds;
+    const size_t arena_bytes = info.arena_bytes;
+    const uint64_t heap_after_init = hk.heap_after_init;
+    opt.lambda = info.lambda;
     const dffd_fit_report& last = rep.level[rep.n_levels ? rep.n_levels - 1 : 0];
-    if (s == DFFD_ERR_DEGENERATE && nct && last.degenerate_control_facets >= nct)
-        return fail(cmd, kExitGeometry,
-                    control_path + ": every one of its " + std::to_string(nct) +
-                        " triangles has zero area (repeated or collinear vertices): no regulariser");
-    if (s == DFFD_ERR_DEGENERATE)  // what remains: a camera (the model's size was checked above)
-        return fail(cmd, kExitGeometry, args.get("--cameras") + ": a camera has the model's centre behind it or "
-                                                                "cannot see the model");
-    if (s == DFFD_ERR_NUMERIC)
-        return fail(cmd, kExitNumeric, "fit: numeric failure: the normal equations could not be solved or the "
-                                       "fitted model is not finite (try a larger --lambda)");
-    if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("fit: ") + dffd_status_str(s));
-    // The report's figures go into JSON, which has no NaN: a fit whose own figures are not finite
-    // has failed, whatever its vertices.
-    for (uint32_t k = 0; k < rep.n_levels; ++k)
-        if (!finite_report(rep.level[k]))
-            return fail(cmd, kExitNumeric, "fit: numeric failure: a distance or cost is not finite");
+    if (s != DFFD_OK) {
+        const dffd_error& ce = info.core_error;
+        switch (info.stage) {
+            case DFFD_SIMPLE_STAGE_MEMORY: return fail(cmd, kExitCapacity, std::string("fit: ") + e.message);
+            case DFFD_SIMPLE_STAGE_FREEZE:
+                if (s == DFFD_ERR_DEGENERATE)  // with the corners: model and controls are one point
+                    return fail(cmd, kExitGeometry, model_path + " and " + control_path +
+                                                         ": every vertex and control point is at the same place");
+                if (s == DFFD_ERR_NUMERIC)
+                    return fail(cmd, kExitNumeric, model_path + ": the Sibson coordinates are not finite (coordinates "
+                                                                "too large or too small in magnitude?)");
+                return fail(cmd, exit_code_for(s), std::string("freeze: ") + describe(ce));
+            case DFFD_SIMPLE_STAGE_ENVELOPE:
+                return fail(cmd, exit_code_for(s), std::string("envelope: ") + dffd_status_str(s));
+            case DFFD_SIMPLE_STAGE_MERGE:
+                return fail(cmd, exit_code_for(s), std::string("merging the levels: ") + dffd_status_str(s));
+            case DFFD_SIMPLE_STAGE_REPORT:
+                return fail(cmd, kExitNumeric, "fit: numeric failure: a distance or cost is not finite");
+            case DFFD_SIMPLE_STAGE_INPUT: return fail(cmd, exit_code_for(s), std::string("fit: ") + describe(e));
+            default: break;
+        }
+        if (info.stage == DFFD_SIMPLE_STAGE_LEVELS && rep.n_levels < L && ce.status != DFFD_OK && ce.status == s)
+            return fail(cmd, exit_code_for(s), "level " + std::to_string(rep.n_levels + 1) + ": " + describe(ce));
+        if (s == DFFD_ERR_DEGENERATE && nct && last.degenerate_control_facets >= nct)
+            return fail(cmd, kExitGeometry,
+                        control_path + ": every one of its " + std::to_string(nct) +
+                            " triangles has zero area (repeated or collinear vertices): no regulariser");
+        if (s == DFFD_ERR_DEGENERATE)  // what remains: a camera (the model's size was checked above)
+            return fail(cmd, kExitGeometry, args.get("--cameras") + ": a camera has the model's centre behind it or "
+                                                                    "cannot see the model");
+        if (s == DFFD_ERR_NUMERIC)
+            return fail(cmd, kExitNumeric, "fit: numeric failure: the normal equations could not be solved or the "
+                                           "fitted model is not finite (try a larger --lambda)");
+        return fail(cmd, exit_code_for(s), std::string("fit: ") + dffd_status_str(s));
+    }
+    const dffd_binding* out_binding = dffd_simple_binding(handle.h);
+    uint32_t n_out_controls = 0;
+    const double* out_disp = dffd_simple_displacements(handle.h, &n_out_controls);
+    const std::vector<double> fitted(dffd_simple_vertices(handle.h, nullptr), dffd_simple_vertices(handle.h, nullptr) + 3 * (size_t)n);
     if (rep.level[0].degenerate_control_facets)
         std::fprintf(stderr, "dffd fit: %s: %u zero-area control facets skipped by the regulariser (the first: %u)\n",
                      control_path.c_str(), rep.level[0].degenerate_control_facets, rep.level[0].first_degenerate_facet);
@@ -725,7 +654,7 @@ int cmd_fit(int argc, char** argv) {
         const uint32_t written = b.n_levels > 1 ? b.n_controls - (b.level_controls[b.n_levels - 1] -
                                                                  b.level_mesh_controls[b.n_levels - 1])
                                                : b.n_mesh_controls;
-        if (!dffd_io::write_displacements(outs.stage(args.get("--displacements")), out_disp.data(), written, comments,
+        if (!dffd_io::write_displacements(outs.stage(args.get("--displacements")), out_disp, written, comments,
                                           err))
             return outs.fail(err);
     }
@@ -753,7 +682,7 @@ int cmd_fit(int argc, char** argv) {
                      n, out_binding->n_controls, np, iterations, freeze_s, fit_s,
                      r0.iterations ? r0.it[0].median_distance : r0.median_final, last.median_final,
                      r0.iterations ? r0.it[0].rms_distance : r0.rms_final, last.rms_final, obs.size(), opt.lambda,
-                     arena_bytes, pool.workers());
+                     arena_bytes, info.workers);
         std::fprintf(stderr, " attach_s=%.6f assemble_s=%.6f solve_s=%.6f heap_allocs_after_init=%llu", attach_s,
                      assemble_s, solve_s, (unsigned long long)heap_after_init);
         std::fprintf(stderr, " levels=%s weights=%s mean_final=%.6g p95_final=%.6g inverted=%u", lv.c_str(),

@@ -1,0 +1,31 @@
+# The Python module dffd (python/dffd: the package; python/src/module.cpp: its extension _dffd).
+# Built into build/python/dffd, importable with PYTHONPATH=build/python; installed into
+# DFFD_PYTHON_INSTALL_DIR (relative to the install prefix unless absolute).
+pybind11_add_module(dffd_python MODULE src/module.cpp)
+set_target_properties(dffd_python PROPERTIES OUTPUT_NAME _dffd LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/dffd)
+target_link_libraries(dffd_python PRIVATE dffd_platform dffd_io dffd_core)
+set(dffd_python_warnings -Wall -Wextra -Wshadow)
+if(DFFD_WERROR)
+  list(APPEND dffd_python_warnings -Werror)
+endif()
+target_compile_options(dffd_python PRIVATE ${dffd_python_warnings} ${DFFD_FP_FLAGS})
+set(DFFD_PYTHON_FILES __init__.py _dffd.pyi py.typed)
+foreach(f ${DFFD_PYTHON_FILES})
+  configure_file(dffd/${f} ${CMAKE_BINARY_DIR}/python/dffd/${f} COPYONLY)
+endforeach()
+
+# Where site-packages is under the install prefix (Python3_SITEARCH made relative to it), or
+# lib/pythonX.Y/site-packages.
+if(NOT DEFINED DFFD_PYTHON_INSTALL_DIR)
+  set(dffd_site "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+  string(LENGTH "${CMAKE_INSTALL_PREFIX}/" dffd_prefix_len)
+  string(FIND "${Python3_SITEARCH}" "${CMAKE_INSTALL_PREFIX}/" dffd_at)
+  if(dffd_at EQUAL 0)
+    string(SUBSTRING "${Python3_SITEARCH}" ${dffd_prefix_len} -1 dffd_site)
+  endif()
+  set(DFFD_PYTHON_INSTALL_DIR "${dffd_site}" CACHE STRING "Where the Python package dffd is installed (relative to the prefix, or absolute)")
+endif()
+install(TARGETS dffd_python LIBRARY DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd)
+foreach(f ${DFFD_PYTHON_FILES})
+  install(FILES dffd/${f} DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd)
+endforeach()
