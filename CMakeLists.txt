@@ -234,3 +234,8 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/dffdConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dffdConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/dffdConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/dffd)
+# pkg-config: dffd.pc in <libdir>/pkgconfig, its prefix relative to where it lies (so that an
+# install with --prefix elsewhere finds its own headers and libraries).
+file(RELATIVE_PATH DFFD_PC_PREFIX_REL ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+configure_file(cmake/dffd.pc.in ${CMAKE_CURRENT_BINARY_DIR}/dffd.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/dffd.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -1,6 +1,7 @@
 # The Python module dffd (python/dffd: the package; python/src/module.cpp: its extension _dffd).
 # Built into build/python/dffd, importable with PYTHONPATH=build/python; installed into
-# DFFD_PYTHON_INSTALL_DIR (relative to the install prefix unless absolute).
+# DFFD_PYTHON_INSTALL_DIR (relative to the install prefix unless absolute), install component
+# "python" (cmake --install build --component python installs the module alone).
 pybind11_add_module(dffd_python MODULE src/module.cpp)
 set_target_properties(dffd_python PROPERTIES OUTPUT_NAME _dffd LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/dffd)
 target_link_libraries(dffd_python PRIVATE dffd_platform dffd_io dffd_core)
@@ -25,7 +26,7 @@ if(NOT DEFINED DFFD_PYTHON_INSTALL_DIR)
   endif()
   set(DFFD_PYTHON_INSTALL_DIR "${dffd_site}" CACHE STRING "Where the Python package dffd is installed (relative to the prefix, or absolute)")
 endif()
-install(TARGETS dffd_python LIBRARY DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd)
+install(TARGETS dffd_python LIBRARY DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd COMPONENT python)
 foreach(f ${DFFD_PYTHON_FILES})
-  install(FILES dffd/${f} DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd)
+  install(FILES dffd/${f} DESTINATION ${DFFD_PYTHON_INSTALL_DIR}/dffd COMPONENT python)
 endforeach()

@@ -100,6 +100,30 @@ endif()
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
   ${DFFD_CONSUMER_CROSS})
 set_tests_properties(consumer PROPERTIES LABELS no_sanitize)
+# The same install through pkg-config: the consumer above and the one-call C example, compiled
+# with `pkg-config --cflags --libs dffd` alone (not in a cross build: the host's compiler).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME pkgconfig COMMAND bash ${PROJECT_SOURCE_DIR}/tests/pkgconfig_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(pkgconfig PROPERTIES LABELS no_sanitize)
+endif()
+
+# The Python module (python/, DFFD_PYTHON): the pytest suite (tests/python), against the CLI.
+# It needs pytest: tools/run.sh installs it; without it this test fails, it is not skipped.
+if(DFFD_PYTHON AND DFFD_BUILD_CLI)
+  add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+  set_tests_properties(python PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;DFFD_CLI=$<TARGET_FILE:dffd>;PYTHONDONTWRITEBYTECODE=1"
+    LABELS no_sanitize)
+  # examples/fit_demo.py: the demo's scan fitted through Python, rendered by the CLI.
+  add_test(NAME python_demo COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/examples/fit_demo.py
+    --dffd $<TARGET_FILE:dffd> --out ${CMAKE_BINARY_DIR}/python_demo)
+  set_tests_properties(python_demo PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1" LABELS no_sanitize)
+  # The CMake install of the module into a scratch prefix, imported from there.
+  add_test(NAME python_install COMMAND bash ${PROJECT_SOURCE_DIR}/tests/python_install_test.sh ${PROJECT_BINARY_DIR}
+    ${Python3_EXECUTABLE} ${DFFD_PYTHON_INSTALL_DIR})
+  set_tests_properties(python_install PROPERTIES LABELS no_sanitize)
+endif()
 
 # The core's worst-case stack (at most 64 KiB) and no recursion, from GCC's call graph with stack
 # usage: tools/stack_report.sh rebuilds the core with -fcallgraph-info=su in its own directory.

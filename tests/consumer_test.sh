@@ -10,7 +10,7 @@ toolchain=${3:-}
 emulator=${4:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-cmake --install "$build" --prefix "$tmp/prefix" >/dev/null
+cmake --install "$build" --prefix "$tmp/prefix" --component Unspecified >/dev/null
 cross=()
 if [ -n "$toolchain" ]; then
     # The toolchain confines package searches to the target's sysroot: name the package directly.
