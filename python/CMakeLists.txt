@@ -15,14 +15,18 @@ foreach(f ${DFFD_PYTHON_FILES})
   configure_file(dffd/${f} ${CMAKE_BINARY_DIR}/python/dffd/${f} COPYONLY)
 endforeach()
 
-# Where site-packages is under the install prefix (Python3_SITEARCH made relative to it), or
-# lib/pythonX.Y/site-packages.
+# Where the interpreter's own site-packages is (sysconfig's platlib: /usr/local/lib/python3.X/
+# dist-packages for Debian's python3, <venv>/lib/python3.X/site-packages in a venv), relative to
+# the install prefix when under it, else lib/pythonX.Y/site-packages. An absolute value installs
+# there whatever the prefix.
 if(NOT DEFINED DFFD_PYTHON_INSTALL_DIR)
   set(dffd_site "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import sysconfig; print(sysconfig.get_path('platlib'))"
+                  OUTPUT_VARIABLE dffd_platlib OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   string(LENGTH "${CMAKE_INSTALL_PREFIX}/" dffd_prefix_len)
-  string(FIND "${Python3_SITEARCH}" "${CMAKE_INSTALL_PREFIX}/" dffd_at)
-  if(dffd_at EQUAL 0)
-    string(SUBSTRING "${Python3_SITEARCH}" ${dffd_prefix_len} -1 dffd_site)
+  string(FIND "${dffd_platlib}" "${CMAKE_INSTALL_PREFIX}/" dffd_at)
+  if(dffd_platlib AND dffd_at EQUAL 0)
+    string(SUBSTRING "${dffd_platlib}" ${dffd_prefix_len} -1 dffd_site)
   endif()
   set(DFFD_PYTHON_INSTALL_DIR "${dffd_site}" CACHE STRING "Where the Python package dffd is installed (relative to the prefix, or absolute)")
 endif()

@@ -2,8 +2,10 @@
 # dffd: one entry point for users and CI.
 #
 #   tools/run.sh demo           build, then run the main job on the bundled data
-#   tools/run.sh test           build (warnings as errors), run the whole suite, then the suite
-#                               again under AddressSanitizer + UndefinedBehaviorSanitizer
+#   tools/run.sh test           build (warnings as errors, the Python module on), run the whole
+#                               suite (the pytest suite included), a library-only build installed
+#                               and consumed (find_package, pkg-config), then the suite again under
+#                               AddressSanitizer + UndefinedBehaviorSanitizer
 #   tools/run.sh bench [--quick] [--only NAMES] [--no-peers] [--out DIR]
 #                               build, run the benchmarks: one CSV per experiment, SVG plots and
 #                               summary.md in bench/results/ (--quick: a subset in bench/results/quick/)
@@ -34,7 +36,8 @@ usage() {
 }
 
 # --- packages -------------------------------------------------------------------------------
-base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev)
+base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev pkg-config
+           python3-dev python3-numpy python3-pytest pybind11-dev)  # the last four: the Python module
 peer_pkgs=(libcgal-dev libceres-dev)  # bench only, optional
 
 missing_pkgs() {
@@ -88,6 +91,13 @@ ensure_peers() {
 }
 
 # --- build ----------------------------------------------------------------------------------
+# The Python module is built for Debian's interpreter (the one python3-numpy and pybind11-dev
+# serve), not for another python3 that may come first on the PATH (pyenv, a venv).
+py_args=(-DDFFD_PYTHON=ON)
+if [ -x /usr/bin/python3 ]; then
+    py_args+=(-DPython3_EXECUTABLE=/usr/bin/python3)
+fi
+
 configure_build() {  # dir, extra cmake args...
     local dir=$1
     shift
@@ -103,18 +113,33 @@ case "$mode" in
         ;;
     test)
         ensure_packages
-        configure_build build -DDFFD_WERROR=ON
+        configure_build build -DDFFD_WERROR=ON "${py_args[@]}"
         (cd "$root/build" && ctest --output-on-failure -j "$jobs")
+        # The library alone, as a user building it for another project: no tests, benchmarks, CLI
+        # or Python, and doctest, pybind11 and Python not even looked for (nanoflann is looked for
+        # only by the tests and benchmarks: checked below). Installed, then consumed through
+        # find_package and through pkg-config.
+        echo "run.sh: the library-only build (needs only Eigen), installed and consumed" >&2
+        configure_build build-lib -DDFFD_WERROR=ON -DDFFD_BUILD_TESTS=OFF -DDFFD_BUILD_BENCH=OFF \
+            -DDFFD_BUILD_CLI=OFF -DDFFD_PYTHON=OFF -DCMAKE_DISABLE_FIND_PACKAGE_doctest=ON \
+            -DCMAKE_DISABLE_FIND_PACKAGE_Python3=ON -DCMAKE_DISABLE_FIND_PACKAGE_pybind11=ON
+        if grep -q '^DFFD_NANOFLANN_DIR' "$root/build-lib/CMakeCache.txt"; then
+            echo "run.sh: the library-only build looked for nanoflann" >&2
+            exit 1
+        fi
+        bash "$root/tests/consumer_test.sh" "$root/build-lib" "$root"
+        bash "$root/tests/pkgconfig_test.sh" "$root/build-lib" "$root"
         echo "run.sh: the suite again under ASan + UBSan" >&2
+        # Without the Python module: an ASan-built extension does not load into a plain python3.
         configure_build build-asan -DDFFD_WERROR=ON -DDFFD_SANITIZE=ON -DDFFD_BUILD_BENCH=OFF \
-            -DCMAKE_BUILD_TYPE=RelWithDebInfo
+            -DDFFD_PYTHON=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo
         (cd "$root/build-asan" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
             ctest --output-on-failure -j "$jobs" -LE no_sanitize)
         ;;
     bench)
         ensure_packages
         ensure_peers
-        configure_build build
+        configure_build build "${py_args[@]}"
         exec bash "$root/bench/run_bench.sh" "$root/build" "$@"
         ;;
     cross)
@@ -131,12 +156,12 @@ case "$mode" in
         ensure_packages "g++-$triple" qemu-user-static
         [ "$(uname -m)" = x86_64 ] || echo "run.sh: the reference build is this machine's ($(uname -m))" >&2
         configure_build "build-cross-$arch" -DCMAKE_TOOLCHAIN_FILE="$root/cmake/toolchain-$triple.cmake" \
-            -DDFFD_WERROR=ON -DDFFD_BUILD_BENCH=OFF
+            -DDFFD_WERROR=ON -DDFFD_BUILD_BENCH=OFF -DDFFD_PYTHON=OFF
         echo "run.sh: the suite under qemu, without the tests labelled $exclude" >&2
         (cd "$root/build-cross-$arch" && ctest --output-on-failure -j "$jobs" -LE "$exclude")
         # The reference: the same CLI built for this machine (no tests, no benchmarks).
         cmake -S "$root" -B "$root/build-cross-host" -DCMAKE_BUILD_TYPE=Release -DDFFD_BUILD_BENCH=OFF \
-            -DDFFD_BUILD_TESTS=OFF >/dev/null
+            -DDFFD_BUILD_TESTS=OFF -DDFFD_PYTHON=OFF >/dev/null
         cmake --build "$root/build-cross-host" -j "$jobs" --target dffd
         echo "run.sh: the CLI's outputs, $(uname -m) against $arch under qemu" >&2
         bash "$root/tools/cross_compare.sh" "$root/build-cross-host/dffd" "$root/build-cross-$arch/emulated/dffd"
