@@ -95,3 +95,8 @@ add_executable(bench_suite bench_suite.cpp surface_metrics.cpp)
 target_link_libraries(bench_suite PRIVATE dffd_bench_fit)
 target_compile_options(bench_suite PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(bench_suite PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+# The C API's side of the Python overhead benchmark (bench/bench_python.py, python_overhead.csv).
+add_executable(bench_fit_simple bench_fit_simple.cpp)
+target_link_libraries(bench_fit_simple PRIVATE dffd_bench_common dffd_platform)
+target_compile_options(bench_fit_simple PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})

@@ -242,6 +242,21 @@ int main(int argc, char** argv) {
                                   " ms | **" + fmt("%.1fx", fig6b.num(r, "speedup_vs_ceres")) + "** (costs differ by " +
                                   fig6b.str(r, "cost_rel_diff") + ") |\n";
         }
+    // The Python module against the C API's one call (bench/bench_python.py; optional: only when
+    // the module was built).
+    const Table pyo = load(rep.dir, "python_overhead");
+    for (size_t r : select(pyo, {{"impl", "python"}})) {
+        const std::string cfg = pyo.str(r, "config");
+        const std::vector<size_t> c = select(pyo, {{"impl", "c"}, {"config", cfg}});
+        if (c.empty()) continue;
+        md += "| fit through Python (`dffd.fit`), " + pyo.str(r, "observations") + " observations, " +
+              (cfg == "paper" ? std::string("the paper's setting") : std::string("dffd fit's defaults")) +
+              ", 1 thread | " +
+              spread(pyo.num(r, "median_ms"), pyo.num(r, "min_ms"), pyo.num(r, "max_ms"), "%.1f") + " ms | C API (`dffd_fit_simple`) " +
+              spread(pyo.num(c[0], "median_ms"), pyo.num(c[0], "min_ms"), pyo.num(c[0], "max_ms"), "%.1f") +
+              " ms | overhead **" + fmt("%+.1f%%", 100 * pyo.num(r, "overhead_vs_c")) + "** (minima " +
+              fmt("%+.1f%%", 100 * pyo.num(r, "overhead_min_vs_c")) + ") |\n";
+    }
     for (size_t r : select(delaunay, {{"impl", "dffd"}})) {
         const std::string n = delaunay.str(r, "n");
         if (n != "1000000" && n != "10000") continue;

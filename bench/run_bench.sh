@@ -110,6 +110,15 @@ main() {
     # Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
     run sibson "$sibson" "${quick[@]}"
     run closest "$bin/bench_closest" "${quick[@]}"
+    # The Python module's overhead on the fit against the C API's one call, when it was built.
+    py=$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt" 2>/dev/null || true)
+    if [ -n "$py" ] && [ -d "$build/python/dffd" ] && [ -x "$bin/bench_fit_simple" ]; then
+        PYTHONPATH="$build/python${PYTHONPATH:+:$PYTHONPATH}"
+        export PYTHONPATH
+        run python_overhead "$py" "$root/bench/bench_python.py" --build "$build" "${quick[@]}"
+    else
+        skipped+=("the Python module (DFFD_PYTHON=ON)")
+    fi
 
     # 5. Memory, the plots and the summary.
     "$bin/bench_report" "$out"

@@ -18,6 +18,8 @@ fail() {
 
 experiments=(freeze fig6a fig6b scaling_freeze_model scaling_freeze_controls scaling_fit_controls delaunay
     accuracy_controls sibson closest)
+# The Python module's overhead, when the module was built (DFFD_PYTHON).
+[ -d "$build/python/dffd" ] && experiments+=(python_overhead)
 plots=(fig6a_median fig6a_vertex_error fig6b scaling_freeze_model scaling_freeze_controls scaling_fit_controls
     scaling_delaunay accuracy_controls)
 
