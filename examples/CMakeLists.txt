@@ -12,5 +12,5 @@ target_compile_options(example_fit_simple PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLA
 # Against the CLI's fit, byte for byte (a script: not in a cross build, whose binaries need the emulator).
 if(DFFD_BUILD_CLI AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME example_fit_simple COMMAND bash ${PROJECT_SOURCE_DIR}/tests/example_test.sh $<TARGET_FILE:dffd>
-    $<TARGET_FILE:example_fit_simple> ${PROJECT_SOURCE_DIR}/data)
+    $<TARGET_FILE:example_fit_simple> ${PROJECT_SOURCE_DIR}/data ${PROJECT_SOURCE_DIR})
 endif()
