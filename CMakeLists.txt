@@ -173,7 +173,8 @@ endif()
 # -DPython3_EXECUTABLE=/usr/bin/python3 when another comes first on the PATH.
 find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
 set(dffd_python_default OFF)
-if(Python3_FOUND)
+# Not by default under the sanitizers or libFuzzer: such a module does not load into a plain python3.
+if(Python3_FOUND AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
   find_package(pybind11 CONFIG QUIET)
   execute_process(COMMAND ${Python3_EXECUTABLE} -c "import numpy" RESULT_VARIABLE dffd_numpy_rc
                   OUTPUT_QUIET ERROR_QUIET)

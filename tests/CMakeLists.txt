@@ -32,6 +32,9 @@ target_link_libraries(test_levels PRIVATE dffd_heap_count)
 # The heap accounting of test_fit (platform/include/dffd/heap_count.h): every allocation of the program.
 target_link_libraries(test_fit PRIVATE dffd_heap_count)
 # Every module's init and run without a heap allocation (the same accounting).
+# The host layer's one-call fit (platform/include/dffd/simple.h, fitter.hpp), with the heap accounting.
+dffd_add_suite(simple test_simple.cpp)
+target_link_libraries(test_simple PRIVATE dffd_heap_count)
 dffd_add_suite(heap test_heap.cpp)
 target_link_libraries(test_heap PRIVATE dffd_heap_count)
 target_link_libraries(test_fit PRIVATE Eigen3::Eigen)
