@@ -2,6 +2,7 @@
 # properties (linear precision of the Sibson coordinates, orientation of the tetrahedra, a known
 # similarity), and its refusals of bad input. Seeds are fixed and named in the messages.
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -230,28 +231,32 @@ def test_fit_with_landmarks_and_2d(scene):
 
 
 def test_fit_releases_the_gil(scene):
-    # A second thread runs Python while a fit runs in C: it must get the interpreter at least
-    # once between the fit's start and its end (with the GIL held it could not).
+    # A second thread notes the time whenever it runs Python. With the GIL held through a fit it
+    # could not run while the fit is in C: some of its notes must fall well inside a fit (2 ms
+    # from either end; a fit here takes tens of milliseconds).
     V, F = dffd.read_mesh(str(scene["head"]))
     CV, CF = dffd.read_mesh(str(scene["control"]))
     P = dffd.read_points(str(scene["scan"]))
-    started, seen = threading.Event(), []
-    done = threading.Event()
+    notes, done = [], threading.Event()
 
     def watcher():
-        started.wait()
         while not done.is_set():
-            seen.append(1)
-            done.wait(0.0005)
+            notes.append(time.perf_counter())
+            time.sleep(0.0002)
 
     t = threading.Thread(target=watcher)
     t.start()
-    started.set()
-    for _ in range(3):
-        dffd.fit(V, F, CV, CF, P, threads=1, iterations=[4, 2])
-    done.set()
-    t.join()
-    assert len(seen) > 0
+    spans = []
+    try:
+        for _ in range(5):
+            t0 = time.perf_counter()
+            dffd.fit(V, F, CV, CF, P, threads=1, iterations=[4, 2])
+            spans.append((t0 + 0.002, time.perf_counter() - 0.002))
+    finally:
+        done.set()
+        t.join()
+    inside = sum(1 for x in notes for a, b in spans if a < x < b)
+    assert inside > 0, f"no Python ran during 5 fits ({[round(b - a, 4) for a, b in spans]} s each)"
 
 
 # ---- bad input: a clear exception, never a crash ------------------------------------------------
