@@ -41,6 +41,8 @@ def align(
     landmarks: Optional[Floats] = None,
     observations2d: Optional[Floats] = None,
     cameras: Optional[Floats] = None,
+    pp_model: Optional[str] = None,
+    pp_target: Optional[str] = None,
     scale: bool = True,
     threads: Optional[int] = None,
 ) -> Tuple[Floats, Floats, dict]: ...

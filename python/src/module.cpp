@@ -22,6 +22,7 @@
 #include "dffd/dffd.h"
 #include "dffd/fit.h"
 #include "dffd/io/mesh.h"
+#include "dffd/io/pp.h"
 #include "dffd/levels.h"
 #include "dffd/platform.h"
 #include "dffd/sibson.h"
@@ -486,13 +487,55 @@ py::dict align_report(const dffd_align_report& r, const char* mode, const dffd_s
     return d;
 }
 
+// MeshLab picked points matched by name, each model pick snapped to its nearest vertex (ties: the
+// lowest index), as `dffd align --pp-model --pp-target`: into landmark rows 'vertex x y z'.
+std::vector<double> pp_landmarks(const Doubles& v, const std::string& a_path, const std::string& b_path) {
+    std::vector<dffd_io::PickedPoint> a, b;
+    std::vector<std::pair<size_t, size_t>> pairs;
+    std::string err;
+    if (!dffd_io::read_pp(a_path, a, err) || !dffd_io::read_pp(b_path, b, err) ||
+        !dffd_io::match_pp(a, a_path, b, b_path, pairs, err))
+        raise_io(err);
+    std::vector<double> rows;
+    for (const auto& pr : pairs) {
+        const double* q = a[pr.first].xyz;
+        size_t best = 0;
+        double best_d = INFINITY;
+        for (size_t k = 0; k < v.n; ++k) {
+            double d = 0;
+            for (int c = 0; c < 3; ++c) d += (v.p[3 * k + c] - q[c]) * (v.p[3 * k + c] - q[c]);
+            if (d < best_d) {
+                best_d = d;
+                best = k;
+            }
+        }
+        rows.push_back((double)best);
+        rows.insert(rows.end(), b[pr.second].xyz, b[pr.second].xyz + 3);
+    }
+    if (rows.size() < 12)
+        throw py::value_error(a_path + " and " + b_path + ": " + std::to_string(rows.size() / 4) +
+                              " matched picked points, need at least 3");
+    return rows;
+}
+
 py::tuple align(py::handle V, py::handle F, py::handle points, py::handle landmarks, py::handle observations2d,
-                py::handle cameras, bool scale, const py::object& threads) {
+                py::handle cameras, const py::object& pp_model, const py::object& pp_target, bool scale,
+                const py::object& threads) {
     Doubles v = as_doubles(V, "V", 3);
-    const int modes = (points.is_none() ? 0 : 1) + (landmarks.is_none() ? 0 : 1) + (observations2d.is_none() ? 0 : 1);
-    if (modes != 1) throw py::value_error("align: give exactly one of points, landmarks, observations2d (+ cameras)");
+    const int modes = (points.is_none() ? 0 : 1) + (landmarks.is_none() ? 0 : 1) + (observations2d.is_none() ? 0 : 1) +
+                      (pp_model.is_none() && pp_target.is_none() ? 0 : 1);
+    if (modes != 1)
+        throw py::value_error("align: give exactly one of points, landmarks, observations2d (+ cameras), "
+                              "pp_model (+ pp_target)");
     if (observations2d.is_none() != cameras.is_none())
         throw py::value_error("align: observations2d and cameras go together");
+    if (pp_model.is_none() != pp_target.is_none()) throw py::value_error("align: pp_model and pp_target go together");
+    py::object pp_rows;
+    if (!pp_model.is_none()) {
+        std::vector<double> rows = pp_landmarks(v, py::str(pp_model), py::str(pp_target));
+        pp_rows = new_points(rows.size() / 4, rows.data(), 4);
+        landmarks = pp_rows;
+    }
     dffd_similarity T;
     dffd_similarity_identity(&T);
     dffd_align_report rep;
@@ -529,7 +572,7 @@ py::tuple align(py::handle V, py::handle F, py::handle points, py::handle landma
             raise_error("align", (int)s, dffd_status_str(s),
                         "fewer than 3 points, the points or the model collinear, or too few points near the model");
     } else if (!landmarks.is_none()) {
-        mode = "landmarks3d";
+        mode = pp_model.is_none() ? "landmarks3d" : "pp";
         Doubles l = as_doubles(landmarks, "landmarks", 4);
         if (l.n < 3) throw py::value_error("landmarks: " + std::to_string(l.n) + " pairs, need at least 3");
         std::vector<double> from, to;
@@ -889,13 +932,16 @@ PYBIND11_MODULE(_dffd, mod) {
             "the model, by quadric-error edge collapse (as 'dffd controls -n').");
     mod.def("align", &align, py::arg("V"), py::arg("F") = py::none(), py::kw_only(), py::arg("points") = py::none(),
             py::arg("landmarks") = py::none(), py::arg("observations2d") = py::none(), py::arg("cameras") = py::none(),
-            py::arg("scale") = true, py::arg("threads") = py::none(),
-            "align(V, F=None, *, points=None, landmarks=None, observations2d=None, cameras=None, scale=True, "
-            "threads=None) -> (moved, matrix, report): the similarity x' = s R x + t that brings the model onto the "
-            "data (as 'dffd align'), in one of three modes: points (k, 3), a robust ICP to a cloud (F needed); "
-            "landmarks (k, 4) rows 'vertex x y z', the closed form from at least 3 pairs; observations2d (k, 4) rows "
-            "'vertex camera u v' with cameras (c, 3, 4) or (c, 12), the pose from at least 4 picks (the scale only "
-            "with two cameras or more). scale=False: rigid. moved (n, 3), matrix (4, 4), report a dict.");
+            py::arg("pp_model") = py::none(), py::arg("pp_target") = py::none(), py::arg("scale") = true,
+            py::arg("threads") = py::none(),
+            "align(V, F=None, *, points=None, landmarks=None, observations2d=None, cameras=None, pp_model=None, "
+            "pp_target=None, scale=True, threads=None) -> (moved, matrix, report): the similarity x' = s R x + t that "
+            "brings the model onto the data (as 'dffd align'), in one of four modes: points (k, 3), a robust ICP to a "
+            "cloud (F needed; threads: its workers, the same result with any number); landmarks (k, 4) rows 'vertex x "
+            "y z', the closed form from at least 3 pairs; observations2d (k, 4) rows 'vertex camera u v' with cameras "
+            "(c, 3, 4) or (c, 12), the pose from at least 4 picks (the scale only with two cameras or more); pp_model "
+            "and pp_target, two MeshLab picked-points files matched by name (each model pick snapped to its nearest "
+            "vertex). scale=False: rigid. moved (n, 3), matrix (4, 4), report a dict.");
     mod.def("fit", &fit, py::arg("V"), py::arg("F"), py::arg("CV"), py::arg("CF"), py::arg("points"), py::kw_only(),
             py::arg("lam") = py::none(), py::arg("iterations") = py::none(), py::arg("weights") = "robust",
             py::arg("levels") = py::none(), py::arg("refine") = "subdivide", py::arg("observations2d") = py::none(),

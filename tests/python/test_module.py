@@ -137,6 +137,33 @@ def test_align_points_same_as_cli(tmp_path, head_path, cli):
     assert rep["rms_after"] < rep["rms_before"]
 
 
+def test_align_pp_same_as_cli(tmp_path, head_path, cli):
+    # the bundled head's picks as the model's, the same picks moved by a similarity as the target
+    V, F = dffd.read_mesh(str(head_path))
+    src = (head_path.parent / "landmarks" / "head_cgal.pp").read_text()
+    import re as _re
+    th, s, t = 0.2, 1.3, np.array([1.0, 2.0, -0.5])
+    R = np.array([[np.cos(th), 0, np.sin(th)], [0, 1, 0], [-np.sin(th), 0, np.cos(th)]])
+
+    def moved(m):
+        p = s * R @ np.array([float(m.group(k)) for k in (2, 3, 4)]) + t
+        return f'{m.group(1)}x="{p[0]:.17g}" y="{p[1]:.17g}" z="{p[2]:.17g}"'
+
+    tgt = _re.sub(r'(<point [^>]*?)x="([^"]+)" y="([^"]+)" z="([^"]+)"', moved, src)
+    assert tgt != src
+    (tmp_path / "t.pp").write_text(tgt)
+    model_pp = str(head_path.parent / "landmarks" / "head_cgal.pp")
+    X, M, rep = dffd.align(V, pp_model=model_pp, pp_target=str(tmp_path / "t.pp"))
+    assert rep["mode"] == "pp" and rep["pairs"] >= 3
+    cli("align", head_path, "--pp-model", model_pp, "--pp-target", tmp_path / "t.pp", "-o", tmp_path / "cli.obj")
+    dffd.write_mesh(str(tmp_path / "py.obj"), X, F)
+    assert read_bytes(tmp_path / "py.obj") == read_bytes(tmp_path / "cli.obj")
+    with pytest.raises(ValueError, match="go together"):
+        dffd.align(V, pp_model=model_pp)
+    with pytest.raises(dffd.Error, match="missing.pp"):
+        dffd.align(V, pp_model=model_pp, pp_target=str(tmp_path / "missing.pp"))
+
+
 def test_align_picks(head_path):
     V, F = dffd.read_mesh(str(head_path))
     # a camera looking along +x at the head, and 6 vertices seen through it exactly
