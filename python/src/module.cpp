@@ -11,6 +11,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <memory>
@@ -675,7 +676,8 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
               const py::object& iterations, const std::string& weights, const py::object& levels,
               const std::string& refine, py::handle observations2d, py::handle cameras, double weight2d,
               py::handle landmarks, double landmark_weight, py::handle point_weights, py::handle point_normals,
-              double lambda_final, bool fold_guard, const py::object& threads, bool with_binding) {
+              double lambda_final, bool fold_guard, const py::object& threads, bool with_binding, py::handle mask,
+              py::handle binding) {
     Doubles v = as_doubles(V, "V", 3);
     Indices f = as_indices(F, "F", 3, v.n);
     Doubles c = as_doubles(CV, "CV", 3);
@@ -776,6 +778,21 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
         data.n_landmarks = (uint32_t)lms.size();
     }
 
+    std::vector<uint8_t> allowed;
+    if (!mask.is_none()) {
+        py::array m1 = as_array(mask, "mask");
+        Indices ex = as_indices(m1.attr("reshape")(-1, 1), "mask", 1, f.n, true);
+        allowed.assign(f.n, 1);
+        for (uint32_t i = 0; i < ex.n; ++i) allowed[ex.p[i]] = 0;
+        if (f.n && ex.n && std::find(allowed.begin(), allowed.end(), (uint8_t)1) == allowed.end())
+            throw py::value_error("mask: every triangle of the model is masked out: none may attract the data");
+        data.triangle_mask = allowed.data();
+    }
+    if (!binding.is_none()) {
+        const Binding& B = binding.cast<const Binding&>();
+        if (!levels.is_none() && so.n_levels > 1) throw py::value_error("binding: a reused binding fits one level (levels=1)");
+        so.binding = &B.b;
+    }
     dffd_simple* h = dffd_simple_create();
     if (!h) no_memory(sizeof(void*));
     struct Guard {
@@ -948,17 +965,20 @@ PYBIND11_MODULE(_dffd, mod) {
             py::arg("cameras") = py::none(), py::arg("weight2d") = 1.0, py::arg("landmarks") = py::none(),
             py::arg("landmark_weight") = 1.0, py::arg("point_weights") = py::none(),
             py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("fold_guard") = false,
-            py::arg("threads") = py::none(), py::arg("with_binding") = false,
+            py::arg("threads") = py::none(), py::arg("with_binding") = false, py::arg("mask") = py::none(),
+            py::arg("binding") = py::none(),
             "fit(V, F, CV, CF, points, *, lam=None, iterations=None, weights='robust', levels=None, "
             "refine='subdivide', observations2d=None, cameras=None, weight2d=1.0, landmarks=None, "
             "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, fold_guard=False, "
-            "threads=None, with_binding=False) -> (vertices, displacements, report)\n\n"
+            "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
             "lam: the stiffness (None: auto, k / 10^4); iterations: one number or one per level; weights: 'robust', "
             "'exp' (the paper's) or 'none'; levels: 1..4 (None: the default, two when the control mesh is coarse); "
             "observations2d (j, 4) rows 'vertex camera u v' with cameras (c, 3, 4); landmarks (l, 4) rows 'vertex x y "
-            "z'; point_weights (k,), point_normals (k, 3); threads: workers (None: one per CPU; the same bits with "
+            "z'; point_weights (k,), point_normals (k, 3); mask: indices of model triangles that may not attract "
+            "points (as 'dffd fit --mask'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "
+            "(one level, as 'dffd fit --binding'); threads: workers (None: one per CPU; the same bits with "
             "any number). Returns the fitted vertices (n, 3), the control displacements (one row per control point of "
             "the fit's binding, levels merged) and the report as a dict (the fields of 'dffd fit --report'; "
             "with_binding=True adds report['binding'], a Binding that deforms V with the displacements into the "

@@ -227,6 +227,31 @@ def test_fit_report_and_binding(scene):
     assert after < 0.7 * before, f"synth seed 11: rms to the truth {before} -> {after}"
 
 
+def test_fit_binding_and_mask_same_as_cli(tmp_path, scene, cli):
+    V, F = dffd.read_mesh(str(scene["head"]))
+    CV, CF = dffd.read_mesh(str(scene["control"]))
+    P = dffd.read_points(str(scene["scan"]))
+    B = dffd.freeze(V, F, CV)
+    X, _, _ = dffd.fit(V, F, CV, CF, P, binding=B, threads=1)
+    cli("freeze", scene["head"], scene["control"], "-o", tmp_path / "b.bind")
+    cli("fit", scene["head"], scene["control"], scene["scan"], "--binding", tmp_path / "b.bind", "-o", tmp_path / "cli.obj")
+    dffd.write_mesh(str(tmp_path / "py.obj"), X, F)
+    assert read_bytes(tmp_path / "py.obj") == read_bytes(tmp_path / "cli.obj")
+    masked = np.arange(0, len(F), 3)
+    np.savetxt(tmp_path / "mask.txt", masked, fmt="%d")
+    Xm, _, _ = dffd.fit(V, F, CV, CF, P, mask=masked, threads=1)
+    cli("fit", scene["head"], scene["control"], scene["scan"], "--mask", tmp_path / "mask.txt", "-o", tmp_path / "clim.obj")
+    dffd.write_mesh(str(tmp_path / "pym.obj"), Xm, F)
+    assert read_bytes(tmp_path / "pym.obj") == read_bytes(tmp_path / "clim.obj")
+    assert not np.array_equal(Xm, X)
+    with pytest.raises(ValueError, match="masked out"):
+        dffd.fit(V, F, CV, CF, P, mask=np.arange(len(F)))
+    with pytest.raises(ValueError, match="one level"):
+        dffd.fit(V, F, CV, CF, P, binding=B, levels=2)
+    with pytest.raises(dffd.Error, match="another model"):
+        dffd.fit(V + 1.0, F, CV, CF, P, binding=B)
+
+
 def test_fit_non_contiguous_and_int_faces_same_result(scene):
     V, F = dffd.read_mesh(str(scene["head"]))
     CV, CF = dffd.read_mesh(str(scene["control"]))
