@@ -134,6 +134,33 @@ target_include_directories(dffd_io PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(dffd_io PUBLIC dffd_platform)
 target_compile_options(dffd_io PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
+# PNG and JPEG input (src/io/image.cpp) through the Debian libpng-dev and libjpeg-dev, when found;
+# without them the build reads PNM only and says so for a PNG or JPEG file (DFFD_WITH_IMAGES=OFF
+# leaves them out on purpose).
+option(DFFD_WITH_IMAGES "PNG and JPEG input through libpng and libjpeg, when found" ON)
+set(DFFD_HAVE_PNG 0)
+set(DFFD_HAVE_JPEG 0)
+if(DFFD_WITH_IMAGES)
+  # The static CLI needs the static archives (libpng.a, libz.a, libjpeg.a of the same packages).
+  set(dffd_saved_suffixes ${CMAKE_FIND_LIBRARY_SUFFIXES})
+  if(DFFD_BUILD_CLI AND DFFD_STATIC_CLI AND NOT DFFD_SANITIZE AND NOT DFFD_FUZZ)
+    set(CMAKE_FIND_LIBRARY_SUFFIXES .a)
+  endif()
+  find_package(PNG QUIET)
+  find_package(JPEG QUIET)
+  set(CMAKE_FIND_LIBRARY_SUFFIXES ${dffd_saved_suffixes})
+  if(PNG_FOUND)
+    set(DFFD_HAVE_PNG 1)
+    target_link_libraries(dffd_io PRIVATE PNG::PNG)
+  endif()
+  if(JPEG_FOUND)
+    set(DFFD_HAVE_JPEG 1)
+    target_link_libraries(dffd_io PRIVATE JPEG::JPEG)
+  endif()
+endif()
+message(STATUS "dffd: PNG input ${DFFD_HAVE_PNG}, JPEG input ${DFFD_HAVE_JPEG}")
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/io/image.cpp PROPERTIES
+  COMPILE_DEFINITIONS "DFFD_HAVE_PNG=${DFFD_HAVE_PNG};DFFD_HAVE_JPEG=${DFFD_HAVE_JPEG}")
 
 # dffd::render (src/render, include/dffd/render): cameras, the software rasteriser and texturing
 # from calibrated images.

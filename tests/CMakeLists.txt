@@ -95,6 +95,9 @@ if(DFFD_BUILD_CLI)
   # A committed list of CLI runs whose outputs must hash as tests/golden/hashes.txt says, on
   # every machine (fits at 60 to 960 controls, 2D observations, align, sibson, freeze, deform, ...).
   add_test(NAME golden COMMAND bash ${PROJECT_SOURCE_DIR}/tests/golden_test.sh ${DFFD_CLI_UNDER_TEST})
+  # Attributes kept through fit/deform/animate (a textured OBJ, a PLY with extras), rendered with
+  # the texture.
+  add_test(NAME attributes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/attributes_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}

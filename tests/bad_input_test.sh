@@ -25,6 +25,11 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 out=$tmp/out       # every run's output directory, emptied before each run
 mkdir -p "$out" "$tmp/adir"
+# The good model with a texture map (vt per vertex, a material whose map_Kd the render.texmap
+# position names), for an image read as `dffd render`'s texture.
+awk 'BEGIN { print "mtllib tex.mtl" } /^v / { print; n++; printf "vt %.3f %.3f\n", (n % 7) / 7, (n % 5) / 5; next }
+     /^f / { printf "usemtl m\nf"; for (i = 2; i <= NF; i++) printf " %s/%s", $i, $i; print ""; next } { print }' \
+    "$corpus/good/model.obj" >"$tmp/tex.obj"
 shopt -s nullglob dotglob
 cases=0
 fails=0
@@ -133,6 +138,9 @@ position() {
             printf '%s\n%s\n' "$G/view.ppm" "$f" >"$tmp/images.txt"
             cmd=(texture "$M" --images "$tmp/images.txt" --cameras "$G/view_cams.txt" -o "$out/o.ply") outs="o.ply" ;;
         texture.cams) cmd=(texture "$M" --images "$G/images.txt" --cameras "$f" -o "$out/o.ply") outs="o.ply" ;;
+        render.texmap)  # the texture of an OBJ's material
+            printf 'newmtl m\nmap_Kd %s\n' "$f" >"$tmp/tex.mtl"
+            cmd=(render "$tmp/tex.obj" --size 64x48 -o "$out/o.png") outs="o.png" ;;
         *) echo "unknown position $1" >&2; exit 2 ;;
     esac
 }
@@ -149,13 +157,13 @@ declare -A kind_positions=(
     [obs2d_align]="align.obs2d"
     [cams]="align.cams fit.cams render.camera texture.cams"
     [pp]="align.ppmodel align.pptarget"
-    [image]="texture.image"
+    [image]="texture.image render.texmap"
     [list]="texture.list"
     [colors]="render.colors"
 )
 # Every position but those of the mesh and point files, for the loops below.
 side_positions="deform.binding deform.disp align.lm3 align.obs2d align.cams align.ppmodel align.pptarget fit.binding
-                fit.obs2d fit.cams render.camera render.colors texture.list texture.image texture.cams"
+                fit.obs2d fit.cams render.camera render.colors texture.list texture.image texture.cams render.texmap"
 
 # Sanity: the good files work in every position (else the failures below would prove nothing).
 for p in $points_positions $mesh_positions $side_positions; do
@@ -169,7 +177,7 @@ for p in $points_positions $mesh_positions $side_positions; do
         align.cams | fit.cams | render.camera) good=$G/cams.txt ;;
         texture.cams) good=$G/view_cams.txt ;;
         texture.list) good=$G/images.txt ;;
-        texture.image) good=$G/view16.pgm ;;
+        texture.image | render.texmap) good=$G/view16.pgm ;;
         render.colors) good=$G/model_colors.ply ;;
         align.ppmodel) good=$G/model.pp ;;
         align.pptarget) good=$G/target.pp ;;
@@ -195,6 +203,8 @@ while read -r file kind code pattern; do
     for p in ${kind_positions[$kind]}; do
         position "$p" "$path"
         want=$pattern
+        # A texture map is not named in a list.
+        [ "$p" != render.texmap ] || want=${want%% \\(image 2,*}
         # A mesh position refuses an xyz file before reading it.
         if [[ " $mesh_positions " == *" $p "* && $file == *.xyz ]]; then want='a point file \(xyz\) has no faces'; fi
         expect_fail "$code" "$want" "$path" "$quiet" "$outs" -- "$dffd" "${cmd[@]}"
@@ -210,7 +220,7 @@ for p in $points_positions $mesh_positions $side_positions; do
     position "$p" "$tmp/no_such_file.obj"
     expect_fail 3 ': cannot open: No such file or directory' "$tmp/no_such_file.obj" "$quiet" "$outs" -- \
         "$dffd" "${cmd[@]}"
-    [ "$p" != texture.image ] || continue
+    [ "$p" != texture.image ] && [ "$p" != render.texmap ] || continue
     position "$p" ""
     expect_fail 2 'empty' "" "$quiet" "" -- "$dffd" "${cmd[@]}"
 done

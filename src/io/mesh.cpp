@@ -5,6 +5,7 @@
 
 #include "dffd/io/file.h"
 #include "mesh_format.h"
+#include "source.h"
 
 namespace dffd_io {
 
@@ -172,6 +173,16 @@ bool read_points(const std::string& path, Mesh& out, std::string& err, const Rea
 }
 
 bool write_mesh(const std::string& path, const Mesh& m, std::string& err) {
+    return write_mesh(path, m, WriteOptions(), err);
+}
+
+const char* source_format(const Mesh& m) {
+    const MeshSource* s = m.attributes.source.get();
+    if (!s) return nullptr;
+    return s->kind == MeshSource::Kind::Obj ? "OBJ" : "PLY";
+}
+
+bool write_mesh(const std::string& path, const Mesh& m, const WriteOptions& options, std::string& err) {
     const MeshFormat* f = mesh_format_for(path);
     if (!f || !f->write) {
         err = text::message(path, Where::file(),
@@ -179,6 +190,7 @@ bool write_mesh(const std::string& path, const Mesh& m, std::string& err) {
                                 listed([](const MeshFormat& x) { return x.write != nullptr; }, true) + ")");
         return false;
     }
+    if (f == &kPlyFormat) return write_ply(path, m, options, err);
     return f->write(path, m, err);
 }
 

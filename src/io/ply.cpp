@@ -7,6 +7,7 @@
 
 #include "dffd/io/file.h"
 #include "mesh_format.h"
+#include "source.h"
 
 namespace dffd_io {
 
@@ -582,6 +583,131 @@ bool parse_ascii(const char* d, size_t n, const text::Report& report, const Head
     return !lines.bad();
 }
 
+// ---------------------------------------------------------------------------------------------
+// ReadOptions::keep_source: the header's lines and every value, gathered from a file the parser
+// has accepted (so nothing here can fail but the memory).
+
+const char* const kSlots[6] = {"x", "y", "z", "nx", "ny", "nz"};
+
+void keep_source(const char* d, size_t n, const Header& h, Mesh& m) {
+    MeshSource s;
+    s.kind = MeshSource::Kind::Ply;
+    s.encoding = h.fmt == Fmt::Ascii ? MeshSource::Encoding::Ascii
+                 : h.fmt == Fmt::LE  ? MeshSource::Encoding::LE
+                                     : MeshSource::Encoding::BE;
+    bool extras = false;
+    s.vertex = h.vertex;
+    for (const Elem& el : h.elems) {
+        MeshSource::Elem e;
+        e.name = el.name;
+        e.count = el.count;
+        for (const Prop& pr : el.props) {
+            MeshSource::Prop q;
+            q.name = pr.name;
+            q.list = pr.list;
+            q.type = static_cast<uint8_t>(pr.type);
+            q.count = static_cast<uint8_t>(pr.count);
+            e.props.push_back(q);
+        }
+        s.elems.push_back(e);
+    }
+    // Extras: an element but vertex and face, a vertex property but x, y, z, a face property but
+    // the index list.
+    for (size_t i = 0; i < h.elems.size(); ++i) {
+        const Elem& el = h.elems[i];
+        if (static_cast<int>(i) == h.vertex) {
+            if (el.props.size() != 3) extras = true;
+        } else if (static_cast<int>(i) == h.face) {
+            if (el.props.size() != 1) extras = true;
+        } else {
+            extras = true;
+        }
+    }
+    const Elem& ve = h.elems[h.vertex];
+    for (size_t j = 0; j < ve.props.size(); ++j)
+        for (int k = 0; k < 6; ++k)
+            if (!ve.props[j].list && ve.props[j].name == kSlots[k]) s.slot[k] = static_cast<int>(j);
+    if (s.slot[3] < 0 || s.slot[4] < 0 || s.slot[5] < 0) s.slot[3] = s.slot[4] = s.slot[5] = -1;
+    // The header's lines after "ply".
+    {
+        const char* p = d + text::bom_size(d, n);
+        const char* end = d + h.data;
+        bool first = true;
+        int elem = -1;
+        while (p < end) {
+            const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
+            const char* e = nl ? nl : end;
+            const char* le = e;
+            if (le > p && le[-1] == '\r') --le;
+            const char* q = p;
+            Tok k, t;
+            p = nl ? nl + 1 : end;
+            if (first) {
+                first = false;
+                continue;
+            }
+            if (text::next_tok(q, le, k) && k.is("end_header")) break;
+            std::string line(k.b ? k.b : le, le);
+            int role = -1;
+            if (k.is("format")) role = -2;
+            if (k.is("comment") || k.is("obj_info")) extras = true;
+            if (k.is("element")) ++elem;
+            if (k.is("property") && elem == h.vertex) {
+                Tok last;
+                while (text::next_tok(q, le, t)) last = t;
+                for (int r = 0; r < 6; ++r)
+                    if (last.b && last.is(kSlots[r]) && s.slot[r] >= 0) role = r;
+            }
+            s.header.push_back(line);
+            s.header_role.push_back(role);
+        }
+    }
+    if (!extras) return;
+    // The values.
+    const u8* data = reinterpret_cast<const u8*>(d);
+    const bool big = h.fmt == Fmt::BE;
+    if (h.fmt != Fmt::Ascii) {
+        size_t pos = h.data;
+        for (size_t ei = 0; ei < h.elems.size(); ++ei) {
+            const Elem& el = h.elems[ei];
+            std::vector<double>& out = s.elems[ei].values;
+            for (uint64_t i = 0; i < el.count; ++i)
+                for (const Prop& pr : el.props) {
+                    if (!pr.list) {
+                        out.push_back(load_real(data + pos, pr.type, big));
+                        pos += info(pr.type).size;
+                        continue;
+                    }
+                    const long long k = load_int(data + pos, pr.count, big);
+                    pos += info(pr.count).size;
+                    out.push_back(static_cast<double>(k));
+                    for (long long q = 0; q < k; ++q, pos += info(pr.type).size)
+                        out.push_back(load_real(data + pos, pr.type, big));
+                }
+        }
+    } else {
+        text::Lines lines(d + h.data, d + n);
+        const char *b = nullptr, *e = nullptr;
+        for (size_t ei = 0; ei < h.elems.size(); ++ei) {
+            const Elem& el = h.elems[ei];
+            if (el.count == 0 || el.props.empty()) continue;
+            std::vector<double>& out = s.elems[ei].values;
+            for (uint64_t i = 0; i < el.count && lines.next_content(b, e); ++i) {
+                Tok t;
+                double v = 0;
+                while (text::next_tok(b, e, t)) {
+                    if (text::parse_real(t.b, t.e, v) != Num::Ok) v = 0;  // checked by the parser
+                    out.push_back(v);
+                }
+            }
+        }
+    }
+    s.vertices = m.vertex_count();
+    s.triangles = m.triangle_count();
+    s.tri_hash = source::hash_triangles(m.tri);
+    m.attributes.source = std::make_shared<const MeshSource>(std::move(s));
+}
+
 bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOptions& options, Mesh& m,
                 std::string& err) {
     const text::Report report{name, err};
@@ -591,7 +717,9 @@ bool parse_impl(const char* d, size_t n, const std::string& name, const ReadOpti
     if (h.colours())
         for (int k = 0; k < 3; ++k) col.type[k] = h.elems[h.vertex].props[h.colour[k]].type;
     const bool ok = h.fmt == Fmt::Ascii ? parse_ascii(d, n, report, h, m, col) : parse_binary(d, n, report, h, m, col);
-    return ok && (!h.colours() || finish_colours(col, report, m));
+    if (!ok || (h.colours() && !finish_colours(col, report, m))) return false;
+    if (options.keep_source) keep_source(d, n, h, m);
+    return true;
 }
 
 // "ply" alone on the first line.
@@ -611,7 +739,7 @@ inline void store_le(char* p, uint64_t v, int n) {
     }
 }
 
-bool write_impl(const std::string& path, const Mesh& m, bool ascii, std::string& err) {
+bool write_impl(const std::string& path, const Mesh& m, bool ascii, bool single, std::string& err) {
     if (!mesh::check_writable(path, m, err)) return false;
     const std::vector<uint8_t>& rgb = m.attributes.rgb;
     const bool colours = !rgb.empty();
@@ -619,14 +747,26 @@ bool write_impl(const std::string& path, const Mesh& m, bool ascii, std::string&
     if (!w.open(path, err)) return false;
     w.put(std::string("ply\nformat ") + (ascii ? "ascii" : "binary_little_endian") + " 1.0\ncomment " +
           (colours ? "dffd: per-vertex colours" : "written by dffd") + "\nelement vertex " + num(m.vertex_count()) +
-          "\nproperty double x\nproperty double y\nproperty double z\n" +
+          (single ? "\nproperty float x\nproperty float y\nproperty float z\n"
+                  : "\nproperty double x\nproperty double y\nproperty double z\n") +
           (colours ? "property uchar red\nproperty uchar green\nproperty uchar blue\n" : "") + "element face " +
           num(m.triangle_count()) + "\nproperty list uchar uint vertex_indices\nend_header\n");
     for (size_t i = 0; i < m.xyz.size(); i += 3) {
         w.need(3 * 32 + 3 * 4 + 4);
         char* p = w.cur();
         for (int k = 0; k < 3; ++k) {
-            if (ascii) {
+            if (single) {
+                const float f = static_cast<float>(m.xyz[i + k]);
+                if (ascii) {
+                    if (k) *p++ = ' ';
+                    p = std::to_chars(p, p + 32, f).ptr;
+                } else {
+                    uint32_t u;
+                    std::memcpy(&u, &f, 4);
+                    store_le(p, u, 4);
+                    p += 4;
+                }
+            } else if (ascii) {
                 if (k) *p++ = ' ';
                 p = mesh::put_double(p, m.xyz[i + k]);
             } else {
@@ -666,20 +806,36 @@ bool write_impl(const std::string& path, const Mesh& m, bool ascii, std::string&
     return w.commit(err);
 }
 
-bool write_binary(const std::string& path, const Mesh& m, std::string& err) { return write_ply(path, m, false, err); }
+bool write_default(const std::string& path, const Mesh& m, std::string& err) {
+    return write_ply(path, m, WriteOptions(), err);
+}
 
 const char* const kExtensions[] = {"ply", nullptr};
 
 }  // namespace
 
-extern const MeshFormat kPlyFormat = {"PLY", kExtensions, true, true, sniff, parse_impl, write_binary};
+extern const MeshFormat kPlyFormat = {"PLY", kExtensions, true, true, sniff, parse_impl, write_default};
 
 bool parse_ply(const char* data, size_t size, const std::string& name, Mesh& out, std::string& err) {
     return parse_mesh(kPlyFormat, data, size, name, ReadOptions(), out, err);
 }
 
 bool write_ply(const std::string& path, const Mesh& m, bool ascii, std::string& err) {
-    return mesh::guard_write(path, err, [&] { return write_impl(path, m, ascii, err); });
+    WriteOptions o;
+    o.ply_encoding = ascii ? WriteOptions::Encoding::Ascii : WriteOptions::Encoding::Binary;
+    return write_ply(path, m, o, err);
+}
+
+bool write_ply(const std::string& path, const Mesh& m, const WriteOptions& o, std::string& err) {
+    return mesh::guard_write(path, err, [&] {
+        const MeshSource* src = m.attributes.source.get();
+        if (src && src->kind == MeshSource::Kind::Ply) {
+            if (!mesh::check_writable(path, m, err) || !source::matches(path, m, *src, err)) return false;
+            return source::write_ply_source(path, m, *src, o, err);
+        }
+        return write_impl(path, m, o.ply_encoding == WriteOptions::Encoding::Ascii,
+                          o.ply_precision == WriteOptions::Precision::Float, err);
+    });
 }
 
 }  // namespace dffd_io

@@ -15,7 +15,24 @@ namespace {
 // an edge function's products below 2^58 and their difference below 2^59.
 constexpr int64_t kSub = 256;
 constexpr double kGuard = 1048576.0;
-constexpr int kAttrs = 4;  // r, g, b (0..255) and the light intensity
+constexpr int kAttrs = 6;  // r, g, b (0..255), the light intensity and the texture's u, v
+
+// A bilinear texture sample (TextureMapping in render.h), channels 0..255.
+void sample(const TextureImage& img, double u, double v, double out[3]) {
+    const double x = (u - std::floor(u)) * img.width - 0.5, y = (1.0 - (v - std::floor(v))) * img.height - 0.5;
+    const double fx = std::floor(x), fy = std::floor(y);
+    const double ax = x - fx, ay = y - fy;
+    auto wrap = [](int64_t i, uint32_t n) { return (size_t)(((i % (int64_t)n) + (int64_t)n) % (int64_t)n); };
+    const size_t x0 = wrap((int64_t)fx, img.width), x1 = wrap((int64_t)fx + 1, img.width);
+    const size_t y0 = wrap((int64_t)fy, img.height), y1 = wrap((int64_t)fy + 1, img.height);
+    const uint8_t* p = img.rgb.data();
+    const size_t w = img.width;
+    for (int c = 0; c < 3; ++c) {
+        const double a = p[3 * (y0 * w + x0) + (size_t)c], b = p[3 * (y0 * w + x1) + (size_t)c];
+        const double d = p[3 * (y1 * w + x0) + (size_t)c], e = p[3 * (y1 * w + x1) + (size_t)c];
+        out[c] = (1 - ay) * ((1 - ax) * a + ax * b) + ay * ((1 - ax) * d + ax * e);
+    }
+}
 
 struct ClipVertex {
     double h[3];  // (u w, v w, w)
@@ -380,6 +397,24 @@ void draw_mesh(const Camera& cam, const double* xyz, size_t n_vertices, const ui
             }
         }
         ClipVertex cv[3];
+        const TextureImage* timg = nullptr;
+        if (style.texture && style.texture->triangle_image && style.texture->corner_uv) {
+            const int32_t ti = style.texture->triangle_image[t];
+            const double* uv = style.texture->corner_uv + 6 * t;
+            bool ok = ti >= 0 && (size_t)ti < style.texture->n_images;
+            for (int k = 0; k < 6 && ok; ++k) ok = std::isfinite(uv[k]);
+            if (ok) {
+                timg = style.texture->images + ti;
+                if (timg->width == 0 || timg->height == 0 || timg->rgb.size() < 3 * (size_t)timg->width * timg->height)
+                    timg = nullptr;
+            }
+            for (int k = 0; k < 3; ++k) {
+                cv[k].a[4] = timg ? uv[2 * k] : 0.0;
+                cv[k].a[5] = timg ? uv[2 * k + 1] : 0.0;
+            }
+        } else {
+            for (int k = 0; k < 3; ++k) cv[k].a[4] = cv[k].a[5] = 0.0;
+        }
         for (int k = 0; k < 3; ++k) {
             const size_t i = f[k];
             for (int j = 0; j < 3; ++j) cv[k].h[j] = h[3 * i + (size_t)j];
@@ -404,6 +439,7 @@ void draw_mesh(const Camera& cam, const double* xyz, size_t n_vertices, const ui
                             // The wire: a line about one pixel wide, half of it on each side of
                             // a shared edge, darkened so that it shows on any colour.
                             const double dim = wire_px < 0.5 ? 0.3 : 1.0;
+                            if (timg) sample(*timg, a[4], a[5], a);
                             for (int j = 0; j < 3; ++j) fb.rgb[3 * p + (size_t)j] = to_byte(a[j] * a[3] * dim);
                         });
     }

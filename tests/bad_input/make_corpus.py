@@ -7,6 +7,7 @@ Every file is small and written from the code below, so the corpus can be read a
 The binding files start from a binding frozen by the dffd given (good/model.bind); the rest does
 not need it. Files are written only when their content changes.
 """
+import base64
 import math
 import os
 import struct
@@ -143,6 +144,47 @@ def png(w, h, rgb):
     raw = b"".join(b"\0" + bytes(rgb[3 * w * y:3 * w * (y + 1)]) for y in range(h))
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
             chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+# A 16 x 12 baseline RGB JPEG (quality 90, a smooth pattern), written once by libjpeg's encoder
+# (jpeg_set_quality 90, no progression): the start of the JPEG cases.
+JPEG_16x12 = base64.b64decode(
+    "/9j/4AAQSkZJRgABAQAAAQABAAD/2wBDAAMCAgMCAgMDAwMEAwMEBQgFBQQEBQoHBwYIDAoMDAsKCwsNDhIQDQ4RDgsLEBYQ"
+    "ERMUFRUVDA8XGBYUGBIUFRT/2wBDAQMEBAUEBQkFBQkUDQsNFBQUFBQUFBQUFBQUFBQUFBQUFBQUFBQUFBQUFBQUFBQUFBQU"
+    "FBQUFBQUFBQUFBQUFBT/wAARCAAMABADASIAAhEBAxEB/8QAHwAAAQUBAQEBAQEAAAAAAAAAAAECAwQFBgcICQoL/8QAtRAA"
+    "AgEDAwIEAwUFBAQAAAF9AQIDAAQRBRIhMUEGE1FhByJxFDKBkaEII0KxwRVS0fAkM2JyggkKFhcYGRolJicoKSo0NTY3ODk6"
+    "Q0RFRkdISUpTVFVWV1hZWmNkZWZnaGlqc3R1dnd4eXqDhIWGh4iJipKTlJWWl5iZmqKjpKWmp6ipqrKztLW2t7i5usLDxMXG"
+    "x8jJytLT1NXW19jZ2uHi4+Tl5ufo6erx8vP09fb3+Pn6/8QAHwEAAwEBAQEBAQEBAQAAAAAAAAECAwQFBgcICQoL/8QAtREA"
+    "AgECBAQDBAcFBAQAAQJ3AAECAxEEBSExBhJBUQdhcRMiMoEIFEKRobHBCSMzUvAVYnLRChYkNOEl8RcYGRomJygpKjU2Nzg5"
+    "OkNERUZHSElKU1RVVldYWVpjZGVmZ2hpanN0dXZ3eHl6goOEhYaHiImKkpOUlZaXmJmaoqOkpaanqKmqsrO0tba3uLm6wsPE"
+    "xcbHyMnK0tPU1dbX2Nna4uPk5ebn6Onq8vP09fb3+Pn6/9oADAMBAAIRAxEAPwCT9nfwX/Z9hFP5O4oBgY7nAH4ZNZH7Sni6"
+    "4ufFP9kWJVrXRVXTLWS3dXAuZVD3Em5cMrKFEe3LbXhzgZYD1vwzd/8ACJfD3UNXs4YpLjTtOur+KOcExtJFCWUNgg4z1AI6"
+    "18t2fmat4y0o3s8t272/2p5J23yPLJI3mOzHli21ckn+ZraslnvGzpVV7mCgkk+s6iU5SX/bvLHXzMeGP+EjJMfnsP4kUqcO"
+    "8ZVLxcr9OWKlbzfTc//Z")
+
+
+def jpeg_patch_sof(data, height=None, width=None, precision=None):
+    """The JPEG with its SOF0 segment's precision or size replaced."""
+    i = data.index(b"\xff\xc0")
+    b = bytearray(data)
+    if precision is not None:
+        b[i + 4] = precision
+    if height is not None:
+        b[i + 5:i + 7] = struct.pack(">H", height)
+    if width is not None:
+        b[i + 7:i + 9] = struct.pack(">H", width)
+    return bytes(b)
+
+
+def png_chunks(w, h, raw, depth=8, colour=2, bad_crc=False, idat=None):
+    """A PNG from its IHDR fields and raw (filtered) rows; idat replaces the zlib stream."""
+    import zlib
+
+    def chunk(kind, data, broken=False):
+        crc = zlib.crc32(kind + data) & 0xFFFFFFFF
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", crc ^ (1 if broken else 0))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0), bad_crc) +
+            chunk(b"IDAT", idat if idat is not None else zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
 def ply_colour_text(v, f, types=("uchar", "uchar", "uchar"), colours=None, list_red=False):
@@ -395,6 +437,8 @@ def main():
     rgb = [(x * 16 + c * 40) % 256 if c < 2 else (y * 20) % 256 for y in range(H) for x in range(W) for c in range(3)]
     put("good/view.ppm", pnm("6", W, H, 255, rgb, "# dffd bad-input corpus\n"))
     put("good/view16.pgm", pnm("5", W, H, 65535, [(x * 4000 + y * 300) % 65536 for y in range(H) for x in range(W)]))
+    put("good/view.png", png(W, H, rgb))  # view.ppm's pixels as PNG: the same texture, bit for bit
+    put("good/view.jpg", JPEG_16x12)     # a JPEG of the view's size
     images = "# the views of the model, relative to this list\nview.ppm\nview16.pgm\n"
     put("good/images.txt", images)
     cam = [50, 0, -7.5, 7.5 * 10, 0, -50, -5.5, 5.5 * 10, 0, 0, -1, 10]
@@ -412,7 +456,25 @@ def main():
         "img_garbage.ppm": garbage,
         "img_bad_magic_p4.pbm": b"P4\n8 2\n\x0f\xf0",
         "img_bad_magic_p7.pam": b"P7\nWIDTH 1\nHEIGHT 1\nDEPTH 3\nMAXVAL 255\nTUPLTYPE RGB\nENDHDR\n\x01\x02\x03",
-        "img_png.png": png(2, 2, [255, 0, 0, 0, 255, 0, 0, 0, 255, 9, 9, 9]),
+        # PNG (libpng) and JPEG (libjpeg): truncated, oversized, the wrong depth, lying headers,
+        # broken checksums and streams.
+        "img_png_truncated.png": png(8, 8, [(i * 37) % 256 for i in range(192)])[:60],
+        "img_png_huge.png": png_chunks(40000, 10, b"\0" * 10),
+        "img_png_huge_pixels.png": png_chunks(32768, 32768, b"\0" * 10),
+        "img_png_lying.png": png_chunks(3000, 3000, b"\0" * 100),
+        "img_png_bad_crc.png": png_chunks(2, 2, b"\0" + b"\x10" * 6 + b"\0" + b"\x20" * 6, bad_crc=True),
+        "img_png_depth.png": png_chunks(2, 2, b"\0" * 14, depth=3),
+        "img_png_depth_rgb4.png": png_chunks(2, 2, b"\0" * 14, depth=4, colour=2),
+        "img_png_bad_zlib.png": png_chunks(2, 2, b"", idat=b"\x78\x9c" + garbage[:40]),
+        "img_png_short_rows.png": png_chunks(4, 4, b"\0" + b"\x11" * 12),
+        "img_png_signature_only.png": b"\x89PNG\r\n\x1a\n",
+        "img_jpeg_truncated.jpg": JPEG_16x12[:len(JPEG_16x12) // 2],
+        "img_jpeg_huge.jpg": jpeg_patch_sof(JPEG_16x12, height=40000, width=40000),
+        "img_jpeg_lying.jpg": jpeg_patch_sof(JPEG_16x12, height=4000, width=4000),
+        "img_jpeg_depth.jpg": jpeg_patch_sof(JPEG_16x12, precision=12),
+        "img_jpeg_zero.jpg": jpeg_patch_sof(JPEG_16x12, height=0),
+        "img_jpeg_soi_only.jpg": b"\xff\xd8\xff",
+        "img_jpeg_garbage.jpg": b"\xff\xd8\xff" + garbage[:200],
         "img_no_space_magic.pgm": b"P52 2 255\n\x01\x02\x03\x04",
         "img_width_junk.ppm": b"P6\nabc 4\n255\n",
         "img_width_negative.ppm": b"P6 -4 4 255\n",

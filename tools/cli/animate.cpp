@@ -18,7 +18,8 @@ namespace dffd_cli {
 namespace {
 
 const char* kAnimateHelp =
-    "usage: dffd animate BINDING --displacements-dir DIR -o OUTDIR [--base FILE] [--verbose]\n"
+    "usage: dffd animate BINDING --displacements-dir DIR -o OUTDIR [--base FILE] [--model MODEL.obj]\n"
+    "                    [--verbose]\n"
     "\n"
     "One deformed model per displacement file in DIR: every regular file whose name does not\n"
     "start with '.', in the byte order of the names, each in the format of 'dffd deform\n"
@@ -27,6 +28,9 @@ const char* kAnimateHelp =
     "\n"
     "  --base FILE   displacements added to every frame, e.g. a fit's ('dffd fit\n"
     "                --displacements'): the frames then move the fitted model\n"
+    "  --model MODEL.obj  the OBJ the binding was frozen from: every frame keeps what it has but\n"
+    "                the positions (vt, vn recomputed, materials, groups, comments; as 'dffd\n"
+    "                deform --model')\n"
     "  --verbose     one line per frame (a run that passes 1 s reports every second anyway)\n"
     "\n"
     "A bad displacement file is named with its problem and skipped: nothing is written for it\n"
@@ -44,7 +48,7 @@ int cmd_animate(int argc, char** argv) {
     const char* cmd = "animate";
     Args args;
     if (const int rc =
-            parse_command(cmd, kAnimateHelp, argc, argv, {"-o", "--displacements-dir", "--base"}, {"--verbose"}, args);
+            parse_command(cmd, kAnimateHelp, argc, argv, {"-o", "--displacements-dir", "--base", "--model"}, {"--verbose"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -104,6 +108,17 @@ int cmd_animate(int argc, char** argv) {
     if (const int r = check_output(cmd, "-o", join_path(out_dir, stems[0] + ".obj")); r != kExitOk) return r;
 
     dffd_io::Mesh out;
+    if (args.has("--model")) {
+        dffd_io::Mesh model;
+        dffd_io::ReadOptions ro;
+        ro.keep_source = true;
+        if (!dffd_io::read_mesh(args.get("--model"), model, err, ro)) return fail(cmd, kExitInput, err);
+        if (model.vertex_count() != b.n_vertices || model.triangle_count() != b.n_triangles ||
+            !std::equal(model.tri.begin(), model.tri.end(), b.triangles))
+            return fail(cmd, kExitInput, args.get("--model") + ": not the binding's model (other vertex count or triangles)");
+        note_attributes(cmd, args.get("--model"), model, "frame.obj");
+        out.attributes.source = model.attributes.source;
+    }
     out.xyz.resize(3 * (size_t)b.n_vertices);
     out.tri.assign(b.triangles, b.triangles + 3 * (size_t)b.n_triangles);
     const bool verbose = args.has("--verbose");

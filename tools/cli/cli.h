@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dffd/dffd.h"
+#include "dffd/io/mesh.h"
 #include "dffd/platform.h"
 #include "dffd/status.h"
 
@@ -171,6 +172,16 @@ int load_binding(const char* cmd, const std::string& path, LoadedBinding& out);
 // Coordinates beyond DFFD_CLOSEST_MAX_COORD in magnitude, which the closest-facet queries of
 // fit, align --points and compare refuse: false with a message naming the file and the vertex.
 bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err);
+
+// The mesh writers' options: --ply-format ascii|binary and --ply-precision float|double (both
+// take a value; list them with the command's options). False with err on a bad value.
+bool parse_write_options(const Args& args, dffd_io::WriteOptions& out, std::string& err);
+// The help text of those options.
+extern const char* const kWriteOptionsHelp;
+// A model read with its attributes (ReadOptions::keep_source) whose file is of another format
+// than `out_path`: says on stderr that its attributes are not kept in that output.
+void note_attributes(const char* cmd, const std::string& model_path, const dffd_io::Mesh& model,
+                     const std::string& out_path);
 
 int cmd_delaunay(int argc, char** argv);
 int cmd_controls(int argc, char** argv);

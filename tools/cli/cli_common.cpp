@@ -295,4 +295,46 @@ bool check_coordinate_range(const std::string& path, const std::vector<double>& 
     return true;
 }
 
+bool parse_write_options(const Args& args, dffd_io::WriteOptions& out, std::string& err) {
+    out = dffd_io::WriteOptions();
+    if (args.has("--ply-format")) {
+        const std::string v = args.get("--ply-format");
+        if (v == "ascii")
+            out.ply_encoding = dffd_io::WriteOptions::Encoding::Ascii;
+        else if (v == "binary")
+            out.ply_encoding = dffd_io::WriteOptions::Encoding::Binary;
+        else {
+            err = "--ply-format must be ascii or binary, not '" + v + "'";
+            return false;
+        }
+    }
+    if (args.has("--ply-precision")) {
+        const std::string v = args.get("--ply-precision");
+        if (v == "float")
+            out.ply_precision = dffd_io::WriteOptions::Precision::Float;
+        else if (v == "double")
+            out.ply_precision = dffd_io::WriteOptions::Precision::Double;
+        else {
+            err = "--ply-precision must be float or double, not '" + v + "'";
+            return false;
+        }
+    }
+    return true;
+}
+
+const char* const kWriteOptionsHelp =
+    "  --ply-format ascii|binary     a PLY output's encoding (default: the input PLY's when its\n"
+    "                                attributes are kept, else binary little-endian)\n"
+    "  --ply-precision float|double  a PLY output's x, y, z (and nx, ny, nz) type (default: the\n"
+    "                                input PLY's when its attributes are kept, else double)\n";
+
+void note_attributes(const char* cmd, const std::string& model_path, const dffd_io::Mesh& model,
+                     const std::string& out_path) {
+    const char* f = dffd_io::source_format(model);
+    const dffd_io::MeshFormat* of = dffd_io::mesh_format_for(out_path);
+    if (f && of && std::string(of->name) != f)
+        std::fprintf(stderr, "dffd %s: note: %s's attributes (%s) are kept only in a .%s output; %s gets the geometry\n",
+                     cmd, model_path.c_str(), f, f[0] == 'O' ? "obj" : "ply", out_path.c_str());
+}
+
 }  // namespace dffd_cli

@@ -33,10 +33,13 @@ const char* kHelp =
     "                [--observations2d F --cameras F [--weight2d W]]\n"
     "                [--report REPORT.json] [--truth TRUTH] [--threads N] [--stats] [--verbose]\n"
     "                [--save-binding B] [--displacements D]\n"
+    "                [--ply-format ascii|binary] [--ply-precision float|double]\n"
     "\n"
     "Deforms MODEL (OBJ/OFF/PLY) by moving the vertices of the control mesh CONTROL (its\n"
     "triangles carry the stiffness regulariser) so that it fits the 3D attractors POINTS (xyz or\n"
-    "PLY). OUT (OBJ or PLY) has exactly MODEL's vertices, in order, and its faces, moved.\n"
+    "PLY). OUT (OBJ or PLY) has exactly MODEL's vertices, in order, and its faces, moved; an OUT\n"
+    "of MODEL's format keeps everything else MODEL has (OBJ vt/vn and the faces' corner\n"
+    "indices, materials, groups, comments; every PLY property), with the normals recomputed.\n"
     "The defaults are those the accuracy suite chose (README, 'Accuracy'): the robust kernel,\n"
     "lambda n / 10^4 for n attractors, and two levels: CONTROL (2 iterations), then CONTROL\n"
     "subdivided (1 iteration). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3.\n"
@@ -78,7 +81,10 @@ const char* kHelp =
     "  --truth T          a mesh with MODEL's vertices in their true places: prints the error\n"
     "  --threads N        workers for the closest-point passes and the assembly (default: one\n"
     "                     per CPU); the result is the same bits with any number\n"
-    "  --stats            'fit: vertices=.. controls=.. observations=.. ...' on stderr\n";
+    "  --stats            'fit: vertices=.. controls=.. observations=.. ...' on stderr\n"
+    "  --ply-format ascii|binary     a PLY OUT's encoding (default: MODEL's when it is a PLY with\n"
+    "                                attributes, else binary)\n"
+    "  --ply-precision float|double  a PLY OUT's coordinate type (default: likewise, else double)\n";
 
 // The finest level of a coarse-to-fine run: its fit object holds the whole lower triangle of the
 // normal matrix (one run plans the levels' envelopes in advance only for one level).
@@ -217,7 +223,7 @@ int cmd_fit(int argc, char** argv) {
                                       "--lambda-final", "--landmarks", "--pp-model", "--pp-target", "--landmark-weight",
                                       "--columns", "--point-weights", "--normal-angle", "--mask", "--observations2d",
                                       "--cameras", "--weight2d", "--report", "--truth", "--threads", "--save-binding",
-                                      "--displacements"},
+                                      "--displacements", "--ply-format", "--ply-precision"},
                                      {"--stats", "--verbose", "--fold-guard"}, args);
         rc != kGoOn)
         return rc;
@@ -299,6 +305,8 @@ int cmd_fit(int argc, char** argv) {
     uint32_t threads = 1;
     if (!parse_threads(args, threads, err)) return fail(cmd, kExitUsage, err);
     const std::string out_path = args.get("-o");
+    dffd_io::WriteOptions write_options;
+    if (!parse_write_options(args, write_options, err)) return fail(cmd, kExitUsage, err);
     if (!dffd_io::can_write_mesh(out_path))
         return fail(cmd, kExitUsage, out_path + ": output must end in .obj or .ply");
     {
@@ -323,7 +331,9 @@ int cmd_fit(int argc, char** argv) {
     const std::string model_path = args.positional[0], control_path = args.positional[1],
                       points_path = args.positional[2];
     dffd_io::Mesh model, control, points;
-    if (!dffd_io::read_mesh(model_path, model, err)) return fail(cmd, kExitInput, err);
+    dffd_io::ReadOptions model_options;
+    model_options.keep_source = true;  // OUT keeps MODEL's attributes
+    if (!dffd_io::read_mesh(model_path, model, err, model_options)) return fail(cmd, kExitInput, err);
     if (!dffd_io::read_points(control_path, control, err)) return fail(cmd, kExitInput, err);
     {
         dffd_io::Mesh with_faces;
@@ -652,8 +662,10 @@ int cmd_fit(int argc, char** argv) {
     dffd_io::Mesh out;
     out.xyz = fitted;
     out.tri = model.tri;
+    out.attributes.source = model.attributes.source;  // MODEL's attributes, when OUT is of its format
+    note_attributes(cmd, model_path, model, out_path);
     Outputs outs(cmd);
-    if (!dffd_io::write_mesh(outs.stage(out_path), out, err)) return outs.fail(err);
+    if (!dffd_io::write_mesh(outs.stage(out_path), out, write_options, err)) return outs.fail(err);
     double truth_before = -1, truth_after = -1;
     if (args.has("--truth")) {
         truth_before = rms_distance(model.xyz, truth.xyz);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "dffd/io/image.h"
 #include "dffd/io/landmarks.h"
 #include "dffd/io/mesh.h"
 #include "dffd/io/png.h"
@@ -19,7 +20,7 @@ namespace {
 const char* kHelp =
     "usage: dffd render MESH [--points CLOUD [--point-radius R]] [--camera F [--camera-index K] |\n"
     "                   --view front|side|top] [--colors] [--wireframe] [--flat | --unlit] [--size WxH]\n"
-    "                   [--stats] -o OUT\n"
+    "                   [--no-texture] [--stats] -o OUT\n"
     "\n"
     "Draws MESH (OBJ/OFF/PLY) with a z-buffer and a headlight (a light at the camera), Gouraud\n"
     "shaded by default, into OUT: an 8-bit RGB PNG (.png) or a binary PPM (.ppm).\n"
@@ -35,6 +36,9 @@ const char* kHelp =
     "                    the surface is nearer than them by over 1% of the mesh's size\n"
     "  --point-radius R  the dots' radius in pixels (default 1.5)\n"
     "  --colors          per-vertex colours of a PLY MESH (red, green, blue vertex properties)\n"
+    "  --no-texture      an OBJ MESH with texture coordinates (vt) and a material with a map_Kd\n"
+    "                    image (PNG, JPEG, PPM/PGM) in its mtllib is drawn with that texture by\n"
+    "                    default; this draws it plain\n"
     "  --wireframe       the triangles' edges on top, about one pixel wide, hidden where occluded\n"
     "  --flat            one shade per triangle instead of Gouraud shading\n"
     "  --unlit           no lighting: the colours as they are\n"
@@ -67,7 +71,7 @@ int cmd_render(int argc, char** argv) {
     if (const int rc =
             parse_command(cmd, kHelp, argc, argv,
                           {"-o", "--points", "--point-radius", "--camera", "--camera-index", "--view", "--size"},
-                          {"--colors", "--wireframe", "--flat", "--unlit", "--stats"}, args);
+                          {"--colors", "--wireframe", "--flat", "--unlit", "--stats", "--no-texture"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -105,7 +109,34 @@ int cmd_render(int argc, char** argv) {
     dffd_io::Mesh mesh, points;
     dffd_io::ReadOptions read_options;
     read_options.vertex_colors = args.has("--colors");
+    const dffd_io::MeshFormat* mesh_format = dffd_io::mesh_format_for(mesh_path);
+    read_options.keep_source = !args.has("--no-texture") && mesh_format && std::string(mesh_format->name) == "OBJ";
     if (!dffd_io::read_mesh(mesh_path, mesh, err, read_options)) return fail(cmd, kExitInput, err);
+    // The OBJ's texture maps, when it has them.
+    dffd_io::ObjTexture objtex;
+    std::vector<dffd_render::TextureImage> tex_images;
+    dffd_render::TextureMapping mapping;
+    if (read_options.keep_source) {
+        if (!dffd_io::obj_texture(mesh, mesh_path, objtex, err)) return fail(cmd, kExitInput, err);
+        for (const std::string& map : objtex.maps) {
+            dffd_io::PnmImage img;
+            if (!dffd_io::read_image(map, img, err)) return fail(cmd, kExitInput, err + " (a texture of " + mesh_path + ")");
+            dffd_render::TextureImage t;
+            t.width = img.width;
+            t.height = img.height;
+            t.rgb.resize(3 * (size_t)img.width * img.height);
+            for (size_t p = 0; p < (size_t)img.width * img.height; ++p)
+                for (uint32_t c = 0; c < 3; ++c) {
+                    const uint32_t sc = img.channels == 3 ? c : 0;
+                    t.rgb[3 * p + c] = (uint8_t)((img.samples[p * img.channels + sc] * 255u + img.maxval / 2) / img.maxval);
+                }
+            tex_images.push_back(std::move(t));
+        }
+        mapping.corner_uv = objtex.uv.data();
+        mapping.triangle_image = objtex.material.data();
+        mapping.images = tex_images.data();
+        mapping.n_images = tex_images.size();
+    }
     const std::vector<uint8_t>& colors = mesh.attributes.rgb;
     if (args.has("--colors")) {
         const dffd_io::MeshFormat* format = dffd_io::mesh_format_for(mesh_path);
@@ -152,6 +183,7 @@ int cmd_render(int argc, char** argv) {
                     : args.has("--unlit") ? dffd_render::Shading::Unlit
                                           : dffd_render::Shading::Gouraud;
     style.wireframe = args.has("--wireframe");
+    if (!tex_images.empty()) style.texture = &mapping;
     static const uint8_t kBackground[3] = {40, 44, 52}, kPoint[3] = {235, 50, 35};
     dffd_render::Framebuffer fb;
     fb.reset(width, height, true, kBackground);
@@ -169,8 +201,10 @@ int cmd_render(int argc, char** argv) {
                         : dffd_io::write_pnm(out_path, width, height, 3, fb.rgb.data(), err);
     if (!ok) return fail(cmd, kExitOutput, err);
     if (args.has("--stats"))
-        std::fprintf(stderr, "render: size=%ux%u triangles=%zu pixels=%zu points=%zu points_drawn=%zu time_s=%.6f\n",
-                     width, height, mesh.triangle_count(), covered, points.vertex_count(), drawn, now_seconds() - t0);
+        std::fprintf(stderr,
+                     "render: size=%ux%u triangles=%zu pixels=%zu points=%zu points_drawn=%zu textures=%zu time_s=%.6f\n",
+                     width, height, mesh.triangle_count(), covered, points.vertex_count(), drawn, tex_images.size(),
+                     now_seconds() - t0);
     return kExitOk;
 }
 

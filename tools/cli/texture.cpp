@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "dffd/io/image.h"
 #include "dffd/io/image_list.h"
 #include "dffd/io/landmarks.h"
 #include "dffd/io/mesh.h"
@@ -25,8 +26,9 @@ const char* kHelp =
     "and the model rendered in that camera shows the vertex's depth there (no occluder in front).\n"
     "TEXTURED.ply has MODEL's vertices and faces with uchar red, green, blue per vertex.\n"
     "\n"
-    "  --images LIST        one image path per line (PGM or PPM: P2, P3, P5, P6, 8 or 16 bits),\n"
-    "                       relative to LIST's directory; '#' comments and blank lines skipped\n"
+    "  --images LIST        one image path per line (PNG, JPEG, or PGM/PPM: P2, P3, P5, P6; 8 or\n"
+    "                       16 bits; the format by content), relative to LIST's directory; '#'\n"
+    "                       comments and blank lines skipped\n"
     "  --cameras F          one 3x4 projection matrix per line (12 numbers, row-major), in the\n"
     "                       order of the images; pixel centres at integer coordinates\n"
     "  --fallback R,G,B     the colour of the vertices no image sees (default 128,128,128)\n"
@@ -97,7 +99,7 @@ int cmd_texture(int argc, char** argv) {
     const bool verbose = args.has("--verbose");
     for (size_t i = 0; i < images.size(); ++i) {
         dffd_io::PnmImage img;
-        if (!dffd_io::read_pnm(images[i].path, img, err))
+        if (!dffd_io::read_image(images[i].path, img, err))
             return fail(cmd, kExitInput,
                         err + " (image " + std::to_string(i + 1) + ", " + list_path + ":" +
                             std::to_string(images[i].line) + ")");

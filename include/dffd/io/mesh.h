@@ -15,10 +15,17 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace dffd_io {
+
+// Everything an OBJ or PLY file holds but its vertex positions, kept by a read with
+// ReadOptions::keep_source so that a writer of the same format gives it back around new positions
+// (see write_obj, write_ply). Opaque: made by the readers, used by the writers and the queries
+// below.
+struct MeshSource;
 
 // What a mesh carries beyond its geometry, each empty unless a reader was asked for it
 // (ReadOptions) and the file has it. The writers of formats that hold an attribute write it
@@ -31,6 +38,11 @@ struct MeshAttributes {
     // per point (every line has as many), row-major; empty and 0 otherwise.
     std::vector<double> extra;
     size_t columns = 0;
+    // ReadOptions::keep_source: the rest of the file, for the writers; null when the file has
+    // nothing but positions and triangles (OBJ: only "v x y z" and "f a b c" lines; PLY: only the
+    // vertex x, y, z and the face's index list, no comment), so such a mesh is written as before.
+    // Shared between copies of the mesh; it never changes once read.
+    std::shared_ptr<const MeshSource> source;
 };
 
 struct Mesh {
@@ -45,7 +57,36 @@ struct Mesh {
 struct ReadOptions {
     bool vertex_colors = false;  // PLY "red", "green", "blue" vertex properties into rgb
     bool point_columns = false;  // xyz: the columns after the coordinates into extra (finite numbers)
+    bool keep_source = false;    // OBJ, PLY: everything but the positions into attributes.source
 };
+
+// How write_mesh writes a PLY file. Default: a mesh read from a PLY file with keep_source (and
+// something to keep) is written with that file's encoding and coordinate type; any other mesh as
+// binary little-endian with double coordinates. Coordinates are x, y, z and the normals nx, ny,
+// nz; every other property keeps its type.
+struct WriteOptions {
+    enum class Encoding { Default, Ascii, Binary };
+    enum class Precision { Default, Float, Double };
+    Encoding ply_encoding = Encoding::Default;
+    Precision ply_precision = Precision::Default;
+};
+
+// The format whose file the mesh's source came from ("OBJ", "PLY"), or null when it has none.
+const char* source_format(const Mesh& m);
+
+// An OBJ source's texture mapping: the texture coordinates of every triangle corner and the
+// material of every triangle, with the materials' diffuse maps.
+struct ObjTexture {
+    std::vector<double> uv;           // 6 per triangle of Mesh::tri (u, v per corner); NaN: no vt
+    std::vector<int32_t> material;    // per triangle: index into maps, or -1 (no textured material)
+    std::vector<std::string> maps;    // per material used: the map_Kd image path (as the .mtl says it,
+                                      // resolved against the .mtl's directory)
+    std::vector<std::string> names;   // the materials' names, as maps
+};
+// Reads the mapping of an OBJ mesh read with keep_source from `obj_path` (its mtllib files are
+// read relative to its directory). True with `out.maps` empty when the mesh has no texture (no
+// vt, no mtllib or no map_Kd); false with err for a .mtl that cannot be read or is malformed.
+bool obj_texture(const Mesh& m, const std::string& obj_path, ObjTexture& out, std::string& err);
 
 // A mesh format: one entry of the table.
 struct MeshFormat {
@@ -116,7 +157,19 @@ bool read_mesh(const std::string& path, Mesh& out, std::string& err, const ReadO
 // file's points have none).
 bool read_points(const std::string& path, Mesh& out, std::string& err, const ReadOptions& options = ReadOptions());
 
-// Writers (atomic). OBJ: "v x y z", "f a b c" 1-based. PLY: binary little-endian (ascii when
+// Writers (atomic). A mesh with a source of the writer's format (ReadOptions::keep_source) is
+// written as that file with the mesh's positions: OBJ: every line as it was (LF line ends, no
+// BOM) except each "v" line, which becomes "v x y z" and what followed its third coordinate
+// (a w, a colour, a comment), and each "vn" line, recomputed: the unit sum of the area-weighted
+// normals of the triangles (of the fan-triangulated faces) with a corner that refers to it, so a
+// normal shared by the corners around a vertex becomes that vertex's area-weighted normal and a
+// per-face normal the face's; a vn no face refers to, or whose triangles have no area, is kept.
+// PLY: the header's lines (comments, obj_info, every element and property) and every value as
+// they were, except x, y, z and, when the vertices have all three, nx, ny, nz: the vertex's
+// area-weighted normal (unchanged where its triangles have no area); the encoding and the
+// coordinates' type as WriteOptions says. The source must match the mesh (same vertex count
+// and triangles), else the write is refused. A source of the other format is ignored.
+// Without a source: OBJ: "v x y z", "f a b c" 1-based. PLY: binary little-endian (ascii when
 // `ascii` is true), vertex x,y,z as double (then red, green, blue as uchar when the mesh has
 // colours), face list uchar/uint32. Text coordinates are written with std::to_chars in the
 // shortest form that reads back to the same double (so write + parse is bit-exact, "-0"
@@ -125,8 +178,10 @@ bool read_points(const std::string& path, Mesh& out, std::string& err, const Rea
 // is written; a failed write leaves neither the file nor a temporary.
 bool write_obj(const std::string& path, const Mesh& m, std::string& err);
 bool write_ply(const std::string& path, const Mesh& m, bool ascii, std::string& err);
+bool write_ply(const std::string& path, const Mesh& m, const WriteOptions& options, std::string& err);
 // Writes the mesh in the format of path's extension (.obj or .ply).
 bool write_mesh(const std::string& path, const Mesh& m, std::string& err);
+bool write_mesh(const std::string& path, const Mesh& m, const WriteOptions& options, std::string& err);
 
 }  // namespace dffd_io
 

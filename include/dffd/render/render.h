@@ -76,8 +76,28 @@ enum class Shading {
     Unlit,    // the colours as they are
 };
 
+// An 8-bit RGB image for texture mapping: rows top to bottom, 3 bytes per pixel.
+struct TextureImage {
+    uint32_t width = 0, height = 0;
+    std::vector<uint8_t> rgb;
+};
+
+// Texture mapping for draw_mesh: per triangle corner a texture coordinate (u, v) in the OBJ
+// convention (u to the right, v up, the image spanning [0, 1] x [0, 1], repeated outside), and per
+// triangle the image it samples. A triangle with no image, or a corner's u or v not finite, takes
+// its vertex colours. The sample is bilinear between texel centres (texel (i, j) at u = (i + 1/2)
+// / width, v = 1 - (j + 1/2) / height), interpolated perspective-correctly, then shaded as a
+// vertex colour is.
+struct TextureMapping {
+    const double* corner_uv = nullptr;      // 6 per triangle
+    const int32_t* triangle_image = nullptr;  // per triangle: index into images, or -1
+    const TextureImage* images = nullptr;
+    size_t n_images = 0;
+};
+
 struct RenderStyle {
     Shading shading = Shading::Gouraud;
+    const TextureMapping* texture = nullptr;  // null: no texture
     bool wireframe = false;             // edges drawn about 1 pixel wide, darkened, hidden where occluded
     double ambient = 0.25;              // intensity = ambient + (1 - ambient) |cos(normal, to the camera)|
     uint8_t base[3] = {205, 200, 190};  // the surface colour when no per-vertex colours are given
