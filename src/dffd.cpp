@@ -222,3 +222,66 @@ dffd_status dffd_deform_point(dffd_sibson* s, const double* dP, const double q[3
 }
 
 }  // extern "C"
+
+dffd_status dffd_binding_stack(dffd_binding* out, const dffd_binding* const* levels, uint32_t n_levels,
+                               const dffd_binding* like) {
+    if (!out || !levels || n_levels == 0 || n_levels > DFFD_BINDING_MAX_LEVELS) return DFFD_ERR_INVALID_ARGUMENT;
+    DFFD_REQUIRE_INIT(out);
+    uint64_t controls = 0, entries = 0;
+    for (uint32_t l = 0; l < n_levels; ++l) {
+        const dffd_binding* b = levels[l];
+        if (!b) return DFFD_ERR_INVALID_ARGUMENT;
+        DFFD_REQUIRE_INIT(b);
+        if (b->n_levels > 1 || b->n_vertices == 0 || b->n_vertices != levels[0]->n_vertices)
+            return DFFD_ERR_INVALID_ARGUMENT;
+        controls += b->n_controls;
+        entries += b->n_entries;
+    }
+    if (like) {
+        DFFD_REQUIRE_INIT(like);
+        if (like->n_levels != n_levels) return DFFD_ERR_INVALID_ARGUMENT;
+        for (uint32_t l = 0; l < n_levels; ++l)
+            if (like->level_controls[l] != levels[l]->n_controls) return DFFD_ERR_INVALID_ARGUMENT;
+    }
+    const dffd_binding* b0 = levels[0];
+    const uint32_t n = b0->n_vertices;
+    if (n > out->limits.max_vertices || controls > out->limits.max_controls || entries > out->limits.max_entries ||
+        b0->n_triangles > out->limits.max_triangles) {
+        clear(out);
+        return DFFD_ERR_CAPACITY;
+    }
+    uint32_t e = 0;
+    out->row_start[0] = 0;
+    for (uint32_t k = 0; k < n; ++k) {
+        uint32_t first = 0;
+        for (uint32_t l = 0; l < n_levels; ++l) {
+            const dffd_binding* b = levels[l];
+            for (uint32_t q = b->row_start[k]; q < b->row_start[k + 1]; ++q, ++e) {
+                out->col[e] = first + b->col[q];
+                out->weight[e] = b->weight[q];
+            }
+            first += b->n_controls;
+        }
+        out->row_start[k + 1] = e;
+    }
+    uint32_t first = 0;
+    for (uint32_t l = 0; l < n_levels; ++l) {
+        const dffd_binding* b = levels[l];
+        memcpy(out->control_rest + 3 * (size_t)first, b->control_rest, sizeof(double) * 3 * (size_t)b->n_controls);
+        out->level_controls[l] = b->n_controls;
+        out->level_mesh_controls[l] = like ? like->level_mesh_controls[l] : b->n_mesh_controls;
+        first += b->n_controls;
+    }
+    for (uint32_t l = n_levels; l < DFFD_BINDING_MAX_LEVELS; ++l) out->level_controls[l] = out->level_mesh_controls[l] = 0;
+    memcpy(out->rest, b0->rest, sizeof(double) * 3 * (size_t)n);
+    if (b0->n_triangles) memcpy(out->triangles, b0->triangles, sizeof(uint32_t) * 3 * (size_t)b0->n_triangles);
+    out->n_vertices = n;
+    out->n_controls = first;
+    out->n_mesh_controls = out->level_mesh_controls[0];
+    out->n_entries = e;
+    out->n_triangles = b0->n_triangles;
+    out->flags = like ? like->flags : b0->flags;
+    out->box_scale = like ? like->box_scale : b0->box_scale;
+    out->n_levels = n_levels;
+    return DFFD_OK;
+}

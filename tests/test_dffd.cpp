@@ -424,3 +424,67 @@ TEST_CASE("freeze: bad input and limits") {
     freeze(f, flat, {0, 0, 0, 9, 9, 0}, nullptr);
     CHECK(f.status == DFFD_OK);
 }
+
+TEST_CASE("binding_stack: a model frozen again to a binding's control points, corners included, stacks to it") {
+    const Model m = load_head();
+    const std::vector<double> ctrl = some_controls(m);
+    Frozen f;
+    freeze(f, m, ctrl, nullptr);
+    REQUIRE(f.status == DFFD_OK);
+    // Again, with the control points (corners included) as they are and no corners added: the
+    // same Sibson rows, bit for bit (the same sites in the same order).
+    const std::vector<double> all(f.b.control_rest, f.b.control_rest + 3 * f.b.n_controls);
+    dffd_freeze_options o;
+    dffd_freeze_options_default(&o);
+    o.add_corners = 0;
+    Frozen g;
+    freeze(g, m, all, &o);
+    REQUIRE(g.status == DFFD_OK);
+    CHECK(g.b.flags == 0);
+    CHECK(g.b.n_mesh_controls == f.b.n_controls);
+    // One level, like f: f's bytes exactly.
+    dffd_binding_limits ol = f.b.limits;
+    ol.max_controls = 2 * f.b.n_controls;
+    ol.max_entries = 2 * f.b.n_entries;
+    test_util::ArenaBuffer mem(dffd_binding_size(&ol) + DFFD_ARENA_ALIGN);
+    dffd_arena a;
+    dffd_arena_init(&a, mem.data(), mem.size());
+    dffd_binding out;
+    REQUIRE(dffd_binding_init(&out, &a, &ol) == DFFD_OK);
+    const dffd_binding* one[1] = {&g.b};
+    REQUIRE(dffd_binding_stack(&out, one, 1, nullptr) == DFFD_OK);
+    CHECK(out.flags == 0);  // without `like`: the level's own
+    CHECK(f.b.n_levels == 1);
+    REQUIRE(dffd_binding_stack(&out, one, 1, &f.b) == DFFD_OK);  // like f: its flags and mesh-control count
+    CHECK(save(out) == save(f.b));
+    // Two levels: rows of level 0 then level 1, columns shifted, the rest positions level 0's.
+    const dffd_binding* two[2] = {&g.b, &f.b};
+    REQUIRE(dffd_binding_stack(&out, two, 2, nullptr) == DFFD_OK);
+    CHECK(out.n_levels == 2);
+    CHECK(out.n_controls == 2 * f.b.n_controls);
+    CHECK(out.level_controls[1] == f.b.n_controls);
+    CHECK(out.n_entries == 2 * f.b.n_entries);
+    for (uint32_t k = 0; k < out.n_vertices; ++k) {
+        const uint32_t len = f.b.row_start[k + 1] - f.b.row_start[k];
+        REQUIRE(out.row_start[k + 1] - out.row_start[k] == 2 * len);
+        for (uint32_t q = 0; q < len; ++q) {
+            CHECK(out.col[out.row_start[k] + q] == f.b.col[f.b.row_start[k] + q]);
+            CHECK(out.col[out.row_start[k] + len + q] == f.b.n_controls + f.b.col[f.b.row_start[k] + q]);
+        }
+    }
+    // Refusals.
+    CHECK(dffd_binding_stack(nullptr, two, 2, nullptr) == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(dffd_binding_stack(&out, two, 0, nullptr) == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(dffd_binding_stack(&out, two, DFFD_BINDING_MAX_LEVELS + 1, nullptr) == DFFD_ERR_INVALID_ARGUMENT);
+    CHECK(dffd_binding_stack(&out, two, 2, &f.b) == DFFD_ERR_INVALID_ARGUMENT);  // like has 1 level
+    dffd_binding small;
+    dffd_binding_limits sl = f.b.limits;
+    test_util::ArenaBuffer smem(dffd_binding_size(&sl) + DFFD_ARENA_ALIGN);
+    dffd_arena_init(&a, smem.data(), smem.size());
+    REQUIRE(dffd_binding_init(&small, &a, &sl) == DFFD_OK);
+    CHECK(dffd_binding_stack(&small, two, 2, nullptr) == DFFD_ERR_CAPACITY);
+    CHECK(small.n_vertices == 0);
+    dffd_binding zeroed;
+    std::memset(&zeroed, 0, sizeof zeroed);
+    CHECK(dffd_binding_stack(&zeroed, one, 1, nullptr) == DFFD_ERR_STATE);
+}

@@ -117,6 +117,22 @@ dffd_status dffd_deform(const dffd_binding* b, const double* dP, double* out);
  * the binding's control points (dffd_freeze leaves it so). DFFD_ERR_OUTSIDE outside the hull. */
 dffd_status dffd_deform_point(dffd_sibson* s, const double* dP, const double q[3], double out[3]);
 
+/* Stacks one-level bindings of one model into a binding of levels, laid out as a coarse-to-fine
+ * fit's merged binding (dffd_levels_merge, levels.h): level l's control points follow those of
+ * the levels before it, each vertex's row holds level 0's entries, then level 1's (their columns
+ * moved past the earlier levels' control points), ...; the rest positions and the triangles are
+ * level 0's (a later level is frozen where the levels before it moved the model: its own rest
+ * positions are not kept). `like` (may be NULL) gives the result the flags, box_scale and each
+ * level's count of control-mesh vertices of the binding the levels were frozen like (`dffd
+ * transfer`: another model frozen to each level's control points, corners included, of a fit's
+ * binding); it must have n_levels levels of the same control counts. Without it they are the
+ * levels' own. A single level is copied. No allocation. Errors: DFFD_ERR_INVALID_ARGUMENT (null
+ * pointers, n_levels 0 or above DFFD_BINDING_MAX_LEVELS, a level with more than one level itself,
+ * levels of different vertex counts, `like` of other levels), DFFD_ERR_STATE (out or a level not
+ * initialised), DFFD_ERR_CAPACITY (beyond out's limits: it is left empty). */
+dffd_status dffd_binding_stack(dffd_binding* out, const dffd_binding* const* levels, uint32_t n_levels,
+                               const dffd_binding* like);
+
 /* Serialization (src/binding.cpp). The byte stream is little-endian on every machine. */
 size_t dffd_binding_serialized_size(const dffd_binding* b);
 dffd_status dffd_binding_save(const dffd_binding* b, unsigned char* out, size_t capacity,

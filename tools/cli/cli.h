@@ -196,6 +196,7 @@ int cmd_patches(int argc, char** argv);
 int cmd_render(int argc, char** argv);
 int cmd_texture(int argc, char** argv);
 int cmd_animate(int argc, char** argv);
+int cmd_transfer(int argc, char** argv);
 
 }  // namespace dffd_cli
 

@@ -42,6 +42,8 @@ const Command kCommands[] = {
      "  render MESH -o OUT.png [--view V]     a shaded picture (z-buffer, headlight), data points on it\n"},
     {"texture", dffd_cli::cmd_texture,
      "  texture MODEL --images L --cameras F -o OUT.ply   per-vertex colours from calibrated images\n"},
+    {"transfer", dffd_cli::cmd_transfer,
+     "  transfer BINDING OTHER --displacements D -o OUT   a fit applied to another mesh (same corners)\n"},
     {"animate", dffd_cli::cmd_animate,
      "  animate BINDING --displacements-dir D -o OUTDIR   one deformed mesh per displacement file\n"},
 };
