@@ -164,7 +164,7 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/io/image.cpp PROPERT
 
 # dffd::render (src/render, include/dffd/render): cameras, the software rasteriser and texturing
 # from calibrated images.
-add_library(dffd_render STATIC src/render/render.cpp src/render/texture.cpp)
+add_library(dffd_render STATIC src/render/render.cpp src/render/texture.cpp src/render/heatmap.cpp)
 add_library(dffd::render ALIAS dffd_render)
 set_target_properties(dffd_render PROPERTIES OUTPUT_NAME dffd_render EXPORT_NAME render)
 target_link_libraries(dffd_render PUBLIC dffd_io)

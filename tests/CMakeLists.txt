@@ -100,6 +100,8 @@ if(DFFD_BUILD_CLI)
   add_test(NAME attributes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/attributes_test.sh ${DFFD_CLI_UNDER_TEST})
   # dffd transfer: a fit's binding applied to the model itself (1e-12) and to a subdivided head.
   add_test(NAME transfer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/transfer_test.sh ${DFFD_CLI_UNDER_TEST})
+  # compare --colors and render --error-to: the documented colour scale on known distances.
+  add_test(NAME heatmap COMMAND bash ${PROJECT_SOURCE_DIR}/tests/heatmap_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}

@@ -8,9 +8,14 @@
 #   3. an automatic control mesh of 60 vertices on the aligned head;
 #   4. fit: freeze, then 3 iterations of the regularised least-squares DFFD fit (lambda 1);
 #   5. the error to the truth before and after;
-#   6. pictures of the head before and after the fit, the scan's points on the first.
+#   6. pictures of the head before and after the fit, the scan's points on the first;
+#   7. the fit's error heatmap: each vertex's distance to the truth's surface, as a coloured PLY
+#      and as a picture with its colour bar (docs/demo_heatmap.png is this picture:
+#      tools/demo.sh BINARY --docs copies it there).
 set -euo pipefail
 dffd=$1
+docs=0
+[ "${2:-}" = --docs ] && docs=1
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out="$root/out"
 mkdir -p "$out"
@@ -55,3 +60,14 @@ echo "== 7. Pictures: the aligned head with the scan's points (red; hidden where
 "$dffd" render "$out/head_aligned.obj" --points "$out/scan.xyz" --point-radius 0.8 -o "$out/render_before.png"
 "$dffd" render "$out/head_fitted.obj" -o "$out/render_after.png"
 echo "   wrote $out/render_before.png and $out/render_after.png (800x600, front view)"
+
+echo "== 8. The fit's error heatmap: each vertex's distance to the truth's surface (scale: 0 .. 1% of its size)"
+"$dffd" compare "$out/head_fitted.obj" "$out/truth.obj" --colors "$out/heatmap.ply" | sed 's/^/   /'
+"$dffd" render "$out/head_fitted.obj" --error-to "$out/truth.obj" -o "$out/render_heatmap.png"
+echo "   wrote out/heatmap.ply (per-vertex colours) and out/render_heatmap.png (with its colour bar)"
+if [ "$docs" = 1 ]; then
+    cp "$out/render_before.png" "$root/docs/demo_before.png"
+    cp "$out/render_after.png" "$root/docs/demo_after.png"
+    cp "$out/render_heatmap.png" "$root/docs/demo_heatmap.png"
+    echo "   copied the pictures to docs/"
+fi

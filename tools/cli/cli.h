@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -182,6 +183,42 @@ extern const char* const kWriteOptionsHelp;
 // than `out_path`: says on stderr that its attributes are not kept in that output.
 void note_attributes(const char* cmd, const std::string& model_path, const dffd_io::Mesh& model,
                      const std::string& out_path);
+
+// The figures a command prints: "<name>: key=value key=value ..." (the key=value form of
+// --stats), or with --json one JSON object {"command": "<name>", "key": value, ...} (numbers as
+// in the key=value form, which printf's %g and %f give as JSON numbers; a non-finite one is
+// null; strings quoted and escaped). Keys keep the order they were added in.
+class Stats {
+public:
+    explicit Stats(const char* name) : name_(name) {}
+    void add(const std::string& key, double v, const char* format = "%.6g");
+    void add(const std::string& key, uint64_t v);
+    void add(const std::string& key, uint32_t v) { add(key, (uint64_t)v); }
+    void add_int(const std::string& key, int64_t v);
+    void add_string(const std::string& key, const std::string& v);
+    // The line (with '\n') in either form.
+    std::string text(bool json) const;
+    // Prints it: JSON on standard output, key=value on `kv_stream` (stderr for --stats).
+    void print(bool json, FILE* kv_stream) const;
+
+private:
+    struct Item {
+        std::string key, value;
+        bool quoted;
+    };
+    const char* name_;
+    std::vector<Item> items_;
+};
+// JSON string escaping (quotes not included).
+std::string json_escape_text(const std::string& s);
+
+// The distance of each point of `points` (3 per point) to the surface of `mesh` (with
+// triangles): kExitOk, or the problem printed (naming the files) and its exit code.
+int surface_distances(const char* cmd, const std::string& points_path, const std::vector<double>& points,
+                      const std::string& mesh_path, const dffd_io::Mesh& mesh, std::vector<double>& out);
+// The heatmap's scale: --max D (> 0) or 1% of the bounding-box diagonal of `xyz`. False with
+// err for a bad --max.
+bool heat_scale(const Args& args, const std::vector<double>& xyz, double& max, std::string& err);
 
 int cmd_delaunay(int argc, char** argv);
 int cmd_controls(int argc, char** argv);

@@ -337,4 +337,109 @@ void note_attributes(const char* cmd, const std::string& model_path, const dffd_
                      cmd, model_path.c_str(), f, f[0] == 'O' ? "obj" : "ply", out_path.c_str());
 }
 
+int surface_distances(const char* cmd, const std::string& points_path, const std::vector<double>& points,
+                      const std::string& mesh_path, const dffd_io::Mesh& mesh, std::vector<double>& out) {
+    std::string err;
+    if (!check_coordinate_range(points_path, points, err) || !check_coordinate_range(mesh_path, mesh.xyz, err))
+        return fail(cmd, kExitInput, err);
+    dffd_closest_limits cl{(uint32_t)mesh.vertex_count(), (uint32_t)mesh.triangle_count()};
+    std::vector<unsigned char> mem(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
+    dffd_arena ar;
+    dffd_arena_init(&ar, mem.data(), mem.size());
+    dffd_closest c;
+    dffd_status st = dffd_closest_init(&c, &ar, &cl);
+    if (st == DFFD_OK) st = dffd_closest_build(&c, mesh.xyz.data(), cl.max_vertices, mesh.tri.data(), cl.max_triangles);
+    out.assign(points.size() / 3, 0.0);
+    uint32_t hint = DFFD_CLOSEST_NONE;
+    for (size_t i = 0; st == DFFD_OK && i < out.size(); ++i) {
+        dffd_closest_hit h;
+        st = dffd_closest_query(&c, &points[3 * i], hint, &h);
+        if (st != DFFD_OK) break;
+        hint = h.triangle;
+        out[i] = std::sqrt(h.dist2);
+    }
+    if (st != DFFD_OK) return fail(cmd, exit_code_for(st), mesh_path + ": surface distance: " + dffd_status_str(st));
+    return kExitOk;
+}
+
+bool heat_scale(const Args& args, const std::vector<double>& xyz, double& max, std::string& err) {
+    if (args.has("--max")) {
+        if (!parse_double(args.get("--max"), max) || !(max > 0) || !std::isfinite(max)) {
+            err = "--max must be a finite number > 0";
+            return false;
+        }
+        return true;
+    }
+    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, d2 = 0;
+    for (size_t i = 0; i < xyz.size(); i += 3)
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = i ? std::fmin(lo[k], xyz[i + k]) : xyz[i + k];
+            hi[k] = i ? std::fmax(hi[k], xyz[i + k]) : xyz[i + k];
+        }
+    for (int k = 0; k < 3; ++k) d2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    max = 0.01 * std::sqrt(d2);
+    if (!(max > 0) || !std::isfinite(max)) {
+        err = "the default --max (1% of the bounding-box diagonal) is not a positive number: give --max";
+        return false;
+    }
+    return true;
+}
+
+void Stats::add(const std::string& key, double v, const char* format) {
+    char buf[64];
+    if (!std::isfinite(v))
+        std::snprintf(buf, sizeof buf, "%s", std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf");
+    else
+        std::snprintf(buf, sizeof buf, format, v);
+    items_.push_back({key, buf, false});
+}
+
+void Stats::add(const std::string& key, uint64_t v) { items_.push_back({key, std::to_string(v), false}); }
+void Stats::add_int(const std::string& key, int64_t v) { items_.push_back({key, std::to_string(v), false}); }
+void Stats::add_string(const std::string& key, const std::string& v) { items_.push_back({key, v, true}); }
+
+std::string json_escape_text(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        const unsigned char u = (unsigned char)c;
+        if (c == '"' || c == '\\') {
+            o += '\\';
+            o += c;
+        } else if (u < 0x20) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\u%04x", u);
+            o += b;
+        } else {
+            o += c;
+        }
+    }
+    return o;
+}
+
+std::string Stats::text(bool json) const {
+    std::string t;
+    if (!json) {
+        t = std::string(name_) + ":";
+        for (const Item& it : items_) t += " " + it.key + "=" + it.value;
+        return t + "\n";
+    }
+    t = std::string("{\"command\": \"") + name_ + "\"";
+    for (const Item& it : items_) {
+        t += ", \"" + json_escape_text(it.key) + "\": ";
+        if (it.quoted) {
+            t += "\"" + json_escape_text(it.value) + "\"";
+        } else {
+            const bool finite = !(it.value == "nan" || it.value == "inf" || it.value == "-inf");
+            t += finite ? it.value : "null";
+        }
+    }
+    return t + "}\n";
+}
+
+void Stats::print(bool json, FILE* kv_stream) const {
+    const std::string t = text(json);
+    std::fwrite(t.data(), 1, t.size(), json ? stdout : kv_stream);
+    std::fflush(json ? stdout : kv_stream);
+}
+
 }  // namespace dffd_cli

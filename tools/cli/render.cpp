@@ -11,6 +11,7 @@
 #include "dffd/io/mesh.h"
 #include "dffd/io/png.h"
 #include "dffd/io/pnm.h"
+#include "dffd/render/heatmap.h"
 #include "dffd/render/render.h"
 
 namespace dffd_cli {
@@ -20,7 +21,7 @@ namespace {
 const char* kHelp =
     "usage: dffd render MESH [--points CLOUD [--point-radius R]] [--camera F [--camera-index K] |\n"
     "                   --view front|side|top] [--colors] [--wireframe] [--flat | --unlit] [--size WxH]\n"
-    "                   [--no-texture] [--stats] -o OUT\n"
+    "                   [--no-texture] [--error-to TARGET [--max D]] [--stats] [--json] -o OUT\n"
     "\n"
     "Draws MESH (OBJ/OFF/PLY) with a z-buffer and a headlight (a light at the camera), Gouraud\n"
     "shaded by default, into OUT: an 8-bit RGB PNG (.png) or a binary PPM (.ppm).\n"
@@ -39,10 +40,15 @@ const char* kHelp =
     "  --no-texture      an OBJ MESH with texture coordinates (vt) and a material with a map_Kd\n"
     "                    image (PNG, JPEG, PPM/PGM) in its mtllib is drawn with that texture by\n"
     "                    default; this draws it plain\n"
+    "  --error-to TARGET a heatmap: each vertex coloured by its distance to TARGET's surface (a\n"
+    "                    mesh) on the fixed scale of 'dffd compare --colors', lit softly (ambient\n"
+    "                    0.6), with a colour bar and its numbers at the right\n"
+    "  --max D           the scale's top (default 1% of TARGET's bounding-box diagonal)\n"
     "  --wireframe       the triangles' edges on top, about one pixel wide, hidden where occluded\n"
     "  --flat            one shade per triangle instead of Gouraud shading\n"
     "  --unlit           no lighting: the colours as they are\n"
-    "  --stats           'render: size=WxH triangles=.. pixels=.. points_drawn=.. time_s=..' on stderr\n";
+    "  --stats           'render: size=WxH triangles=.. pixels=.. points_drawn=.. time_s=..' on stderr\n"
+    "  --json            the --stats figures as one JSON object on standard output\n";
 
 // "800x600" -> 800, 600.
 bool parse_size(const std::string& s, uint32_t& w, uint32_t& h) {
@@ -70,8 +76,9 @@ int cmd_render(int argc, char** argv) {
     Args args;
     if (const int rc =
             parse_command(cmd, kHelp, argc, argv,
-                          {"-o", "--points", "--point-radius", "--camera", "--camera-index", "--view", "--size"},
-                          {"--colors", "--wireframe", "--flat", "--unlit", "--stats", "--no-texture"}, args);
+                          {"-o", "--points", "--point-radius", "--camera", "--camera-index", "--view", "--size", "--error-to",
+                           "--max"},
+                          {"--colors", "--wireframe", "--flat", "--unlit", "--stats", "--no-texture", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -83,6 +90,9 @@ int cmd_render(int argc, char** argv) {
         return fail(cmd, kExitUsage, "--camera-index needs --camera");
     if (args.has("--flat") && args.has("--unlit"))
         return fail(cmd, kExitUsage, "--flat and --unlit exclude each other");
+    const bool heat = args.has("--error-to");
+    if (heat && args.has("--colors")) return fail(cmd, kExitUsage, "--error-to and --colors exclude each other");
+    if (args.has("--max") && !heat) return fail(cmd, kExitUsage, "--max needs --error-to");
     uint32_t width = 800, height = 600;
     if (args.has("--size") && !parse_size(args.get("--size"), width, height))
         return fail(cmd, kExitUsage, "--size must be WxH, e.g. 800x600 (each 1..16384, at most 2^26 pixels)");
@@ -110,7 +120,7 @@ int cmd_render(int argc, char** argv) {
     dffd_io::ReadOptions read_options;
     read_options.vertex_colors = args.has("--colors");
     const dffd_io::MeshFormat* mesh_format = dffd_io::mesh_format_for(mesh_path);
-    read_options.keep_source = !args.has("--no-texture") && mesh_format && std::string(mesh_format->name) == "OBJ";
+    read_options.keep_source = !args.has("--no-texture") && !heat && mesh_format && std::string(mesh_format->name) == "OBJ";
     if (!dffd_io::read_mesh(mesh_path, mesh, err, read_options)) return fail(cmd, kExitInput, err);
     // The OBJ's texture maps, when it has them.
     dffd_io::ObjTexture objtex;
@@ -137,7 +147,7 @@ int cmd_render(int argc, char** argv) {
         mapping.images = tex_images.data();
         mapping.n_images = tex_images.size();
     }
-    const std::vector<uint8_t>& colors = mesh.attributes.rgb;
+    std::vector<uint8_t>& colors = mesh.attributes.rgb;
     if (args.has("--colors")) {
         const dffd_io::MeshFormat* format = dffd_io::mesh_format_for(mesh_path);
         if (!format || !format->vertex_colors)
@@ -149,6 +159,22 @@ int cmd_render(int argc, char** argv) {
     }
     if (args.has("--points") && !dffd_io::read_points(args.get("--points"), points, err))
         return fail(cmd, kExitInput, err);
+    // The heatmap: the colours of the vertices' distances to TARGET.
+    double heat_max = 0, heat_worst = 0;
+    if (heat) {
+        dffd_io::Mesh target;
+        if (!dffd_io::read_mesh(args.get("--error-to"), target, err)) return fail(cmd, kExitInput, err);
+        if (!heat_scale(args, target.xyz, heat_max, err)) return fail(cmd, kExitUsage, err);
+        std::vector<double> dist;
+        if (const int rc = surface_distances(cmd, mesh_path, mesh.xyz, args.get("--error-to"), target, dist);
+            rc != kExitOk)
+            return rc;
+        colors.resize(mesh.xyz.size());
+        for (size_t i = 0; i < dist.size(); ++i) {
+            dffd_render::heat_colour(dist[i], heat_max, &colors[3 * i]);
+            heat_worst = std::fmax(heat_worst, dist[i]);
+        }
+    }
 
     double lo[3], hi[3];
     for (int k = 0; k < 3; ++k) lo[k] = hi[k] = mesh.xyz[(size_t)k];
@@ -184,6 +210,7 @@ int cmd_render(int argc, char** argv) {
                                           : dffd_render::Shading::Gouraud;
     style.wireframe = args.has("--wireframe");
     if (!tex_images.empty()) style.texture = &mapping;
+    if (heat) style.ambient = 0.6;
     static const uint8_t kBackground[3] = {40, 44, 52}, kPoint[3] = {235, 50, 35};
     dffd_render::Framebuffer fb;
     fb.reset(width, height, true, kBackground);
@@ -197,14 +224,25 @@ int cmd_render(int argc, char** argv) {
     size_t drawn = 0;
     if (!points.xyz.empty())
         drawn = dffd_render::draw_points(cam, points.xyz.data(), points.vertex_count(), radius, 0.01 * diag, kPoint, fb);
+    if (heat) dffd_render::draw_colour_bar(fb, heat_max, 5, "distance");
     const bool ok = png ? dffd_io::write_png(out_path, width, height, fb.rgb.data(), err)
                         : dffd_io::write_pnm(out_path, width, height, 3, fb.rgb.data(), err);
     if (!ok) return fail(cmd, kExitOutput, err);
-    if (args.has("--stats"))
-        std::fprintf(stderr,
-                     "render: size=%ux%u triangles=%zu pixels=%zu points=%zu points_drawn=%zu textures=%zu time_s=%.6f\n",
-                     width, height, mesh.triangle_count(), covered, points.vertex_count(), drawn, tex_images.size(),
-                     now_seconds() - t0);
+    if (args.has("--stats") || args.has("--json")) {
+        Stats st("render");
+        st.add_string("size", std::to_string(width) + "x" + std::to_string(height));
+        st.add("triangles", (uint64_t)mesh.triangle_count());
+        st.add("pixels", (uint64_t)covered);
+        st.add("points", (uint64_t)points.vertex_count());
+        st.add("points_drawn", (uint64_t)drawn);
+        st.add("textures", (uint64_t)tex_images.size());
+        if (heat) {
+            st.add("error_max", heat_worst);
+            st.add("scale_max", heat_max);
+        }
+        st.add("time_s", now_seconds() - t0, "%.6f");
+        st.print(args.has("--json"), stderr);
+    }
     return kExitOk;
 }
 
