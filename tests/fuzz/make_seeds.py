@@ -262,4 +262,31 @@ put("image_list", "list_hash", "a#b.ppm\n #not a comment?\n")
 put("image_list", "list_empty", "# nothing\n\n")
 put("image_list", "list_control", "a.ppm\nb\x01.ppm\n")
 put("image_list", "list_utf8", "caf\xc3\xa9.ppm\n\xff\xfe.pgm\n".encode("latin-1"))
+
+# --- png and jpeg (libpng, libjpeg): the good and bad images of the bad-input corpus, and PNGs of
+# the colour types and depths the project's encoder does not write (filter 0 rows, zlib here).
+def png_raw(w, h, depth, colour, rows, plte=None):
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    body = chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, colour, 0, 0, 0))
+    if plte:
+        body += chunk(b"PLTE", plte)
+    return b"\x89PNG\r\n\x1a\n" + body + chunk(b"IDAT", zlib.compress(b"".join(b"\0" + r for r in rows))) + \
+        chunk(b"IEND", b"")
+
+
+put("png", "grey1", png_raw(9, 2, 1, 0, [b"\xaa\x80", b"\x55\x00"]))
+put("png", "grey16", png_raw(2, 1, 16, 0, [b"\x12\x34\xff\xff"]))
+put("png", "grey_alpha", png_raw(2, 1, 8, 4, [b"\x10\x20\x30\x40"]))
+put("png", "rgba16", png_raw(1, 1, 16, 6, [bytes(range(8))]))
+put("png", "palette2", png_raw(3, 1, 2, 3, [b"\x1b"], plte=b"\x00\x00\x00\xff\x00\x00\x00\xff\x00"))
+for sub in ("good", "bad"):
+    d = os.path.join(ROOT, "tests", "bad_input", sub)
+    for fn in sorted(os.listdir(d)):
+        for target, ext in (("png", ".png"), ("jpeg", ".jpg")):
+            if fn.endswith(ext):
+                with open(os.path.join(d, fn), "rb") as f:
+                    put(target, sub + "_" + fn, f.read())
 print("seeds in", OUT)
