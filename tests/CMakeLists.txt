@@ -102,6 +102,8 @@ if(DFFD_BUILD_CLI)
   add_test(NAME transfer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/transfer_test.sh ${DFFD_CLI_UNDER_TEST})
   # compare --colors and render --error-to: the documented colour scale on known distances.
   add_test(NAME heatmap COMMAND bash ${PROJECT_SOURCE_DIR}/tests/heatmap_test.sh ${DFFD_CLI_UNDER_TEST})
+  # The fit report against docs/fit_report.schema.json (and broken reports against it); --json.
+  add_test(NAME report_schema COMMAND bash ${PROJECT_SOURCE_DIR}/tests/report_schema_test.sh ${DFFD_CLI_UNDER_TEST})
 endif()
 # find_package(dffd) from an installed copy (not under the sanitizers: the consumer is built plain).
 add_test(NAME consumer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}

@@ -34,7 +34,7 @@ usage() {
 }
 
 # --- packages -------------------------------------------------------------------------------
-base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev)
+base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev libpng-dev libjpeg-dev)  # PNG, JPEG: image input
 peer_pkgs=(libcgal-dev libceres-dev)  # bench only, optional
 
 missing_pkgs() {

@@ -105,7 +105,7 @@ int cmd_align(int argc, char** argv) {
     if (const int rc = parse_command(cmd, kAlignHelp, argc, argv,
                                      {"-o", "--points", "--landmarks3d", "--landmarks2d", "--cameras", "--pp-model",
                                       "--pp-target", "--matrix", "--threads"},
-                                     {"--no-scale", "--stats"}, args);
+                                     {"--no-scale", "--stats", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -271,15 +271,15 @@ int cmd_align(int argc, char** argv) {
         if (!dffd_io::write_text(outs.stage(args.get("--matrix")), text, err)) return outs.fail(err);
     }
     if (const int rc = outs.commit(); rc != kExitOk) return rc;
-    if (args.has("--stats")) {
-        std::fprintf(stderr,
-                     "align: mode=%s pairs=%u scale=%.9g rms_before=%.6g rms_after=%.6g iterations=%u time_s=%.6f "
+    if (args.has("--stats") || args.has("--json")) {
+        StatsLine line_out(args.has("--json"));
+        line_out.printf("align: mode=%s pairs=%u scale=%.9g rms_before=%.6g rms_after=%.6g iterations=%u time_s=%.6f "
                      "termination=%s starts=%u",
                      mode.c_str(), rep.pairs, T.scale, rep.rms_before, rep.rms_after, rep.iterations, elapsed,
                      termination_name(rep.termination), rep.starts);
-        if (mode == "points") std::fprintf(stderr, " median_after=%.6g", rep.median_after);
-        if (mode == "landmarks2d") std::fprintf(stderr, " condition=%.3g", rep.condition);
-        std::fputc('\n', stderr);
+        if (mode == "points") line_out.printf(" median_after=%.6g", rep.median_after);
+        if (mode == "landmarks2d") line_out.printf(" condition=%.3g", rep.condition);
+        line_out.end();
     }
     return kExitOk;
 }

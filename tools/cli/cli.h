@@ -209,6 +209,24 @@ private:
     const char* name_;
     std::vector<Item> items_;
 };
+// A stats line made by printf pieces ("name: k=v k=v ..."), printed at end(): as it is on
+// stderr, or with --json converted into one JSON object ({"command": "name", "k": v, ...}: a value
+// that reads as a JSON number is one, nan/inf are null, any other a string) on `json_stream`
+// (standard output, unless the command writes its data there). Values must not hold spaces.
+class StatsLine {
+public:
+    explicit StatsLine(bool json, FILE* json_stream = stdout) : json_(json), stream_(json_stream) {}
+    void printf(const char* format, ...) __attribute__((format(printf, 2, 3)));
+    void end();
+
+private:
+    bool json_;
+    FILE* stream_;
+    std::string s_;
+};
+// "name: k=v k=v" as one JSON object (with '\n').
+std::string kv_line_to_json(const std::string& line);
+
 // JSON string escaping (quotes not included).
 std::string json_escape_text(const std::string& s);
 

@@ -2,6 +2,7 @@
 #include "cli.h"
 
 #include <cctype>
+#include <cstdarg>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -440,6 +441,78 @@ void Stats::print(bool json, FILE* kv_stream) const {
     const std::string t = text(json);
     std::fwrite(t.data(), 1, t.size(), json ? stdout : kv_stream);
     std::fflush(json ? stdout : kv_stream);
+}
+
+void StatsLine::printf(const char* format, ...) {
+    char buf[2048];
+    va_list ap;
+    va_start(ap, format);
+    const int n = std::vsnprintf(buf, sizeof buf, format, ap);
+    va_end(ap);
+    if (n > 0) s_.append(buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
+}
+
+void StatsLine::end() {
+    if (!s_.empty() && s_.back() == '\n') s_.pop_back();
+    const std::string out = json_ ? kv_line_to_json(s_) : s_ + "\n";
+    FILE* f = json_ ? stream_ : stderr;
+    std::fwrite(out.data(), 1, out.size(), f);
+    std::fflush(f);
+    s_.clear();
+}
+
+namespace {
+// A JSON number as RFC 8259 has it: -? (0 | [1-9][0-9]*) (. [0-9]+)? ([eE] [+-]? [0-9]+)?
+bool json_number(const std::string& v) {
+    size_t i = 0;
+    const size_t n = v.size();
+    if (i < n && v[i] == '-') ++i;
+    if (i >= n) return false;
+    if (v[i] == '0') {
+        ++i;
+    } else if (v[i] >= '1' && v[i] <= '9') {
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+    } else {
+        return false;
+    }
+    if (i < n && v[i] == '.') {
+        ++i;
+        const size_t d = i;
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+        if (i == d) return false;
+    }
+    if (i < n && (v[i] == 'e' || v[i] == 'E')) {
+        ++i;
+        if (i < n && (v[i] == '+' || v[i] == '-')) ++i;
+        const size_t d = i;
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+        if (i == d) return false;
+    }
+    return i == n;
+}
+}  // namespace
+
+std::string kv_line_to_json(const std::string& line) {
+    const size_t colon = line.find(':');
+    std::string j = "{\"command\": \"" + json_escape_text(line.substr(0, colon)) + "\"";
+    size_t p = colon == std::string::npos ? line.size() : colon + 1;
+    while (p < line.size()) {
+        while (p < line.size() && line[p] == ' ') ++p;
+        const size_t e = line.find(' ', p);
+        const std::string tok = line.substr(p, e == std::string::npos ? std::string::npos : e - p);
+        p = e == std::string::npos ? line.size() : e;
+        if (tok.empty()) continue;
+        const size_t eq = tok.find('=');
+        const std::string k = tok.substr(0, eq), v = eq == std::string::npos ? "" : tok.substr(eq + 1);
+        j += ", \"" + json_escape_text(k) + "\": ";
+        if (json_number(v))
+            j += v;
+        else if (v == "nan" || v == "-nan" || v == "inf" || v == "-inf")
+            j += "null";
+        else
+            j += "\"" + json_escape_text(v) + "\"";
+    }
+    return j + "}\n";
 }
 
 }  // namespace dffd_cli

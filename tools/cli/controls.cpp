@@ -30,7 +30,7 @@ const char* kHelp =
 int cmd_controls(int argc, char** argv) {
     const char* cmd = "controls";
     Args args;
-    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-n", "-o", "--min-angle"}, {"--stats"}, args);
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-n", "-o", "--min-angle"}, {"--stats", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -98,15 +98,17 @@ int cmd_controls(int argc, char** argv) {
     if (r.outcome == DFFD_SIMPLIFY_STUCK)
         std::fprintf(stderr, "dffd controls: %s: stopped at %u vertices, not %u: no legal collapse left\n",
                      in_path.c_str(), r.vertices_out, target);
-    if (args.has("--stats"))
-        std::fprintf(stderr,
-                     "controls: vertices_in=%u faces_in=%u vertices_out=%u faces_out=%u time_s=%.6f "
+    if (args.has("--stats") || args.has("--json")) {
+        StatsLine line_out(args.has("--json"));
+        line_out.printf("controls: vertices_in=%u faces_in=%u vertices_out=%u faces_out=%u time_s=%.6f "
                      "min_angle_deg=%.3f max_error=%.6g mean_error=%.6g min_angle_in_deg=%.3f "
                      "boundary_vertices=%u collapses=%u outcome=%s arena_bytes=%zu\n",
                      r.vertices_in, r.triangles_in, r.vertices_out, r.triangles_out, elapsed,
                      r.min_angle_out_deg, r.max_error, r.mean_error, r.min_angle_in_deg,
                      r.boundary_vertices_out, r.collapses,
                      r.outcome == DFFD_SIMPLIFY_STUCK ? "stuck" : "target", bytes);
+        line_out.end();
+    }
     return kExitOk;
 }
 

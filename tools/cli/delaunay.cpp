@@ -33,7 +33,7 @@ const char* kHelp =
 int cmd_delaunay(int argc, char** argv) {
     const char* cmd = "delaunay";
     Args args;
-    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-o"}, {"--stats"}, args); rc != kGoOn) return rc;
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {"-o"}, {"--stats", "--json"}, args); rc != kGoOn) return rc;
     std::string err;
     if (args.positional.size() != 1)
         return fail(cmd, kExitUsage, std::string("expected one POINTS file\n") + kHelp);
@@ -110,9 +110,11 @@ int cmd_delaunay(int argc, char** argv) {
         if (std::fflush(stdout) != 0 || std::ferror(stdout))
             return fail(cmd, kExitOutput, "cannot write to standard output");
     }
-    if (args.has("--stats")) {
+    if (args.has("--stats") || args.has("--json")) {
         const dffd_predicate_stats& p = dt.stats.predicates;
-        std::fprintf(stderr,
+        // The tetrahedra go to standard output without -o: the JSON then goes to stderr.
+        StatsLine line_out(args.has("--json"), args.has("-o") ? stdout : stderr);
+        line_out.printf(
                      "delaunay: points=%u unique=%u tets=%u build_s=%.6f duplicates=%u "
                      "infinite_tets=%u slots=%u points_per_s=%.0f orient_filter=%llu "
                      "orient_exact=%llu insphere_filter=%llu insphere_exact=%llu "
@@ -126,6 +128,7 @@ int cmd_delaunay(int argc, char** argv) {
                      n ? (double)dt.stats.walk_steps / n : 0.0,
                      dt.n_vertices > 4 ? (double)dt.stats.cavity_tets / (dt.n_vertices - 4) : 0.0,
                      dt.stats.max_cavity_seen, arena_bytes, n ? (double)arena_bytes / n : 0.0);
+        line_out.end();
     }
     return kExitOk;
 }

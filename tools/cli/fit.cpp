@@ -224,7 +224,7 @@ int cmd_fit(int argc, char** argv) {
                                       "--columns", "--point-weights", "--normal-angle", "--mask", "--observations2d",
                                       "--cameras", "--weight2d", "--report", "--truth", "--threads", "--save-binding",
                                       "--displacements", "--ply-format", "--ply-precision"},
-                                     {"--stats", "--verbose", "--fold-guard"}, args);
+                                     {"--stats", "--verbose", "--fold-guard", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -742,7 +742,8 @@ int cmd_fit(int argc, char** argv) {
             return outs.fail(err);
     }
     if (const int rc = outs.commit(); rc != kExitOk) return rc;
-    if (args.has("--stats")) {
+    if (args.has("--stats") || args.has("--json")) {
+        StatsLine line_out(args.has("--json"));
         const dffd_fit_report& r0 = rep.level[0];
         uint32_t iterations = 0;
         double attach_s = 0, assemble_s = 0, solve_s = 0;
@@ -758,21 +759,20 @@ int cmd_fit(int argc, char** argv) {
         }
         std::string lv;
         for (uint32_t k = 0; k < rep.n_levels; ++k) lv += (k ? "," : "") + std::to_string(rep.controls[k]);
-        std::fprintf(stderr,
-                     "fit: vertices=%u controls=%u observations=%u iterations=%u freeze_s=%.6f fit_s=%.6f "
+        line_out.printf("fit: vertices=%u controls=%u observations=%u iterations=%u freeze_s=%.6f fit_s=%.6f "
                      "median_initial=%.6g median_final=%.6g rms_initial=%.6g rms_final=%.6g observations2d=%zu "
                      "lambda=%g arena_bytes=%zu threads=%u",
                      n, out_binding->n_controls, np, iterations, freeze_s, fit_s,
                      r0.iterations ? r0.it[0].median_distance : r0.median_final, last.median_final,
                      r0.iterations ? r0.it[0].rms_distance : r0.rms_final, last.rms_final, obs.size(), opt.lambda,
                      arena_bytes, pool.workers());
-        std::fprintf(stderr, " attach_s=%.6f assemble_s=%.6f solve_s=%.6f heap_allocs_after_init=%llu", attach_s,
+        line_out.printf(" attach_s=%.6f assemble_s=%.6f solve_s=%.6f heap_allocs_after_init=%llu", attach_s,
                      assemble_s, solve_s, (unsigned long long)heap_after_init);
-        std::fprintf(stderr, " levels=%s weights=%s mean_final=%.6g p95_final=%.6g inverted=%u", lv.c_str(),
+        line_out.printf(" levels=%s weights=%s mean_final=%.6g p95_final=%.6g inverted=%u", lv.c_str(),
                      weights.c_str(), last.mean_final, last.p95_final, last.inverted_final);
-        if (!landmarks.empty()) std::fprintf(stderr, " landmarks=%zu landmark_rms=%.6g", landmarks.size(), last.landmark_rms_final);
-        if (truth_before >= 0) std::fprintf(stderr, " truth_rms_before=%.6g truth_rms_after=%.6g", truth_before, truth_after);
-        std::fputc('\n', stderr);
+        if (!landmarks.empty()) line_out.printf(" landmarks=%zu landmark_rms=%.6g", landmarks.size(), last.landmark_rms_final);
+        if (truth_before >= 0) line_out.printf(" truth_rms_before=%.6g truth_rms_after=%.6g", truth_before, truth_after);
+        line_out.end();
     }
     return kExitOk;
 }

@@ -33,7 +33,7 @@ int cmd_freeze(int argc, char** argv) {
     const char* cmd = "freeze";
     Args args;
     if (const int rc =
-            parse_command(cmd, kFreezeHelp, argc, argv, {"-o", "--box-scale"}, {"--stats", "--no-corners"}, args);
+            parse_command(cmd, kFreezeHelp, argc, argv, {"-o", "--box-scale"}, {"--stats", "--no-corners", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -100,17 +100,19 @@ int cmd_freeze(int argc, char** argv) {
     s = dffd_binding_save(&b, out.data(), out.size(), &written);
     if (s != DFFD_OK) return fail(cmd, exit_code_for(s), std::string("save: ") + dffd_status_str(s));
     if (!dffd_io::write_file(args.get("-o"), out.data(), written, err)) return fail(cmd, kExitOutput, err);
-    if (args.has("--stats")) {
+    if (args.has("--stats") || args.has("--json")) {
+        StatsLine line_out(args.has("--json"));
         uint32_t maxn = 0;
         for (uint32_t k = 0; k < n; ++k) {
             const uint32_t c = b.row_start[k + 1] - b.row_start[k];
             if (c > maxn) maxn = c;
         }
-        std::fprintf(stderr,
+        line_out.printf(
                      "freeze: vertices=%u controls=%u entries=%u freeze_s=%.6f mean_neighbors=%.2f "
                      "max_neighbors=%u tets=%u binding_bytes=%zu bytes_per_neighbor=%.2f arena_bytes=%zu\n",
                      n, b.n_controls, b.n_entries, freeze_s, (double)b.n_entries / n, maxn,
                      sib.dt.n_finite_tets, written, (double)written / b.n_entries, a.high_water);
+        line_out.end();
     }
     return kExitOk;
 }

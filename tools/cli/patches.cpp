@@ -36,7 +36,7 @@ int cmd_patches(int argc, char** argv) {
     Args args;
     if (const int rc =
             parse_command(cmd, kPatchesHelp, argc, argv, {"-o", "--cell", "--min-points", "--min-inliers", "--max-rms"},
-                          {"--normals"}, args);
+                          {"--normals", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -114,10 +114,11 @@ int cmd_patches(int argc, char** argv) {
         text += buf;
     }
     if (!dffd_io::write_text(out_path, text, err)) return fail(cmd, kExitOutput, err);
-    std::fprintf(stderr,
-                 "patches: points=%u cells=%u kept=%u rejected_few=%u rejected_plane=%u rejected_rms=%u inliers=%u "
+    StatsLine line_out(args.has("--json"));
+    line_out.printf("patches: points=%u cells=%u kept=%u rejected_few=%u rejected_plane=%u rejected_rms=%u inliers=%u "
                  "cell=%.6g\n",
                  st.points, st.cells, st.kept, st.rejected_few, st.rejected_plane, st.rejected_rms, st.inliers, cell);
+    line_out.end();
     return kExitOk;
 }
 

@@ -35,7 +35,7 @@ void append_g17(std::string& s, double v) {
 int cmd_sibson(int argc, char** argv) {
     const char* cmd = "sibson";
     Args args;
-    if (const int rc = parse_command(cmd, kHelp, argc, argv, {}, {"--stats"}, args); rc != kGoOn) return rc;
+    if (const int rc = parse_command(cmd, kHelp, argc, argv, {}, {"--stats", "--json"}, args); rc != kGoOn) return rc;
     std::string err;
     if (args.positional.size() != 2)
         return fail(cmd, kExitUsage, std::string("expected CONTROLS and QUERIES\n") + kHelp);
@@ -129,9 +129,10 @@ int cmd_sibson(int argc, char** argv) {
     if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
         return fail(cmd, kExitOutput, "cannot write to standard output");
     }
-    if (args.has("--stats")) {
+    if (args.has("--stats") || args.has("--json")) {
         const dffd_sibson_stats& st = sib.stats;
-        std::fprintf(stderr,
+        StatsLine line_out(args.has("--json"), stderr);  // the coordinates are on standard output
+        line_out.printf(
                      "sibson: controls=%u queries=%zu build_s=%.6f query_s=%.6f us_per_query=%.3f "
                      "inside=%llu outside=%zu on_site=%llu mean_neighbors=%.2f max_neighbors=%u "
                      "mean_cavity=%.2f max_cavity=%u tets=%u arena_bytes=%zu\n",
@@ -140,6 +141,7 @@ int cmd_sibson(int argc, char** argv) {
                      st.inside ? (double)st.neighbors / (double)st.inside : 0.0, st.max_neighbors_seen,
                      st.inside > st.on_site ? (double)st.cavity_tets / (double)(st.inside - st.on_site) : 0.0,
                      st.max_cavity_seen, sib.dt.n_finite_tets, arena_bytes);
+        line_out.end();
     }
     return kExitOk;
 }

@@ -36,7 +36,7 @@ int cmd_synth(int argc, char** argv) {
     if (const int rc =
             parse_command(cmd, kSynthHelp, argc, argv,
                           {"-o", "--truth", "--points", "--noise", "--outliers", "--missing", "--warp", "--seed"},
-                          {"--no-misalign"}, args);
+                          {"--no-misalign", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -94,8 +94,10 @@ int cmd_synth(int argc, char** argv) {
     if (!dffd_io::write_text(outs.stage(scan_path), text, err)) return outs.fail(err);
     if (!dffd_io::write_mesh(outs.stage(truth_path), truth, err)) return outs.fail(err);
     if (const int rc = outs.commit(); rc != kExitOk) return rc;
-    std::fprintf(stderr, "synth: points=%zu surface=%zu outliers=%zu noise=%.4g warp=%.4g L=%.6g\n", kept + n_out,
+    StatsLine line_out(args.has("--json"));
+    line_out.printf("synth: points=%zu surface=%zu outliers=%zu noise=%.4g warp=%.4g L=%.6g\n", kept + n_out,
                  kept, n_out, noise * L, warp * L, L);
+    line_out.end();
     return kExitOk;
 }
 

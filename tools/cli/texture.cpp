@@ -59,7 +59,7 @@ int cmd_texture(int argc, char** argv) {
     Args args;
     if (const int rc =
             parse_command(cmd, kHelp, argc, argv, {"-o", "--images", "--cameras", "--fallback", "--depth-tolerance"},
-                          {"--ascii", "--verbose"}, args);
+                          {"--ascii", "--verbose", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -115,8 +115,10 @@ int cmd_texture(int argc, char** argv) {
     const size_t unseen = acc.finish(fallback, rgb);
     model.attributes.rgb = rgb;
     if (!dffd_io::write_ply(out_path, model, args.has("--ascii"), err)) return fail(cmd, kExitOutput, err);
-    std::fprintf(stderr, "texture: vertices=%zu seen=%zu unseen=%zu images=%zu time_s=%.6f\n", model.vertex_count(),
+    StatsLine line_out(args.has("--json"));
+    line_out.printf("texture: vertices=%zu seen=%zu unseen=%zu images=%zu time_s=%.6f\n", model.vertex_count(),
                  model.vertex_count() - unseen, unseen, images.size(), now_seconds() - t0);
+    line_out.end();
     if (unseen)
         std::fprintf(stderr, "dffd texture: %zu vertices seen by no image got the fallback colour %u,%u,%u\n", unseen,
                      fallback[0], fallback[1], fallback[2]);

@@ -37,6 +37,7 @@ const char* kHelp =
     "  --save-binding B   OTHER's binding (as 'dffd fit --save-binding' writes it): 'dffd deform\n"
     "                     B --displacements D --model OTHER' then gives OUT again\n"
     "  --stats            'transfer: vertices=.. levels=.. controls=.. entries=.. time_s=..'\n"
+    "  --json             those figures as one JSON object on standard output\n"
     "  --ply-format, --ply-precision   a PLY OUT's encoding and coordinate type (as 'dffd fit')\n";
 
 }  // namespace
@@ -46,7 +47,7 @@ int cmd_transfer(int argc, char** argv) {
     Args args;
     if (const int rc = parse_command(cmd, kHelp, argc, argv,
                                      {"-o", "--displacements", "--save-binding", "--ply-format", "--ply-precision"},
-                                     {"--stats"}, args);
+                                     {"--stats", "--json"}, args);
         rc != kGoOn)
         return rc;
     std::string err;
@@ -190,9 +191,12 @@ int cmd_transfer(int argc, char** argv) {
         if (!dffd_io::write_file(outs.stage(bind_path), bytes.data(), written, err)) return outs.fail(err);
     }
     if (const int rc = outs.commit(); rc != kExitOk) return rc;
-    if (args.has("--stats"))
-        std::fprintf(stderr, "transfer: vertices=%u levels=%u controls=%u entries=%llu time_s=%.6f\n", n, levels,
-                     like.n_controls, (unsigned long long)entries, transfer_s);
+    if (args.has("--stats") || args.has("--json")) {
+        StatsLine line_out(args.has("--json"));
+        line_out.printf("transfer: vertices=%u levels=%u controls=%u entries=%llu time_s=%.6f", n, levels, like.n_controls,
+                  (unsigned long long)entries, transfer_s);
+        line_out.end();
+    }
     return kExitOk;
 }
 
