@@ -100,6 +100,33 @@ grep '^v ' dense.obj | cut -c3- >dense.xyz
 d=$(max_diff dense1.obj pts.obj)
 below "$d" 0 || fail "transfer of the points: $d from the mesh's"
 
+# A crop (the face half: the triangles with every vertex at x below the median): through transfer
+# its vertices move as the fit moved them; frozen with corners of its own box (freeze + deform)
+# they do not (more than 1e-6 of the size off: the problem transfer solves).
+python3 - <<'EOF' || fail "cropping the head"
+v = []; f = []
+for l in open('head.obj'):
+    t = l.split()
+    if t and t[0] == 'v': v.append(t[1:4])
+    if t and t[0] == 'f': f.append([int(x) - 1 for x in t[1:4]])
+xs = sorted(float(p[0]) for p in v); cx = xs[len(xs) // 2]
+keep = [t for t in f if all(float(v[i][0]) < cx for i in t)]
+used = sorted(set(i for t in keep for i in t)); idx = {o: n for n, o in enumerate(used)}
+with open('crop.obj', 'w') as o:
+    for i in used: o.write('v %s %s %s\n' % tuple(v[i]))
+    for t in keep: o.write('f %d %d %d\n' % tuple(idx[i] + 1 for i in t))
+with open('crop_fit.obj', 'w') as o:  # the fit's vertices of the crop, from fit1.obj
+    fv = [l for l in open('fit1.obj') if l.startswith('v ')]
+    for i in used: o.write(fv[i])
+EOF
+"$dffd" transfer fit1.bind crop.obj --displacements disp1.txt -o crop_moved.obj 2>err.txt || fail "transfer of the crop: $(cat err.txt)"
+d=$(max_diff crop_fit.obj crop_moved.obj)
+below "$d" 1e-12 || fail "the crop through transfer is $d from the fit"
+"$dffd" freeze crop.obj c.obj -o crop.bind 2>/dev/null && "$dffd" deform crop.bind --displacements disp1.txt -o crop_naive.obj 2>/dev/null ||
+    fail "freeze + deform of the crop"
+d=$(max_diff crop_fit.obj crop_naive.obj)
+below "$d" 2.5e-5 && fail "the crop frozen with its own corners is only $d from the fit (the corners should matter)"
+
 # Refusals: nothing written.
 "$dffd" transfer fit2.bind dense.obj -o x.obj 2>err.txt
 [ $? = 2 ] && grep -q -- '-o needs --displacements' err.txt && [ ! -e x.obj ] || fail "-o without displacements: $(cat err.txt)"
