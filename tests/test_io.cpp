@@ -1332,3 +1332,163 @@ TEST_CASE("image lists: paths trimmed, comments and blank lines skipped, relativ
     CHECK_FALSE(dffd_io::parse_image_list("# none\n", 7, "l.txt", images, err));
     CHECK(err == "l.txt: no images listed");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Attributes kept (ReadOptions::keep_source) and given back by the writers.
+
+TEST_CASE("keep_source, OBJ: every line but v and vn as it was, vn recomputed, LF and no BOM") {
+    // A unit square as a quad (two fan triangles) and a triangle beside it; a per-vertex vn, a
+    // per-face vn (index 5), an unused vn (6); BOM and CRLF.
+    const std::string in =
+        "\xEF\xBB\xBF# square\r\nmtllib m.mtl\r\no sq\r\nv 0 0 0\r\nv 1 0 0 # a comment\r\nv 1 1 0\r\nv 0 1 0\r\n"
+        "v 2 0 0 0.5 0.5 0.5\r\nvt 0 0\r\nvt 1 1\r\n"
+        "vn 9 9 9\r\nvn 9 9 9\r\nvn 9 9 9\r\nvn 9 9 9\r\nvn 9 9 9\r\nvn 0 0 -1\r\nvn 0.5 0.5 0\r\n"
+        "g a\r\nusemtl skin\r\ns 1\r\nf 1/1/1 2/2/2 3/1/3 4/2/4\r\nf 2//6 5//6 3//6\r\n";
+    dffd_io::ReadOptions keep;
+    keep.keep_source = true;
+    Mesh m;
+    std::string err;
+    REQUIRE_MESSAGE(dffd_io::parse_mesh(*dffd_io::mesh_format_for("x.obj"), in.data(), in.size(), "in.obj", keep, m, err), err);
+    REQUIRE(m.attributes.source);
+    CHECK(std::string(dffd_io::source_format(m)) == "OBJ");
+    REQUIRE(m.vertex_count() == 5);
+    REQUIRE(m.triangle_count() == 3);
+    // Lift every vertex by z = 2 (normals unchanged: +z), and vertex 4 (the fifth) to z = 3.
+    for (size_t i = 0; i < 5; ++i) m.xyz[3 * i + 2] = 2;
+    m.xyz[14] = 3;
+    TempDir tmp;
+    REQUIRE_MESSAGE(dffd_io::write_obj(tmp.path("o.obj"), m, err), err);
+    // The triangle (2, 5, 3) with 5 raised: its normal is ((0,0,1) x ... ) computed here.
+    const double a[3] = {1, 0, 2}, b[3] = {2, 0, 3}, c[3] = {1, 1, 2};
+    const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    const std::string out = slurp(tmp.path("o.obj"));
+    std::vector<std::string> lines;
+    {
+        std::istringstream s(out);
+        std::string l;
+        while (std::getline(s, l)) lines.push_back(l);
+    }
+    CHECK(out.find('\r') == std::string::npos);
+    CHECK(out.compare(0, 3, "\xEF\xBB\xBF") != 0);
+    REQUIRE(lines.size() == 22);
+    CHECK(lines[0] == "# square");
+    CHECK(lines[1] == "mtllib m.mtl");
+    CHECK(lines[3] == "v 0 0 2");
+    CHECK(lines[4] == "v 1 0 2 # a comment");
+    CHECK(lines[7] == "v 2 0 3 0.5 0.5 0.5");
+    CHECK(lines[8] == "vt 0 0");
+    // vn 1..4 (the quad's corners): +z; vn 6 (every corner of the triangle) the triangle's.
+    CHECK(lines[10] == "vn 0 0 1");
+    CHECK(lines[13] == "vn 0 0 1");
+    CHECK(lines[14] == "vn 9 9 9");  // vn 5: no face refers to it
+    {
+        double x, y, z;
+        REQUIRE(std::sscanf(lines[15].c_str(), "vn %lf %lf %lf", &x, &y, &z) == 3);
+        CHECK(std::fabs(x - n[0] / len) < 1e-15);
+        CHECK(std::fabs(y - n[1] / len) < 1e-15);
+        CHECK(std::fabs(z - n[2] / len) < 1e-15);
+    }
+    CHECK(lines[16] == "vn 0.5 0.5 0");  // no face refers to it
+    CHECK(lines[20] == "f 1/1/1 2/2/2 3/1/3 4/2/4");
+    CHECK(lines[21] == "f 2//6 5//6 3//6");
+    // A mesh that is not the source's any more is refused, and nothing is written.
+    Mesh other = m;
+    other.tri[0] = 4;
+    CHECK_FALSE(dffd_io::write_obj(tmp.path("bad.obj"), other, err));
+    CHECK(err.find("is not that mesh moved") != std::string::npos);
+    CHECK_FALSE(fs::exists(tmp.path("bad.obj")));
+    // A plain OBJ has no source and is written as before.
+    const std::string plain = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    Mesh p;
+    REQUIRE(dffd_io::parse_mesh(*dffd_io::mesh_format_for("x.obj"), plain.data(), plain.size(), "p.obj", keep, p, err));
+    CHECK_FALSE(p.attributes.source);
+}
+
+TEST_CASE("keep_source, PLY: header and values kept, x y z and normals new, encodings and precisions") {
+    // Big-endian binary: vertex x y z (float), nx ny nz (float), an ushort, a uchar red; a face
+    // with its index list and an int; an extra element with a double and a list.
+    auto be = [](std::string& s, uint64_t v, int n) {
+        for (int i = n - 1; i >= 0; --i) s += static_cast<char>((v >> (8 * i)) & 0xFF);
+    };
+    auto bef = [&](std::string& s, float f) {
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        be(s, u, 4);
+    };
+    std::string in =
+        "ply\nformat binary_big_endian 1.0\ncomment kept\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty ushort label\n"
+        "property uchar red\nelement face 1\nproperty list uchar int vertex_indices\nproperty int flags\n"
+        "element extra 1\nproperty double w\nproperty list uchar short ids\nend_header\n";
+    const float P[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    for (int i = 0; i < 3; ++i) {
+        for (int k = 0; k < 3; ++k) bef(in, P[i][k]);
+        for (int k = 0; k < 3; ++k) bef(in, 7.0f);
+        be(in, 1000 + i, 2);
+        be(in, 200 + i, 1);
+    }
+    be(in, 3, 1);
+    for (int i = 0; i < 3; ++i) be(in, i, 4);
+    be(in, static_cast<uint64_t>(-5) & 0xFFFFFFFF, 4);
+    {
+        double w = 2.5;
+        uint64_t u;
+        std::memcpy(&u, &w, 8);
+        be(in, u, 8);
+    }
+    be(in, 2, 1);
+    be(in, 0xFFFF, 2);  // -1
+    be(in, 42, 2);
+    dffd_io::ReadOptions keep;
+    keep.keep_source = true;
+    Mesh m;
+    std::string err;
+    const dffd_io::MeshFormat& ply = *dffd_io::mesh_format_for("x.ply");
+    REQUIRE_MESSAGE(dffd_io::parse_mesh(ply, in.data(), in.size(), "in.ply", keep, m, err), err);
+    REQUIRE(m.attributes.source);
+    TempDir tmp;
+    // Unmoved, default options: the same bytes except the normals (now +z: 0 0 1).
+    REQUIRE_MESSAGE(dffd_io::write_mesh(tmp.path("same.ply"), m, err), err);
+    std::string want = in;
+    {
+        const size_t data = in.find("end_header\n") + 11;
+        std::string norm;
+        bef(norm, 0.0f);
+        bef(norm, 0.0f);
+        bef(norm, 1.0f);
+        for (int i = 0; i < 3; ++i) want.replace(data + static_cast<size_t>(i) * 27 + 12, 12, norm);
+    }
+    CHECK(slurp(tmp.path("same.ply")) == want);
+    // ascii, double: the header's types of x y z nx ny nz change, the rest does not.
+    dffd_io::WriteOptions o;
+    o.ply_encoding = dffd_io::WriteOptions::Encoding::Ascii;
+    o.ply_precision = dffd_io::WriteOptions::Precision::Double;
+    m.xyz[0] = 0.1;  // not a float
+    REQUIRE_MESSAGE(dffd_io::write_mesh(tmp.path("a.ply"), m, o, err), err);
+    const std::string a = slurp(tmp.path("a.ply"));
+    CHECK(a ==
+          "ply\nformat ascii 1.0\ncomment kept\nelement vertex 3\nproperty double x\nproperty double y\n"
+          "property double z\nproperty double nx\nproperty double ny\nproperty double nz\nproperty ushort label\n"
+          "property uchar red\nelement face 1\nproperty list uchar int vertex_indices\nproperty int flags\n"
+          "element extra 1\nproperty double w\nproperty list uchar short ids\nend_header\n"
+          "0.1 0 0 0 0 1 1000 200\n1 0 0 0 0 1 1001 201\n0 1 0 0 0 1 1002 202\n3 0 1 2 -5\n2.5 2 -1 42\n");
+    // Read back with its source: the same positions; written in binary again: big-endian kept?
+    // No: an ascii source's binary is little-endian.
+    Mesh back;
+    REQUIRE(dffd_io::parse_mesh(ply, a.data(), a.size(), "a.ply", keep, back, err));
+    CHECK(back.xyz == m.xyz);
+    o.ply_encoding = dffd_io::WriteOptions::Encoding::Binary;
+    o.ply_precision = dffd_io::WriteOptions::Precision::Default;
+    REQUIRE(dffd_io::write_mesh(tmp.path("b.ply"), back, o, err));
+    CHECK(slurp(tmp.path("b.ply")).find("format binary_little_endian 1.0\n") != std::string::npos);
+    // A float PLY cannot take a coordinate beyond the float range: refused, nothing written.
+    Mesh big = m;
+    big.xyz[4] = 1e300;
+    CHECK_FALSE(dffd_io::write_mesh(tmp.path("big.ply"), big, err));
+    CHECK(err.find("float range") != std::string::npos);
+    CHECK_FALSE(fs::exists(tmp.path("big.ply")));
+    o.ply_precision = dffd_io::WriteOptions::Precision::Double;
+    CHECK(dffd_io::write_mesh(tmp.path("big.ply"), big, o, err));
+}

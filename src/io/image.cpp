@@ -31,6 +31,7 @@ bool fail(const std::string& name, const std::string& what, PnmImage& out, std::
     return false;
 }
 
+#if DFFD_HAVE_PNG || DFFD_HAVE_JPEG
 bool size_ok(uint64_t w, uint64_t h) {
     return w >= 1 && h >= 1 && w <= kPnmMaxSide && h <= kPnmMaxSide && w * h <= kPnmMaxPixels;
 }
@@ -39,6 +40,7 @@ std::string size_problem(uint64_t w, uint64_t h) {
     return "image size " + text::num(w) + "x" + text::num(h) + " out of range (1.." + text::num(kPnmMaxSide) +
            " a side, at most " + text::num(kPnmMaxPixels) + " pixels)";
 }
+#endif
 
 #if DFFD_HAVE_PNG
 // ---------------------------------------------------------------------------------------------

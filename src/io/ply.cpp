@@ -732,6 +732,13 @@ bool sniff(const char* d, size_t n) {
 // ---------------------------------------------------------------------------------------------
 // Writer
 
+bool report_float_range(const std::string& path, size_t vertex, std::string& err) {
+    err = text::message(path, text::Where::file(),
+                        "refusing to write: vertex " + num(vertex) +
+                            " has a coordinate beyond the float range (write double coordinates)");
+    return false;
+}
+
 inline void store_le(char* p, uint64_t v, int n) {
     for (int i = 0; i < n; ++i) {
         p[i] = static_cast<char>(static_cast<u8>(v & 0xFF));
@@ -741,6 +748,9 @@ inline void store_le(char* p, uint64_t v, int n) {
 
 bool write_impl(const std::string& path, const Mesh& m, bool ascii, bool single, std::string& err) {
     if (!mesh::check_writable(path, m, err)) return false;
+    for (size_t i = 0; single && i < m.xyz.size(); ++i)
+        if (std::fabs(m.xyz[i]) > static_cast<double>(std::numeric_limits<float>::max()))
+            return report_float_range(path, i / 3, err);
     const std::vector<uint8_t>& rgb = m.attributes.rgb;
     const bool colours = !rgb.empty();
     OutputFile w;

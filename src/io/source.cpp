@@ -194,7 +194,24 @@ bool write_ply_source(const std::string& path, const Mesh& m, const MeshSource& 
     int role_of_prop[6];
     for (int r = 0; r < 6; ++r) {
         role_of_prop[r] = s.slot[r];
-        if (s.slot[r] >= 0 && precision >= 0) vtype[static_cast<size_t>(s.slot[r])] = static_cast<uint8_t>(precision);
+        if (s.slot[r] < 0) continue;
+        uint8_t& t = vtype[static_cast<size_t>(s.slot[r])];
+        if (precision >= 0)
+            t = static_cast<uint8_t>(precision);
+        else if (t != F32 && t != F64)
+            t = F64;  // an integer coordinate or normal cannot hold a moved one
+    }
+    // A position a float coordinate cannot hold is refused before anything is written.
+    for (int r = 0; r < 3; ++r) {
+        if (s.slot[r] < 0 || vtype[static_cast<size_t>(s.slot[r])] != F32) continue;
+        for (size_t i = static_cast<size_t>(r); i < m.xyz.size(); i += 3)
+            if (std::fabs(m.xyz[i]) > static_cast<double>(std::numeric_limits<float>::max())) {
+                err = text::message(path, text::Where::file(),
+                                    "refusing to write: vertex " + num(i / 3) +
+                                        " has a coordinate beyond the float range of this PLY's x, y, z "
+                                        "(write them as double: --ply-precision double)");
+                return false;
+            }
     }
     const bool normals = s.slot[3] >= 0;
     std::vector<double> sums;

@@ -77,7 +77,8 @@ inline const std::string& scratch_dir() {
     }();
     static bool registered = [] {
         std::atexit([] {
-            for (const char* f : {"/rt.obj", "/rt.ply", "/rt_ascii.ply", "/list.txt"}) std::remove((dir + f).c_str());
+            for (const char* f : {"/rt.obj", "/rt.ply", "/rt_ascii.ply", "/list.txt", "/src1", "/src2", "/src_moved"})
+                std::remove((dir + f).c_str());
             rmdir(dir.c_str());
         });
         return true;
@@ -105,6 +106,58 @@ void check_written(const dffd_io::Mesh& m, const char* file, Write write, MeshPa
         FUZZ_FAIL("reader refused the writer's output");
     }
     check_same_mesh(back, m);
+}
+
+// ReadOptions::keep_source (the attributes a fit keeps): a parse with it succeeds exactly when
+// the plain one did (`plain`: its result), with the same geometry. When the file has something to
+// keep, writing the mesh back (to a scratch file named with `ext`) must be accepted and read
+// back, with its source, to the same mesh; written again, it must give the same bytes (the
+// writer is idempotent); and the mesh with its positions moved (each coordinate of magnitude at
+// least 2^-100 halved: exact in a float PLY as in a double) must be
+// written and read back with those positions, bit for bit.
+template <class Write>
+void check_kept_source(MeshParse parse, const char* data, size_t size, bool ok_plain, const dffd_io::Mesh& plain,
+                       const char* ext, Write write) {
+    dffd_io::ReadOptions keep;
+    keep.keep_source = true;
+    dffd_io::Mesh m;
+    std::string err;
+    const bool ok = parse_checked(parse, data, size, "fuzz", keep, m, err);
+    FUZZ_CHECK(ok == ok_plain);
+    if (!ok) return;
+    FUZZ_CHECK(same_bits(m.xyz, plain.xyz) && m.tri == plain.tri);
+    if (!m.attributes.source) return;
+    const std::string p1 = scratch_dir() + "/src1" + ext, p2 = scratch_dir() + "/src2" + ext;
+    if (!write(p1, m, err)) {
+        std::fprintf(stderr, "fuzz: the writer refused a mesh with its source: %s\n", err.c_str());
+        FUZZ_FAIL("writer refused a parsed mesh with its source");
+    }
+    dffd_io::FileBytes f1;
+    FUZZ_CHECK(dffd_io::read_file(p1, f1, err));
+    dffd_io::Mesh back;
+    if (!parse_checked(parse, f1.chars(), f1.size(), p1, keep, back, err)) {
+        std::fprintf(stderr, "fuzz: the reader refused the source writer's output: %s\n", err.c_str());
+        FUZZ_FAIL("reader refused the source writer's output");
+    }
+    FUZZ_CHECK(same_bits(back.xyz, m.xyz) && back.tri == m.tri);
+    FUZZ_CHECK(back.attributes.source != nullptr);
+    FUZZ_CHECK(write(p2, back, err));
+    dffd_io::FileBytes f2;
+    FUZZ_CHECK(dffd_io::read_file(p2, f2, err));
+    FUZZ_CHECK(f1.size() == f2.size() && std::memcmp(f1.chars(), f2.chars(), f1.size()) == 0);
+    dffd_io::Mesh moved = m;
+    for (double& v : moved.xyz)
+        if (std::fabs(v) >= 0x1p-100) v *= 0.5;  // exact in a float too (no subnormal reached)
+    const std::string p3 = scratch_dir() + "/src_moved" + ext;
+    FUZZ_CHECK(write(p3, moved, err));
+    dffd_io::FileBytes f3;
+    FUZZ_CHECK(dffd_io::read_file(p3, f3, err));
+    dffd_io::Mesh moved_back;
+    FUZZ_CHECK(parse_checked(parse, f3.chars(), f3.size(), p3, keep, moved_back, err));
+    FUZZ_CHECK(same_bits(moved_back.xyz, moved.xyz) && moved_back.tri == moved.tri);
+    std::remove(p1.c_str());
+    std::remove(p2.c_str());
+    std::remove(p3.c_str());
 }
 
 // A generator: a valid file from the choices, and the mesh the reader must give back for it

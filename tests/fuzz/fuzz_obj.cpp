@@ -75,8 +75,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const dffd_io::ReadOptions none;
     dffd_io::Mesh m;
     std::string err;
-    if (fuzz::parse_checked(parse, reinterpret_cast<const char*>(data), size, "fuzz", none, m, err))
-        fuzz::check_written(m, "/rt.obj", dffd_io::write_obj, parse, none);
+    const bool ok = fuzz::parse_checked(parse, reinterpret_cast<const char*>(data), size, "fuzz", none, m, err);
+    if (ok) fuzz::check_written(m, "/rt.obj", dffd_io::write_obj, parse, none);
+    fuzz::check_kept_source(parse, reinterpret_cast<const char*>(data), size, ok, m, ".obj", dffd_io::write_obj);
     fuzz::Choices c(data, size);
     fuzz::check_generated(parse, generate(c), none);
     return 0;

@@ -465,6 +465,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     } else if (ok_plain) {
         fuzz::check_written(plain, "/rt.ply", write_binary, parse, kPlain);
     }
+    // With the attributes kept: written in the file's own encoding and types by default.
+    fuzz::check_kept_source(parse, d, size, ok_plain, plain, ".ply",
+                            [](const std::string& path, const dffd_io::Mesh& m, std::string& err) {
+                                return dffd_io::write_mesh(path, m, err);
+                            });
     fuzz::Choices c(data, size);
     check_generated(c);
     return 0;

@@ -63,7 +63,7 @@ struct ReadOptions {
 // How write_mesh writes a PLY file. Default: a mesh read from a PLY file with keep_source (and
 // something to keep) is written with that file's encoding and coordinate type; any other mesh as
 // binary little-endian with double coordinates. Coordinates are x, y, z and the normals nx, ny,
-// nz; every other property keeps its type.
+// nz (an integer type among them becomes double by default); every other property keeps its type.
 struct WriteOptions {
     enum class Encoding { Default, Ascii, Binary };
     enum class Precision { Default, Float, Double };
