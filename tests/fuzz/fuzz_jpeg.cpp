@@ -159,11 +159,14 @@ void generate(fuzz::Choices& c, std::string& file, fuzz::Decoded& img) {
     const int ch = c.below(2) ? 3 : 1;
     const int quality = 20 + (int)c.below(81);
     std::vector<unsigned char> px((size_t)w * h * (size_t)ch);
-    const uint32_t a = c.below(16), b = c.below(16), base = c.byte();
+    // A smooth ramp (no wrap-around: a sharp edge is what JPEG approximates worst): at most 60
+    // levels across in x and in y, from 64 + base, channel k 10 k brighter (64..245).
+    const uint32_t a = c.below(16), b = c.below(16), base = c.below(32);
     for (uint32_t y = 0; y < h; ++y)
         for (uint32_t x = 0; x < w; ++x)
             for (int k = 0; k < ch; ++k)
-                px[((size_t)y * w + x) * (size_t)ch + (size_t)k] = (unsigned char)((base + a * x + b * y + 50 * k) % 256 / 2 + 64);
+                px[((size_t)y * w + x) * (size_t)ch + (size_t)k] =
+                    (unsigned char)(64 + base + a * 4 * x / w + b * 4 * y / h + 10 * (uint32_t)k);
     Sink s;
     if (!encode(&s, w, h, ch, quality, c.one_in(2), c.one_in(2), c.one_in(4) ? 1 : 0, px.data()))
         FUZZ_FAIL("libjpeg's encoder failed on a valid image");
