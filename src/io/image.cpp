@@ -263,7 +263,8 @@ bool parse_png(const char* data, size_t size, const std::string& name, PnmImage&
     const size_t n = (size_t)r.width * r.height * (size_t)r.channels;
     img.samples.resize(n);
     for (size_t i = 0; i < n; ++i)
-        img.samples[i] = r.depth == 16 ? static_cast<uint16_t>((raster[2 * i] << 8) | raster[2 * i + 1]) : raster[i];
+        img.samples[i] = r.depth == 16 ? static_cast<uint16_t>((raster[2 * i] << 8) | raster[2 * i + 1])
+                                       : static_cast<uint16_t>(raster[i]);
     out = std::move(img);
     return true;
 #else

@@ -638,7 +638,7 @@ void keep_source(const char* d, size_t n, const Header& h, Mesh& m) {
             const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
             const char* e = nl ? nl : end;
             const char* le = e;
-            if (le > p && le[-1] == '\r') --le;
+            while (le > p && text::is_space(le[-1])) --le;  // trailing white space (CRs) dropped
             const char* q = p;
             Tok k, t;
             p = nl ? nl + 1 : end;

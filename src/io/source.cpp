@@ -35,19 +35,20 @@ bool unit(const double* s, double out[3]) {
     return true;
 }
 
-// Copies text[from, to) with the CR of each CRLF dropped.
+// Copies text[from, to) with the CRs that end a line (every CR of a run followed by LF) dropped,
+// so that what is written reads back to the same text.
 void copy_lf(OutputFile& w, const std::string& text, size_t from, size_t to) {
     while (from < to) {
         const void* cr = std::memchr(text.data() + from, '\r', to - from);
         const size_t at = cr ? static_cast<size_t>(static_cast<const char*>(cr) - text.data()) : to;
         w.put(text.data() + from, at - from);
         if (at >= to) break;
-        if (at + 1 < text.size() && text[at + 1] == '\n') {
-            from = at + 1;  // the CR of a CRLF
-        } else {
-            w.put("\r", 1);
-            from = at + 1;
-        }
+        size_t run = at;
+        while (run < text.size() && text[run] == '\r') ++run;
+        const size_t stop = run < to ? run : to;
+        if (!(run < text.size() && text[run] == '\n'))
+            for (size_t k = at; k < stop; ++k) w.put("\r", 1);  // CRs inside a line stay
+        from = stop;
     }
 }
 

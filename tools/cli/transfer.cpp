@@ -20,7 +20,7 @@ namespace {
 
 const char* kHelp =
     "usage: dffd transfer BINDING OTHER [--displacements D ...] [-o OUT] [--save-binding B]\n"
-    "                     [--ply-format ascii|binary] [--ply-precision float|double] [--stats]\n"
+    "                     [--ply-format ascii|binary] [--ply-precision float|double] [--stats] [--json]\n"
     "\n"
     "Freezes OTHER (a mesh: OBJ/OFF/PLY, or a point set: xyz) to BINDING's control points as\n"
     "they are, the 8 box corners included (no new corners: they stay where BINDING's model and\n"
