@@ -38,8 +38,8 @@ usage() {
 }
 
 # --- packages -------------------------------------------------------------------------------
-base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev pkg-config
-           python3-dev python3-numpy python3-pytest pybind11-dev)  # the last four: the Python module
+base_pkgs=(cmake make g++ libeigen3-dev libnanoflann-dev doctest-dev pkg-config libpng-dev libjpeg-dev
+           python3-dev python3-numpy python3-pytest pybind11-dev)  # PNG, JPEG: image input; the last four: the Python module
 peer_pkgs=(libcgal-dev libceres-dev libembree-dev)  # bench only, optional
 
 missing_pkgs() {

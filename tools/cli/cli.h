@@ -6,10 +6,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "dffd/dffd.h"
+#include "dffd/io/mesh.h"
 #include "dffd/platform.h"
 #include "dffd/status.h"
 
@@ -172,6 +174,70 @@ int load_binding(const char* cmd, const std::string& path, LoadedBinding& out);
 // fit, align --points and compare refuse: false with a message naming the file and the vertex.
 bool check_coordinate_range(const std::string& path, const std::vector<double>& xyz, std::string& err);
 
+// The mesh writers' options: --ply-format ascii|binary and --ply-precision float|double (both
+// take a value; list them with the command's options). False with err on a bad value.
+bool parse_write_options(const Args& args, dffd_io::WriteOptions& out, std::string& err);
+// The help text of those options.
+extern const char* const kWriteOptionsHelp;
+// A model read with its attributes (ReadOptions::keep_source) whose file is of another format
+// than `out_path`: says on stderr that its attributes are not kept in that output.
+void note_attributes(const char* cmd, const std::string& model_path, const dffd_io::Mesh& model,
+                     const std::string& out_path);
+
+// The figures a command prints: "<name>: key=value key=value ..." (the key=value form of
+// --stats), or with --json one JSON object {"command": "<name>", "key": value, ...} (numbers as
+// in the key=value form, which printf's %g and %f give as JSON numbers; a non-finite one is
+// null; strings quoted and escaped). Keys keep the order they were added in.
+class Stats {
+public:
+    explicit Stats(const char* name) : name_(name) {}
+    void add(const std::string& key, double v, const char* format = "%.6g");
+    void add(const std::string& key, uint64_t v);
+    void add(const std::string& key, uint32_t v) { add(key, (uint64_t)v); }
+    void add_int(const std::string& key, int64_t v);
+    void add_string(const std::string& key, const std::string& v);
+    // The line (with '\n') in either form.
+    std::string text(bool json) const;
+    // Prints it: JSON on standard output, key=value on `kv_stream` (stderr for --stats).
+    void print(bool json, FILE* kv_stream) const;
+
+private:
+    struct Item {
+        std::string key, value;
+        bool quoted;
+    };
+    const char* name_;
+    std::vector<Item> items_;
+};
+// A stats line made by printf pieces ("name: k=v k=v ..."), printed at end(): as it is on
+// stderr, or with --json converted into one JSON object ({"command": "name", "k": v, ...}: a value
+// that reads as a JSON number is one, nan/inf are null, any other a string) on `json_stream`
+// (standard output, unless the command writes its data there). Values must not hold spaces.
+class StatsLine {
+public:
+    explicit StatsLine(bool json, FILE* json_stream = stdout) : json_(json), stream_(json_stream) {}
+    void printf(const char* format, ...) __attribute__((format(printf, 2, 3)));
+    void end();
+
+private:
+    bool json_;
+    FILE* stream_;
+    std::string s_;
+};
+// "name: k=v k=v" as one JSON object (with '\n').
+std::string kv_line_to_json(const std::string& line);
+
+// JSON string escaping (quotes not included).
+std::string json_escape_text(const std::string& s);
+
+// The distance of each point of `points` (3 per point) to the surface of `mesh` (with
+// triangles): kExitOk, or the problem printed (naming the files) and its exit code.
+int surface_distances(const char* cmd, const std::string& points_path, const std::vector<double>& points,
+                      const std::string& mesh_path, const dffd_io::Mesh& mesh, std::vector<double>& out);
+// The heatmap's scale: --max D (> 0) or 1% of the bounding-box diagonal of `xyz`. False with
+// err for a bad --max.
+bool heat_scale(const Args& args, const std::vector<double>& xyz, double& max, std::string& err);
+
 int cmd_delaunay(int argc, char** argv);
 int cmd_controls(int argc, char** argv);
 int cmd_sibson(int argc, char** argv);
@@ -185,6 +251,7 @@ int cmd_patches(int argc, char** argv);
 int cmd_render(int argc, char** argv);
 int cmd_texture(int argc, char** argv);
 int cmd_animate(int argc, char** argv);
+int cmd_transfer(int argc, char** argv);
 
 }  // namespace dffd_cli
 

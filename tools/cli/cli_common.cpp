@@ -2,6 +2,7 @@
 #include "cli.h"
 
 #include <cctype>
+#include <cstdarg>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -295,6 +296,225 @@ bool check_coordinate_range(const std::string& path, const std::vector<double>& 
             return false;
         }
     return true;
+}
+
+bool parse_write_options(const Args& args, dffd_io::WriteOptions& out, std::string& err) {
+    out = dffd_io::WriteOptions();
+    if (args.has("--ply-format")) {
+        const std::string v = args.get("--ply-format");
+        if (v == "ascii")
+            out.ply_encoding = dffd_io::WriteOptions::Encoding::Ascii;
+        else if (v == "binary")
+            out.ply_encoding = dffd_io::WriteOptions::Encoding::Binary;
+        else {
+            err = "--ply-format must be ascii or binary, not '" + v + "'";
+            return false;
+        }
+    }
+    if (args.has("--ply-precision")) {
+        const std::string v = args.get("--ply-precision");
+        if (v == "float")
+            out.ply_precision = dffd_io::WriteOptions::Precision::Float;
+        else if (v == "double")
+            out.ply_precision = dffd_io::WriteOptions::Precision::Double;
+        else {
+            err = "--ply-precision must be float or double, not '" + v + "'";
+            return false;
+        }
+    }
+    return true;
+}
+
+const char* const kWriteOptionsHelp =
+    "  --ply-format ascii|binary     a PLY output's encoding (default: the input PLY's when its\n"
+    "                                attributes are kept, else binary little-endian)\n"
+    "  --ply-precision float|double  a PLY output's x, y, z (and nx, ny, nz) type (default: the\n"
+    "                                input PLY's when its attributes are kept, else double)\n";
+
+void note_attributes(const char* cmd, const std::string& model_path, const dffd_io::Mesh& model,
+                     const std::string& out_path) {
+    const char* f = dffd_io::source_format(model);
+    const dffd_io::MeshFormat* of = dffd_io::mesh_format_for(out_path);
+    if (f && of && std::string(of->name) != f)
+        std::fprintf(stderr, "dffd %s: note: %s's attributes (%s) are kept only in a .%s output; %s gets the geometry\n",
+                     cmd, model_path.c_str(), f, f[0] == 'O' ? "obj" : "ply", out_path.c_str());
+}
+
+int surface_distances(const char* cmd, const std::string& points_path, const std::vector<double>& points,
+                      const std::string& mesh_path, const dffd_io::Mesh& mesh, std::vector<double>& out) {
+    std::string err;
+    if (!check_coordinate_range(points_path, points, err) || !check_coordinate_range(mesh_path, mesh.xyz, err))
+        return fail(cmd, kExitInput, err);
+    dffd_closest_limits cl{(uint32_t)mesh.vertex_count(), (uint32_t)mesh.triangle_count()};
+    std::vector<unsigned char> mem(dffd_closest_size(&cl) + DFFD_ARENA_ALIGN);
+    dffd_arena ar;
+    dffd_arena_init(&ar, mem.data(), mem.size());
+    dffd_closest c;
+    dffd_status st = dffd_closest_init(&c, &ar, &cl);
+    if (st == DFFD_OK) st = dffd_closest_build(&c, mesh.xyz.data(), cl.max_vertices, mesh.tri.data(), cl.max_triangles);
+    out.assign(points.size() / 3, 0.0);
+    uint32_t hint = DFFD_CLOSEST_NONE;
+    for (size_t i = 0; st == DFFD_OK && i < out.size(); ++i) {
+        dffd_closest_hit h;
+        st = dffd_closest_query(&c, &points[3 * i], hint, &h);
+        if (st != DFFD_OK) break;
+        hint = h.triangle;
+        out[i] = std::sqrt(h.dist2);
+    }
+    if (st != DFFD_OK) return fail(cmd, exit_code_for(st), mesh_path + ": surface distance: " + dffd_status_str(st));
+    return kExitOk;
+}
+
+bool heat_scale(const Args& args, const std::vector<double>& xyz, double& max, std::string& err) {
+    if (args.has("--max")) {
+        if (!parse_double(args.get("--max"), max) || !(max > 0) || !std::isfinite(max)) {
+            err = "--max must be a finite number > 0";
+            return false;
+        }
+        return true;
+    }
+    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, d2 = 0;
+    for (size_t i = 0; i < xyz.size(); i += 3)
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = i ? std::fmin(lo[k], xyz[i + k]) : xyz[i + k];
+            hi[k] = i ? std::fmax(hi[k], xyz[i + k]) : xyz[i + k];
+        }
+    for (int k = 0; k < 3; ++k) d2 += (hi[k] - lo[k]) * (hi[k] - lo[k]);
+    max = 0.01 * std::sqrt(d2);
+    if (!(max > 0) || !std::isfinite(max)) {
+        err = "the default --max (1% of the bounding-box diagonal) is not a positive number: give --max";
+        return false;
+    }
+    return true;
+}
+
+void Stats::add(const std::string& key, double v, const char* format) {
+    char buf[64];
+    if (!std::isfinite(v))
+        std::snprintf(buf, sizeof buf, "%s", std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf");
+    else
+        std::snprintf(buf, sizeof buf, format, v);
+    items_.push_back({key, buf, false});
+}
+
+void Stats::add(const std::string& key, uint64_t v) { items_.push_back({key, std::to_string(v), false}); }
+void Stats::add_int(const std::string& key, int64_t v) { items_.push_back({key, std::to_string(v), false}); }
+void Stats::add_string(const std::string& key, const std::string& v) { items_.push_back({key, v, true}); }
+
+std::string json_escape_text(const std::string& s) {
+    std::string o;
+    for (char c : s) {
+        const unsigned char u = (unsigned char)c;
+        if (c == '"' || c == '\\') {
+            o += '\\';
+            o += c;
+        } else if (u < 0x20) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\u%04x", u);
+            o += b;
+        } else {
+            o += c;
+        }
+    }
+    return o;
+}
+
+std::string Stats::text(bool json) const {
+    std::string t;
+    if (!json) {
+        t = std::string(name_) + ":";
+        for (const Item& it : items_) t += " " + it.key + "=" + it.value;
+        return t + "\n";
+    }
+    t = std::string("{\"command\": \"") + name_ + "\"";
+    for (const Item& it : items_) {
+        t += ", \"" + json_escape_text(it.key) + "\": ";
+        if (it.quoted) {
+            t += "\"" + json_escape_text(it.value) + "\"";
+        } else {
+            const bool finite = !(it.value == "nan" || it.value == "inf" || it.value == "-inf");
+            t += finite ? it.value : "null";
+        }
+    }
+    return t + "}\n";
+}
+
+void Stats::print(bool json, FILE* kv_stream) const {
+    const std::string t = text(json);
+    std::fwrite(t.data(), 1, t.size(), json ? stdout : kv_stream);
+    std::fflush(json ? stdout : kv_stream);
+}
+
+void StatsLine::printf(const char* format, ...) {
+    char buf[2048];
+    va_list ap;
+    va_start(ap, format);
+    const int n = std::vsnprintf(buf, sizeof buf, format, ap);
+    va_end(ap);
+    if (n > 0) s_.append(buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
+}
+
+void StatsLine::end() {
+    if (!s_.empty() && s_.back() == '\n') s_.pop_back();
+    const std::string out = json_ ? kv_line_to_json(s_) : s_ + "\n";
+    FILE* f = json_ ? stream_ : stderr;
+    std::fwrite(out.data(), 1, out.size(), f);
+    std::fflush(f);
+    s_.clear();
+}
+
+namespace {
+// A JSON number as RFC 8259 has it: -? (0 | [1-9][0-9]*) (. [0-9]+)? ([eE] [+-]? [0-9]+)?
+bool json_number(const std::string& v) {
+    size_t i = 0;
+    const size_t n = v.size();
+    if (i < n && v[i] == '-') ++i;
+    if (i >= n) return false;
+    if (v[i] == '0') {
+        ++i;
+    } else if (v[i] >= '1' && v[i] <= '9') {
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+    } else {
+        return false;
+    }
+    if (i < n && v[i] == '.') {
+        ++i;
+        const size_t d = i;
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+        if (i == d) return false;
+    }
+    if (i < n && (v[i] == 'e' || v[i] == 'E')) {
+        ++i;
+        if (i < n && (v[i] == '+' || v[i] == '-')) ++i;
+        const size_t d = i;
+        while (i < n && std::isdigit((unsigned char)v[i])) ++i;
+        if (i == d) return false;
+    }
+    return i == n;
+}
+}  // namespace
+
+std::string kv_line_to_json(const std::string& line) {
+    const size_t colon = line.find(':');
+    std::string j = "{\"command\": \"" + json_escape_text(line.substr(0, colon)) + "\"";
+    size_t p = colon == std::string::npos ? line.size() : colon + 1;
+    while (p < line.size()) {
+        while (p < line.size() && line[p] == ' ') ++p;
+        const size_t e = line.find(' ', p);
+        const std::string tok = line.substr(p, e == std::string::npos ? std::string::npos : e - p);
+        p = e == std::string::npos ? line.size() : e;
+        if (tok.empty()) continue;
+        const size_t eq = tok.find('=');
+        const std::string k = tok.substr(0, eq), v = eq == std::string::npos ? "" : tok.substr(eq + 1);
+        j += ", \"" + json_escape_text(k) + "\": ";
+        if (json_number(v))
+            j += v;
+        else if (v == "nan" || v == "-nan" || v == "inf" || v == "-inf")
+            j += "null";
+        else
+            j += "\"" + json_escape_text(v) + "\"";
+    }
+    return j + "}\n";
 }
 
 }  // namespace dffd_cli
