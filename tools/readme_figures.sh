@@ -58,6 +58,17 @@ out="$root/out"
 echo "== align on the demo's scan (--threads 2)"
 "$dffd" align "$model" --points "$out/scan.xyz" -o "$tmp/al.obj" --threads 2 --stats 2>&1
 
+echo "== fit your own scan (README): data/head_man.obj and its picks, steps 1, 2 and 4"
+scan="$root/data/head_man.obj"
+"$dffd" align "$model" --pp-model "$root/data/landmarks/head_cgal.pp" --pp-target "$root/data/landmarks/head_man.pp" \
+    -o "$tmp/own_start.obj" --stats 2>&1
+"$dffd" align "$tmp/own_start.obj" --points "$scan" -o "$tmp/own_aligned.obj" --stats 2>&1
+"$dffd" controls "$tmp/own_aligned.obj" -n 60 -o "$tmp/own_control.obj"
+"$dffd" fit "$tmp/own_aligned.obj" "$tmp/own_control.obj" "$scan" -o "$tmp/own_fitted.obj" --threads 1 --stats 2>&1 |
+    tr ' ' '\n' | grep -E '^(observations|fit_s|freeze_s|median_initial|median_final)=' | tr '\n' ' '
+echo
+"$dffd" compare "$tmp/own_fitted.obj" "$scan" --colors "$tmp/own_heatmap.ply"
+
 echo "== the problem's arena bytes (test_fit -tc='problem: the head*')"
 "$build/tests/test_fit" -tc="problem: the head*" -s 2>&1 | sed -n 's/.*MESSAGE: //p' | sort -u
 
