@@ -181,6 +181,10 @@ typedef enum dffd_fit_termination {
     DFFD_FIT_LM_OPTIMUM = 4      /* the gradient vanished */
 } dffd_fit_termination;
 
+/* The termination's name as the fit report writes it: "max_steps", "cost", "step",
+ * "no_decrease", "optimum" ("unknown" for another value). */
+const char* dffd_fit_termination_str(uint32_t termination);
+
 typedef struct dffd_fit_iteration {  /* one outer iteration */
     double median_distance; /* data-to-model distances at the attachment (input units) */
     double rms_distance;

@@ -624,17 +624,6 @@ py::tuple align(py::handle V, py::handle F, py::handle points, py::handle landma
 
 // ---- the fit --------------------------------------------------------------------------------
 
-const char* termination_name(uint32_t t) {
-    switch (t) {
-        case DFFD_FIT_LM_MAX_STEPS: return "max_steps";
-        case DFFD_FIT_LM_COST: return "cost";
-        case DFFD_FIT_LM_STEP: return "step";
-        case DFFD_FIT_LM_NO_DECREASE: return "no_decrease";
-        case DFFD_FIT_LM_OPTIMUM: return "optimum";
-    }
-    return "unknown";
-}
-
 py::dict final_dict(const dffd_fit_report& r) {
     py::dict d;
     d["median_distance"] = r.median_final;
@@ -665,7 +654,7 @@ py::dict iteration_dict(const dffd_fit_iteration& it, uint32_t level, uint32_t i
     d["lm_steps"] = it.lm_steps;
     d["lm_accepted"] = it.lm_accepted;
     d["fold_halvings"] = it.fold_halvings;
-    d["termination"] = termination_name(it.termination);
+    d["termination"] = dffd_fit_termination_str(it.termination);
     d["attach_s"] = it.attach_seconds;
     d["assemble_s"] = it.assemble_seconds;
     d["solve_s"] = it.solve_seconds;

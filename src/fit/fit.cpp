@@ -382,6 +382,17 @@ uint32_t fit_termination(dffd::lm::Termination t) {
 
 extern "C" {
 
+const char* dffd_fit_termination_str(uint32_t t) {
+    switch (t) {
+        case DFFD_FIT_LM_MAX_STEPS: return "max_steps";
+        case DFFD_FIT_LM_COST: return "cost";
+        case DFFD_FIT_LM_STEP: return "step";
+        case DFFD_FIT_LM_NO_DECREASE: return "no_decrease";
+        case DFFD_FIT_LM_OPTIMUM: return "optimum";
+    }
+    return "unknown";
+}
+
 void dffd_fit_options_default(dffd_fit_options* o) {
     o->lambda = 1.0;
     o->iterations = 3;

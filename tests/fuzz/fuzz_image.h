@@ -37,6 +37,23 @@ struct Decoded {
     }
 };
 
+// A reader's image as the harness compares it; a failed read must have left the image empty (the
+// readers' promise).
+template <class Image>
+bool decoded_from(bool ok, const Image& img, Decoded& out) {
+    out = Decoded();
+    if (!ok) {
+        FUZZ_CHECK(img.width == 0 && img.height == 0 && img.channels == 0 && img.samples.empty());
+        return false;
+    }
+    out.width = img.width;
+    out.height = img.height;
+    out.channels = img.channels;
+    out.maxval = img.maxval;
+    out.samples = img.samples;
+    return true;
+}
+
 enum class Verdict { Valid, Invalid, Unsure };
 
 struct ImageReader {

@@ -30,17 +30,7 @@ namespace {
 
 bool read(const char* data, size_t size, const std::string& name, fuzz::Decoded& out, std::string& err) {
     dffd_io::PnmImage img;
-    const bool ok = dffd_io::parse_jpeg(data, size, name, img, err);
-    out = fuzz::Decoded();
-    if (!ok) {
-        FUZZ_CHECK(img.width == 0 && img.height == 0 && img.channels == 0 && img.samples.empty());
-        return false;
-    }
-    out.width = img.width;
-    out.height = img.height;
-    out.channels = img.channels;
-    out.maxval = img.maxval;
-    out.samples = img.samples;
+    if (!fuzz::decoded_from(dffd_io::parse_jpeg(data, size, name, img, err), img, out)) return false;
     return true;
 }
 

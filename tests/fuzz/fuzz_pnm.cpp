@@ -23,18 +23,7 @@ namespace {
 
 bool read(const char* data, size_t size, const std::string& name, fuzz::Decoded& out, std::string& err) {
     dffd_io::PnmImage img;
-    const bool ok = dffd_io::parse_pnm(data, size, name, img, err);
-    out = fuzz::Decoded();
-    if (!ok) {
-        // The reader's own promise: a failed parse leaves its image empty.
-        FUZZ_CHECK(img.width == 0 && img.height == 0 && img.channels == 0 && img.samples.empty());
-        return false;
-    }
-    out.width = img.width;
-    out.height = img.height;
-    out.channels = img.channels;
-    out.maxval = img.maxval;
-    out.samples = img.samples;
+    if (!fuzz::decoded_from(dffd_io::parse_pnm(data, size, name, img, err), img, out)) return false;
     // value() scales to 0..1.
     const size_t last = out.samples.size() - 1;
     const double v = img.value(img.width - 1, img.height - 1, img.channels - 1);

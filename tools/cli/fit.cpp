@@ -91,17 +91,6 @@ const char* kHelp =
 // normal matrix (one run plans the levels' envelopes in advance only for one level).
 constexpr uint32_t kMaxLevelControls = 1024;
 
-const char* termination_name(uint32_t t) {
-    switch (t) {
-        case DFFD_FIT_LM_MAX_STEPS: return "max_steps";
-        case DFFD_FIT_LM_COST: return "cost";
-        case DFFD_FIT_LM_STEP: return "step";
-        case DFFD_FIT_LM_NO_DECREASE: return "no_decrease";
-        case DFFD_FIT_LM_OPTIMUM: return "optimum";
-    }
-    return "unknown";
-}
-
 struct Progress {
     double t0 = 0, last = 0;
     std::vector<double> seconds;  // per iteration, over the levels
@@ -186,7 +175,7 @@ void json_iteration(std::string& j, const dffd_fit_iteration& it, uint32_t level
                   "\"assemble_s\": %.6f, \"solve_s\": %.6f}",
                   first ? "" : ",", level, i, it.median_distance, it.rms_distance, it.mean_weight, it.landmark_rms,
                   it.inverted, it.lambda, it.cost_before, it.cost_after, it.lm_steps, it.lm_accepted,
-                  it.fold_halvings, termination_name(it.termination), seconds, it.attach_seconds,
+                  it.fold_halvings, dffd_fit_termination_str(it.termination), seconds, it.attach_seconds,
                   it.assemble_seconds, it.solve_seconds);
     j += buf;
 }
