@@ -101,6 +101,10 @@ if(DFFD_BUILD_CLI)
   # Attributes kept through fit/deform/animate (a textured OBJ, a PLY with extras), rendered with
   # the texture.
   add_test(NAME attributes COMMAND bash ${PROJECT_SOURCE_DIR}/tests/attributes_test.sh ${DFFD_CLI_UNDER_TEST})
+  # Whether this build reads PNG and JPEG (libpng, libjpeg found for the target): without them the
+  # two tests check the message that says so instead (the cross builds have no target libpng).
+  set_tests_properties(bad_input attributes PROPERTIES
+                       ENVIRONMENT "DFFD_TEST_PNG=${DFFD_HAVE_PNG};DFFD_TEST_JPEG=${DFFD_HAVE_JPEG}")
   # dffd transfer: a fit's binding applied to the model itself (1e-12) and to a subdivided head.
   add_test(NAME transfer COMMAND bash ${PROJECT_SOURCE_DIR}/tests/transfer_test.sh ${DFFD_CLI_UNDER_TEST})
   # compare --colors and render --error-to: the documented colour scale on known distances.

@@ -130,11 +130,21 @@ mkdir frames && cp fit_disp.txt frames/000.txt
 cmp -s anim/000.obj deformed_tex.obj || fail "animate --model: the frame differs from deform --model's output"
 
 # --- render with the texture ----------------------------------------------------------------------
-"$dffd" render fit_tex.obj --size 320x240 --stats -o tex.ppm 2>err.txt || fail "render textured: $(cat err.txt)"
-grep -q ' textures=1 ' err.txt || fail "render: the texture was not used: $(cat err.txt)"
 cp fit_tex.obj fit_ppm.obj && sed -i 's/^mtllib head.mtl$/mtllib head_ppm.mtl/' fit_ppm.obj
-"$dffd" render fit_ppm.obj --size 320x240 -o tex_ppm.ppm 2>err.txt || fail "render with a PPM texture: $(cat err.txt)"
-cmp -s tex.ppm tex_ppm.ppm || fail "render: the PNG and the PPM texture give different pictures"
+if [ "${DFFD_TEST_PNG:-1}" = 1 ]; then
+    "$dffd" render fit_tex.obj --size 320x240 --stats -o tex.ppm 2>err.txt || fail "render textured: $(cat err.txt)"
+    grep -q ' textures=1 ' err.txt || fail "render: the texture was not used: $(cat err.txt)"
+    "$dffd" render fit_ppm.obj --size 320x240 -o tex_ppm.ppm 2>err.txt || fail "render with a PPM texture: $(cat err.txt)"
+    cmp -s tex.ppm tex_ppm.ppm || fail "render: the PNG and the PPM texture give different pictures"
+else
+    # A build without libpng (DFFD_TEST_PNG=0, from CMake) says so, writes nothing, and draws the
+    # same texture from its PPM copy.
+    "$dffd" render fit_tex.obj --size 320x240 -o tex.ppm 2>err.txt
+    [ $? = 3 ] && grep -q 'PNG input needs libpng (this build has none' err.txt && [ ! -e tex.ppm ] ||
+        fail "render of a PNG texture without libpng: $(cat err.txt)"
+    "$dffd" render fit_ppm.obj --size 320x240 --stats -o tex.ppm 2>err.txt || fail "render with a PPM texture: $(cat err.txt)"
+    grep -q ' textures=1 ' err.txt || fail "render: the PPM texture was not used: $(cat err.txt)"
+fi
 "$dffd" render fit_tex.obj --size 320x240 --no-texture -o plain.ppm 2>/dev/null || fail "render --no-texture"
 python3 - tex.ppm plain.ppm <<'EOF' || fail "render: the texture's colours are not in the picture"
 import sys

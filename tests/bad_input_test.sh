@@ -205,6 +205,12 @@ while read -r file kind code pattern; do
         want=$pattern
         # A texture map is not named in a list.
         [ "$p" != render.texmap ] || want=${want%% \\(image 2,*}
+        # A build without libpng / libjpeg says so for any PNG / JPEG file (DFFD_TEST_PNG,
+        # DFFD_TEST_JPEG from CMake: the build's configuration).
+        if [ "${DFFD_TEST_PNG:-1}" = 0 ] && [[ $file == *.png ]]; then want='PNG input needs libpng \(this build has none'; fi
+        if [ "${DFFD_TEST_JPEG:-1}" = 0 ] && [[ $file == *.jpg || $file == *.jpeg ]]; then
+            want='JPEG input needs libjpeg \(this build has none'
+        fi
         # A mesh position refuses an xyz file before reading it.
         if [[ " $mesh_positions " == *" $p "* && $file == *.xyz ]]; then want='a point file \(xyz\) has no faces'; fi
         expect_fail "$code" "$want" "$path" "$quiet" "$outs" -- "$dffd" "${cmd[@]}"
