@@ -110,6 +110,22 @@ void put_binary(Out& o, Type t, uint64_t bits) {
     }
 }
 
+// A real v of type t (F32 or F64) in binary: its bits, as a float for F32. Returns the value
+// the file holds (v rounded to float for F32).
+double put_real_binary(Out& o, Type t, double v) {
+    if (t == F32) {
+        const float f = static_cast<float>(v);
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        put_binary(o, t, u);
+        return static_cast<double>(f);
+    }
+    uint64_t u;
+    std::memcpy(&u, &v, 8);
+    put_binary(o, t, u);
+    return v;
+}
+
 void put_token(Out& o, fuzz::Choices& c, const std::string& tok) {
     if (!o.line.empty()) o.line += fuzz::sep(c);
     o.line += tok;
@@ -143,16 +159,7 @@ double put_real(Out& o, fuzz::Choices& c, Type t, bool coordinate) {
         if (c.one_in(4)) v = c.one_in(2) ? NAN : -INFINITY;
         if (t == F32) v = static_cast<double>(static_cast<float>(v));
     }
-    if (t == F32) {
-        const float f = static_cast<float>(v);
-        uint32_t u;
-        std::memcpy(&u, &f, 4);
-        put_binary(o, t, u);
-    } else {
-        uint64_t u;
-        std::memcpy(&u, &v, 8);
-        put_binary(o, t, u);
-    }
+    put_real_binary(o, t, v);
     return v;
 }
 
@@ -173,16 +180,7 @@ double put_colour(Out& o, fuzz::Choices& c, Type t) {
     }
     if (o.format != Ascii && c.one_in(10)) {
         v = c.one_in(2) ? INFINITY : -INFINITY;
-        if (t == F32) {
-            const float f = static_cast<float>(v);
-            uint32_t u;
-            std::memcpy(&u, &f, 4);
-            put_binary(o, t, u);
-        } else {
-            uint64_t u;
-            std::memcpy(&u, &v, 8);
-            put_binary(o, t, u);
-        }
+        put_real_binary(o, t, v);
     } else {
         const double raw = c.one_in(4) ? fuzz::real(c, t == F32).value : static_cast<double>(c.range(-64, 320)) / 256.0;
         if (o.format == Ascii) {
@@ -191,18 +189,7 @@ double put_colour(Out& o, fuzz::Choices& c, Type t) {
             v = fuzz::strtod_value(tok);
             if (t == F32) v = static_cast<double>(static_cast<float>(v));
         } else {
-            v = raw;
-            if (t == F32) {
-                const float f = static_cast<float>(v);
-                v = static_cast<double>(f);
-                uint32_t u;
-                std::memcpy(&u, &f, 4);
-                put_binary(o, t, u);
-            } else {
-                uint64_t u;
-                std::memcpy(&u, &v, 8);
-                put_binary(o, t, u);
-            }
+            v = put_real_binary(o, t, raw);
         }
     }
     return 255.0 * (v < 0 ? 0.0 : v > 1 ? 1.0 : v);
