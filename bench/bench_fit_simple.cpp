@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
     if (config == "paper") {  // the paper's setting (Fig. 6(b)): one level, exp weights, lambda 1, 3 iterations
         o.n_levels = 1;
         o.fit.kernel = DFFD_FIT_KERNEL_EXP;
+        o.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
         o.lambda_auto = 0;
         o.fit.lambda = 1.0;
         o.n_iterations = 1;

@@ -211,8 +211,9 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
     return true;
 }
 
-// A method: KERNEL[:LAMBDA|auto][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I1/I2/..][:guard], or
-// "paper" (exp:1, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
+// A method: KERNEL[:LAMBDA|auto][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I1/I2/..][:allow|:guard|:stiff]
+// (the fold guard: none, halved steps, or the default stiffening), or
+// "paper" (exp:1:allow, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
 // the core's kernel, dffd_levels_default's levels and iterations, dffd_fit_lambda_default's
 // lambda). "auto" lambda: dffd_fit_lambda_default of the scan's size. With levels, a coarse-to-fine fit
 // (dffd/levels.h): level 0 is the suite's control mesh when N1 is its size, else automatic; each
@@ -224,7 +225,7 @@ struct Method {
     double lambda_final = 0.0;
     std::vector<uint32_t> levels;
     std::vector<uint32_t> its;  // per level (one value: every level)
-    bool fold_guard = false;
+    int folds = DFFD_FIT_FOLDS_STIFFEN;  // dffd_fit_folds (the paper: ALLOW)
     bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
     bool auto_levels = false;   // dffd_levels_default of the control mesh
     uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
@@ -245,10 +246,11 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
     if (tok[0] == "paper") {
         m.kernel = DFFD_FIT_KERNEL_EXP;
         m.lambda = 1.0;
+        m.folds = DFFD_FIT_FOLDS_ALLOW;
     } else if (tok[0] == "default") {  // dffd fit's defaults: the core's kernel, levels and lambda
         m.kernel = d.kernel;
         m.lambda_final = d.lambda_final;
-        m.fold_guard = d.fold_guard != 0;
+        m.folds = d.fold_guard;
         m.auto_lambda = true;
         m.auto_levels = true;
     } else if (tok[0] == "none" || tok[0] == "exp" || tok[0] == "robust") {
@@ -264,7 +266,9 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         if (t.rfind("levels=", 0) == 0) m.levels = bench::parse_list(v.c_str());
         else if (t.rfind("its=", 0) == 0) m.its = bench::parse_list(v.c_str());
         else if (t.rfind("lf=", 0) == 0) m.lambda_final = std::atof(v.c_str());
-        else if (t == "guard") m.fold_guard = true;
+        else if (t == "guard") m.folds = DFFD_FIT_FOLDS_HALVE;
+        else if (t == "stiff") m.folds = DFFD_FIT_FOLDS_STIFFEN;
+        else if (t == "allow") m.folds = DFFD_FIT_FOLDS_ALLOW;
         else if (t == "sub") m.refine = DFFD_LEVELS_SUBDIVIDE;
         else if (t.rfind("mad=", 0) == 0) m.mad = std::atof(v.c_str());
         else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
@@ -294,7 +298,7 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     o.kernel = m.kernel;
     o.lambda_final = m.lambda_final;
     o.iterations = iterations;
-    o.fold_guard = m.fold_guard ? 1 : 0;
+    o.fold_guard = m.folds;
     if (m.mad > 0) o.robust_mad_factor = m.mad;
     if (m.floor >= 0) o.robust_floor = m.floor;
 }

@@ -302,6 +302,7 @@ TEST_CASE("landmarks: alone they move their points onto the targets; the term's 
     dffd_fit_options_default(&o);
     o.lambda = 1e-4;
     o.iterations = 1;
+    o.fold_guard = DFFD_FIT_FOLDS_ALLOW;  // the landmark term alone (at this lambda the pull folds the surface)
     std::vector<double> dP(3 * (size_t)S.b.n_controls), out(3 * 1487);
     dffd_fit_report rep;
     REQUIRE(dffd_fit_run(&S.f, &S.b, S.ctrl.tri.data(), (uint32_t)(S.ctrl.tri.size() / 3), &d, &o, dP.data(), out.data(),
@@ -420,15 +421,38 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     CHECK(rep.median_final == doctest::Approx(lower_kth(d, (n - 1) / 2)).epsilon(1e-12));
 }
 
-TEST_CASE("fold guard: an unweighted fit to outliers folds triangles; with the guard none turns over") {
+// Model triangles of out turned more than 90 degrees from rest (or to no area), counted here
+// independently of the fit's own count.
+uint32_t turned_over(const std::vector<double>& rest, const std::vector<double>& out, const std::vector<uint32_t>& tri) {
+    uint32_t bad = 0;
+    for (size_t t = 0; t < tri.size(); t += 3) {
+        double n[2][3];
+        const std::vector<double>* v[2] = {&rest, &out};
+        for (int s = 0; s < 2; ++s) {
+            const double* a = &(*v[s])[3 * (size_t)tri[t]];
+            const double* b = &(*v[s])[3 * (size_t)tri[t + 1]];
+            const double* c = &(*v[s])[3 * (size_t)tri[t + 2]];
+            const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+            n[s][0] = e1[1] * e2[2] - e1[2] * e2[1];
+            n[s][1] = e1[2] * e2[0] - e1[0] * e2[2];
+            n[s][2] = e1[0] * e2[1] - e1[1] * e2[0];
+        }
+        bad += !(n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2] > 0);
+    }
+    return bad;
+}
+
+TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving or stiffening, none turns over") {
     Setup S;
     make_setup(S, 60, 6000);
     Rng r{61};
     std::vector<double> pts = sample(warped(S.head, S.L, 0.03), S.head.tri, 3000, r);
     for (int k = 0; k < 1000; ++k)
         for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * S.L);
-    uint32_t inverted[2];
-    for (int guard = 0; guard < 2; ++guard) {
+    uint32_t inverted[3];
+    double err[3];
+    const std::vector<double> truth = warped(S.head, S.L, 0.03);
+    for (int guard = DFFD_FIT_FOLDS_ALLOW; guard <= DFFD_FIT_FOLDS_STIFFEN; ++guard) {
         dffd_fit_options o;
         dffd_fit_options_default(&o);
         o.kernel = DFFD_FIT_KERNEL_NONE;
@@ -438,15 +462,51 @@ TEST_CASE("fold guard: an unweighted fit to outliers folds triangles; with the g
         std::vector<double> fitted;
         dffd_fit_report rep;
         REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
-        inverted[guard] = rep.inverted_final;
-        uint32_t halvings = 0;
+        inverted[guard] = turned_over(S.head.xyz, fitted, S.head.tri);
+        CHECK(rep.inverted_final == inverted[guard]);
+        double e = 0;
+        for (size_t i = 0; i < fitted.size(); ++i) e += (fitted[i] - truth[i]) * (fitted[i] - truth[i]);
+        err[guard] = std::sqrt(e / (double)(fitted.size() / 3)) / S.L;
+        uint32_t halvings = 0, stiffenings = 0;
         for (uint32_t k = 0; k < rep.iterations; ++k) {
-            if (guard) CHECK(rep.it[k].inverted == 0);  // each iteration starts without a fold
+            if (guard != DFFD_FIT_FOLDS_ALLOW) CHECK(rep.it[k].inverted == 0);  // each iteration starts without a fold
             halvings += rep.it[k].fold_halvings;
+            stiffenings += rep.it[k].fold_stiffenings;
+            CHECK(rep.it[k].fold_stiffenings <= 8);
+            // The iteration's lambda: the options' doubled once per stiffening, exactly.
+            CHECK(rep.it[k].lambda == std::ldexp(o.lambda, (int)rep.it[k].fold_stiffenings));
         }
-        if (guard) CHECK(halvings > 0);
+        CHECK((halvings > 0) == (guard == DFFD_FIT_FOLDS_HALVE));
+        CHECK((stiffenings > 0) == (guard == DFFD_FIT_FOLDS_STIFFEN));
     }
-    MESSAGE("inverted triangles without the guard " << inverted[0] << ", with it " << inverted[1]);
-    CHECK(inverted[0] > 0);  // the case folds: the guard has something to prevent
+    MESSAGE("inverted triangles without a guard " << inverted[0] << ", halving " << inverted[1] << ", stiffening "
+                                                  << inverted[2] << "; vertex RMS to the truth " << err[0] << ", "
+                                                  << err[1] << ", " << err[2] << " L");
+    CHECK(inverted[0] > 0);  // the case folds: the guards have something to prevent
     CHECK(inverted[1] == 0);
+    CHECK(inverted[2] == 0);
+    CHECK(err[2] < err[0]);  // the stiffened fit is closer to the truth than the folded one
+}
+
+TEST_CASE("fold guards: an invalid mode or a non-finite rest is an invalid argument") {
+    Setup S;
+    make_setup(S, 60, 2000);
+    Rng r{62};
+    std::vector<double> pts = sample(S.head.xyz, S.head.tri, 500, r);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    CHECK(o.fold_guard == DFFD_FIT_FOLDS_STIFFEN);
+    std::vector<double> fitted;
+    dffd_fit_report rep;
+    o.fold_guard = 3;
+    CHECK(run(S, pts, o, fitted, rep) == DFFD_ERR_INVALID_ARGUMENT);
+    o.fold_guard = -1;
+    CHECK(run(S, pts, o, fitted, rep) == DFFD_ERR_INVALID_ARGUMENT);
+    o.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    std::vector<double> rest = S.head.xyz;
+    rest[7] = NAN;
+    o.fold_rest = rest.data();
+    CHECK(run(S, pts, o, fitted, rep) == DFFD_ERR_INVALID_ARGUMENT);
+    rest[7] = S.head.xyz[7];
+    CHECK(run(S, pts, o, fitted, rep) == DFFD_OK);
 }

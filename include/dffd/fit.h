@@ -131,6 +131,23 @@ typedef enum dffd_fit_kernel {
                                   keep pulling (see the README) */
 } dffd_fit_kernel;
 
+/* What the fit does about model triangles that a step would turn over (more than 90 degrees from
+ * their rest normal, or to no area), dffd_fit_options.fold_guard. A triangle already turned over
+ * when an outer iteration starts does not count in that iteration. */
+typedef enum dffd_fit_folds {
+    DFFD_FIT_FOLDS_ALLOW = 0,   /* nothing: the paper's unguarded steps */
+    DFFD_FIT_FOLDS_HALVE = 1,   /* each LM step that would fold one is halved until it does not
+                                   (at most 12 times, else not taken). The whole step shrinks, so
+                                   a fold anywhere slows the fit everywhere */
+    DFFD_FIT_FOLDS_STIFFEN = 2  /* (default) after the outer iteration's solve, if the model it
+                                   gives folds a triangle, the solve is redone from the same
+                                   start with lambda doubled, up to 8 times (then the stiffest
+                                   solution is kept): the iteration's lambda is the smallest of
+                                   lambda, 2 lambda, 4 lambda, ... that folds nothing. The data
+                                   keep pulling at full strength, only the regulariser grows for
+                                   that iteration (the report's lambda and fold_stiffenings) */
+} dffd_fit_folds;
+
 struct dffd_fit_iteration;
 /* Called after every outer iteration (the core has no clock: a caller times them here, or gives
  * the options a clock, which fills the phase times of the report). */
@@ -162,13 +179,11 @@ typedef struct dffd_fit_options {
                                  (default): lambda throughout */
     double landmark_weight;   /* weight of the landmark term; default 1 */
     double normal_max_angle;  /* degrees, for dffd_fit_data.point_normals; default 60 */
-    int fold_guard;           /* nonzero: a step that would turn a model triangle over (more than
-                                 90 degrees from its rest normal, or to no area) is halved until
-                                 it does not (at most 12 times, else not taken): the fit never
-                                 inverts a triangle that was not inverted at the iteration's
-                                 start. The whole step shrinks, so a fold anywhere slows the fit
-                                 everywhere (see the README's accuracy suite). 0 (default): the
-                                 paper's unguarded steps */
+    int fold_guard;           /* dffd_fit_folds; default STIFFEN (ALLOW: the paper's) */
+    /* The rest pose that folds are judged against (3 per model vertex), or NULL (default): the
+     * binding's rest. dffd_levels gives every level the model as it came, so that a later level
+     * cannot turn over what an earlier one bent. */
+    const double* fold_rest;
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -203,8 +218,10 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
     double landmark_rms;       /* RMS distance of the landmarks to their targets (input units) */
     double lambda;             /* the stiffness weight used (lambda_final: the schedule's) */
     uint32_t inverted;         /* model triangles whose normal turned by more than 90 degrees
-                                  from the rest pose (or lost its area), at the attachment */
-    uint32_t fold_halvings;    /* steps halved by the fold guard in this iteration */
+                                  from the rest pose (or lost its area), at the attachment (the
+                                  options' fold_rest, if given) */
+    uint32_t fold_halvings;    /* steps halved by the fold guard in this iteration (HALVE) */
+    uint32_t fold_stiffenings; /* times lambda was doubled in this iteration (STIFFEN) */
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {

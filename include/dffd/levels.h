@@ -112,9 +112,11 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
                              uint32_t* iterations, uint32_t* refine);
 
-/* The default stiffness for n_observations 3D attractors: the paper's lambda, 1, at 10^4 of them,
- * in proportion to their number (the data term is a sum over them, so the balance of data and
- * regulariser stays the same: 0.1 at 10^3, 10 at 10^5), and not below 10^-3. */
+/* The default stiffness for n_observations 3D attractors, the paper's lambda (the data term is a
+ * sum over them): 0.3 sqrt(n / 10^4), not below 10^-3 (0.095 at 10^3, 0.3 at 10^4, 0.95 at 10^5).
+ * More data earn a softer fit, but less than in proportion (n / 10^4 would keep the balance of
+ * data and regulariser, and gain nothing from more points); chosen by the accuracy suite with the
+ * default fold guard, which stiffens an iteration whose solve would turn a triangle over. */
 double dffd_fit_lambda_default(uint32_t n_observations);
 
 /* After a run: level l's binding (frozen to the shape the levels before it fitted), its control

@@ -654,6 +654,7 @@ py::dict iteration_dict(const dffd_fit_iteration& it, uint32_t level, uint32_t i
     d["lm_steps"] = it.lm_steps;
     d["lm_accepted"] = it.lm_accepted;
     d["fold_halvings"] = it.fold_halvings;
+    d["fold_stiffenings"] = it.fold_stiffenings;
     d["termination"] = dffd_fit_termination_str(it.termination);
     d["attach_s"] = it.attach_seconds;
     d["assemble_s"] = it.assemble_seconds;
@@ -665,7 +666,7 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
               const py::object& iterations, const std::string& weights, const py::object& levels,
               const std::string& refine, py::handle observations2d, py::handle cameras, double weight2d,
               py::handle landmarks, double landmark_weight, py::handle point_weights, py::handle point_normals,
-              double lambda_final, bool fold_guard, const py::object& threads, bool with_binding, py::handle mask,
+              double lambda_final, const std::string& folds, const py::object& threads, bool with_binding, py::handle mask,
               py::handle binding) {
     Doubles v = as_doubles(V, "V", 3);
     Indices f = as_indices(F, "F", 3, v.n);
@@ -712,7 +713,10 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
     so.fit.weight2d = weight2d;
     so.fit.landmark_weight = landmark_weight;
     so.fit.lambda_final = lambda_final;
-    so.fit.fold_guard = fold_guard ? 1 : 0;
+    if (folds == "stiffen") so.fit.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    else if (folds == "halve") so.fit.fold_guard = DFFD_FIT_FOLDS_HALVE;
+    else if (folds == "allow") so.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
+    else throw py::value_error("folds must be 'stiffen', 'halve' or 'allow', not '" + folds + "'");
     so.threads = threads_arg(threads);
     if (observations2d.is_none() != cameras.is_none())
         throw py::value_error("observations2d and cameras go together");
@@ -953,17 +957,18 @@ PYBIND11_MODULE(_dffd, mod) {
             py::arg("levels") = py::none(), py::arg("refine") = "subdivide", py::arg("observations2d") = py::none(),
             py::arg("cameras") = py::none(), py::arg("weight2d") = 1.0, py::arg("landmarks") = py::none(),
             py::arg("landmark_weight") = 1.0, py::arg("point_weights") = py::none(),
-            py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("fold_guard") = false,
+            py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("folds") = "stiffen",
             py::arg("threads") = py::none(), py::arg("with_binding") = false, py::arg("mask") = py::none(),
             py::arg("binding") = py::none(),
             "fit(V, F, CV, CF, points, *, lam=None, iterations=None, weights='robust', levels=None, "
             "refine='subdivide', observations2d=None, cameras=None, weight2d=1.0, landmarks=None, "
-            "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, fold_guard=False, "
+            "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, folds='stiffen', "
             "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
-            "lam: the stiffness (None: auto, k / 10^4); iterations: one number or one per level; weights: 'robust', "
-            "'exp' (the paper's) or 'none'; levels: 1..4 (None: the default, two when the control mesh is coarse); "
+            "lam: the stiffness (None: auto, 0.3 sqrt(k / 10^4)); iterations: one number or one per level; weights: 'robust', "
+            "'exp' (the paper's) or 'none'; folds: 'stiffen' (lambda doubled while a solve would turn a model triangle "
+            "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "
             "observations2d (j, 4) rows 'vertex camera u v' with cameras (c, 3, 4); landmarks (l, 4) rows 'vertex x y "
             "z'; point_weights (k,), point_normals (k, 3); mask: indices of model triangles that may not attract "
             "points (as 'dffd fit --mask'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "

@@ -143,16 +143,31 @@ double set_weights(FitRun& pr, double median, bool first) {
     return n ? sum / n : 0.0;
 }
 
-uint32_t inverted_triangles(const FitRun& pr) {
+namespace {
+bool turned_over(const FitRun& pr, const uint32_t* tri) {
+    double n0[3], n1[3];
+    if (!(facet_cross(pr.fold_rest, tri, n0) > 0.0)) return false;  // no normal at rest either
+    facet_cross(pr.w->verts, tri, n1);
+    return !((n0[0] * n1[0] + n0[1] * n1[1]) + n0[2] * n1[2] > 0.0);
+}
+}  // namespace
+
+uint32_t inverted_triangles(const FitRun& pr, bool mark) {
     const dffd_binding* b = pr.b;
     uint32_t bad = 0;
     for (uint32_t t = 0; t < b->n_triangles; ++t) {
-        const uint32_t* tri = b->triangles + 3 * (size_t)t;
-        double n0[3], n1[3];
-        if (!(facet_cross(b->rest, tri, n0) > 0.0)) continue;  // no normal at rest either
-        facet_cross(pr.w->verts, tri, n1);
-        if (!((n0[0] * n1[0] + n0[1] * n1[1]) + n0[2] * n1[2] > 0.0)) ++bad;
+        const bool over = turned_over(pr, b->triangles + 3 * (size_t)t);
+        bad += over;
+        if (mark) pr.w->folded[t] = over;
     }
+    return bad;
+}
+
+uint32_t new_folds(const FitRun& pr) {
+    const dffd_binding* b = pr.b;
+    uint32_t bad = 0;
+    for (uint32_t t = 0; t < b->n_triangles; ++t)
+        bad += !pr.w->folded[t] && turned_over(pr, b->triangles + 3 * (size_t)t);
     return bad;
 }
 

@@ -18,6 +18,9 @@ namespace {
 using namespace dffd::fit;
 using dffd::kPassBatch;
 
+// The stiffening fold guard's lambda doublings per outer iteration (at most 256 lambda).
+constexpr uint32_t kStiffenings = 8;
+
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
            l->max_controls <= 4096 && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
@@ -73,6 +76,7 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(facet_m, double, 9 * (size_t)l->max_triangles);
     DFFD_CARVE(facet_list, uint32_t, l->max_triangles);
     DFFD_CARVE(facet_used, uint8_t, l->max_triangles);
+    DFFD_CARVE(folded, uint8_t, l->max_triangles);
     DFFD_CARVE(b_half, double, 2 * n3);
     DFFD_CARVE(rows_ctrl, uint32_t, mc * nw);
     DFFD_CARVE(rows_pos, uint32_t, mc * nw);
@@ -134,7 +138,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->robust_floor >= 0.0) || !isfinite(o->robust_floor) ||
         !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
-        !(o->normal_max_angle <= 180.0))
+        !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_STIFFEN)
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
@@ -200,7 +204,9 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     pr.landmarks = data->landmarks;
     pr.n_landmarks = n_landmarks;
     pr.landmark_w = o->landmark_weight;
-    pr.fold_guard = o->fold_guard != 0;
+    pr.folds = (uint32_t)o->fold_guard;
+    pr.fold_rest = o->fold_rest ? o->fold_rest : b->rest;
+    if (o->fold_rest && !finite_all(o->fold_rest, 3 * (size_t)b->n_vertices)) return DFFD_ERR_INVALID_ARGUMENT;
     f->m = pr.m;
     // The triangles attractors attach to: every one, or the mask's, compacted.
     pr.attach_tri = b->triangles;
@@ -340,10 +346,10 @@ struct InnerProblem {
     bool trial(double* cost) {
         dffd_fit_work* f = pr->w;
         for (uint32_t r = 0; r < pr->n3; ++r) f->candidate[r] = S[r] + f->step[r];
-        if (pr->fold_guard) {
+        if (pr->folds == DFFD_FIT_FOLDS_HALVE) {
             for (uint32_t k = 0;; ++k) {
                 deform(f, pr->b, f->candidate, f->verts);
-                if (inverted_triangles(*pr) <= pr->folds_allowed) break;
+                if (new_folds(*pr) == 0) break;
                 if (k == 12) return false;
                 ++halvings;
                 for (uint32_t r = 0; r < pr->n3; ++r) {
@@ -411,7 +417,8 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->lambda_final = 0.0;
     o->landmark_weight = 1.0;
     o->normal_max_angle = 60.0;
-    o->fold_guard = 0;
+    o->fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    o->fold_rest = nullptr;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
@@ -482,7 +489,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         rep.attach_seconds = t_attached - t_start;
         rep.mean_weight = mean_w;
         rep.landmark_rms = landmark_rms(pr, S);
-        rep.inverted = inverted_triangles(pr);
+        rep.inverted = inverted_triangles(pr, true);
         // The stiffness schedule: lambda to lambda_final geometrically over the iterations.
         if (o->lambda_final > 0.0 && o->iterations > 1)
             pr.lambda = o->lambda * dffd_exp((double)it / (o->iterations - 1) * dffd_log(o->lambda_final / o->lambda));
@@ -497,9 +504,25 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         rep.assemble_seconds = t_assembled - t_attached;
         // Levenberg-Marquardt on the linearised problem, from S0 = S.
         memcpy(f->lin_point, S, sizeof(double) * n3);
-        pr.folds_allowed = rep.inverted;
         InnerProblem inner{&pr, f->lin_point, S, 0.0, 0};
-        const dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
+        dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
+        // The stiffening guard: the solve again from the same start with lambda doubled while
+        // the model it gives folds a triangle that was not folded (f->verts is free here: the
+        // next iteration deforms it again).
+        if (o->fold_guard == DFFD_FIT_FOLDS_STIFFEN) {
+            const double lambda_it = pr.lambda;
+            for (uint32_t k = 0; k < kStiffenings; ++k) {
+                deform(f, b, S, f->verts);
+                if (new_folds(pr) == 0) break;
+                memcpy(S, f->lin_point, sizeof(double) * n3);
+                pr.lambda *= 2.0;
+                InnerProblem again{&pr, f->lin_point, S, 0.0, 0};
+                sum = dffd::lm::solve(again, inner_options(*o, n_obs2d > 0));
+                ++rep.fold_stiffenings;
+            }
+            rep.lambda = pr.lambda;
+            pr.lambda = lambda_it;
+        }
         rep.solve_seconds = tick() - t_assembled;
         rep.cost_before = sum.initial_cost;
         rep.cost_after = sum.final_cost;

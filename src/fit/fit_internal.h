@@ -75,6 +75,7 @@ struct dffd_fit_work {
     double* facet_m;       // 9 per model triangle: sum w beta beta^T (6) and sum w r beta (3) of its face hits
     uint32_t* facet_list;  // the model triangles with face hits
     uint8_t* facet_used;   // per model triangle: in facet_list (all 0 between assemblies)
+    uint8_t* folded;       // per model triangle: turned over at the outer iteration's start
     uint32_t* edge_hits;   // the attachments on an edge or a vertex (the memory of sort_tmp)
     double* b_half;        // 2 x 3m: each half of the assembly's part of rhs
     // Per worker (max_controls each): a facet's merged Sibson rows (assemble.cpp, FacetRows).
@@ -152,8 +153,8 @@ struct FitRun {
     const dffd_fit_landmark* landmarks;
     uint32_t n_landmarks;
     double landmark_w;    // the options' landmark_weight
-    bool fold_guard;      // the options'
-    uint32_t folds_allowed;  // inverted triangles at the outer iteration's start
+    uint32_t folds;       // the options' fold_guard (dffd_fit_folds)
+    const double* fold_rest;  // the rest pose folds are judged against (the options', or the binding's)
     double E0;      // sum w r0^2 at the linearisation point
     Workers workers;  // the caller's, at most w->workers
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in w->edge_hits)
@@ -192,8 +193,11 @@ void distance_figures(dffd_fit_work* f, uint32_t n, double* median, double* rms)
 // attractor's normal disagrees with its facet's. Returns the mean weight.
 double set_weights(FitRun& pr, double median, bool first);
 // Model triangles of w->verts whose normal turned by more than 90 degrees from the rest pose
-// (or whose area vanished while the rest had some).
-uint32_t inverted_triangles(const FitRun& pr);
+// pr.fold_rest (or whose area vanished while the rest had some); with mark, also flags them in
+// w->folded (1: turned over, 0: not).
+uint32_t inverted_triangles(const FitRun& pr, bool mark = false);
+// Model triangles of w->verts turned over that w->folded does not flag (new folds).
+uint32_t new_folds(const FitRun& pr);
 // The final figures of the attractors' distances (w->dist, reordered): mean, 90th and 95th
 // percentiles (lower), largest.
 void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max);

@@ -3,6 +3,7 @@
 
 #include "../object.h"
 
+#include <math.h>
 #include <string.h>
 
 #include <new>
@@ -243,6 +244,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
         report->freeze_seconds[k] = tick() - t0;
         dffd_fit_options ok = *o;
         if (iterations) ok.iterations = iterations[k];
+        if (!ok.fold_rest) ok.fold_rest = model;  // folds judged against the model as it came
         st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
                           w->displacement[k], w->shape, &report->level[k]);
         if (st != DFFD_OK) return st;
@@ -375,7 +377,7 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
 }
 
 double dffd_fit_lambda_default(uint32_t n_observations) {
-    const double l = (double)n_observations / 10000.0;
+    const double l = 0.3 * sqrt((double)n_observations / 10000.0);
     return l > 1e-3 ? l : 1e-3;
 }
 

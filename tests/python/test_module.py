@@ -1,6 +1,7 @@
 # The Python module against the command-line tool (the same bits) and against independent
 # properties (linear precision of the Sibson coordinates, orientation of the tetrahedra, a known
 # similarity), and its refusals of bad input. Seeds are fixed and named in the messages.
+import math
 import threading
 import time
 
@@ -215,7 +216,7 @@ def test_fit_report_and_binding(scene):
     T, _ = dffd.read_mesh(str(scene["truth"]))
     X, D, rep = dffd.fit(V, F, CV, CF, P, with_binding=True, threads=1)
     assert rep["format"] == "dffd fit report 2"
-    assert rep["lambda"] == len(P) / 1e4
+    assert rep["lambda"] == 0.3 * math.sqrt(len(P) / 1e4)  # dffd_fit_lambda_default
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
     assert len(rep["iterations"]) == 3 and rep["workers"] == 1
     B = rep["binding"]

@@ -28,7 +28,7 @@ namespace {
 const char* kHelp =
     "usage: dffd fit MODEL CONTROL POINTS -o OUT [--levels K] [--refine subdivide|simplify]\n"
     "                [--lambda L|auto] [--iterations I[,I2,...]] [--weights robust|exp|none]\n"
-    "                [--lambda-final L] [--fold-guard] [--binding B]\n"
+    "                [--lambda-final L] [--folds stiffen|halve|allow] [--binding B]\n"
     "                [--landmarks F] [--pp-model A.pp --pp-target B.pp] [--landmark-weight W]\n"
     "                [--columns SPEC] [--point-weights F] [--normal-angle DEG] [--mask F]\n"
     "                [--observations2d F --cameras F [--weight2d W]]\n"
@@ -42,21 +42,26 @@ const char* kHelp =
     "of MODEL's format keeps everything else MODEL has (OBJ vt/vn and the faces' corner\n"
     "indices, materials, groups, comments; every PLY property), with the normals recomputed.\n"
     "The defaults are those the accuracy suite chose (README, 'Accuracy'): the robust kernel,\n"
-    "lambda n / 10^4 for n attractors, and two levels: CONTROL (2 iterations), then CONTROL\n"
-    "subdivided (1 iteration). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3.\n"
+    "lambda 0.3 sqrt(n / 10^4) for n attractors, stiffened where a solve would fold the model,\n"
+    "and two levels: CONTROL (2 iterations), then CONTROL\n"
+    "subdivided (1 iteration). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3\n"
+    "--folds allow.\n"
     "\n"
     "  --levels K         control meshes, coarse to fine (1..4; default: 2, or 1 when four times\n"
     "                     CONTROL's vertices would exceed a sixth of MODEL's): CONTROL, then each\n"
     "                     level refined from the one before as fitted\n"
     "  --refine R         subdivide (default: the fitted control mesh split 1-to-4) or simplify\n"
     "                     (the fitted model simplified to 4x the vertices)\n"
-    "  --lambda L         regulariser weight, the paper's lambda (default auto: n / 10^4)\n"
+    "  --lambda L         regulariser weight, the paper's lambda (default auto: 0.3 sqrt(n / 10^4))\n"
     "  --iterations I     outer iterations per level, one number or one per level (default 2,1\n"
     "                     with two levels, 3 with one)\n"
     "  --weights K        robust (default: exp(-d / s), s from the residuals' spread and the start),\n"
     "                     exp (the paper's: w = exp(-d / median d)) or none\n"
     "  --lambda-final L   lambda goes geometrically from --lambda to L over the iterations\n"
-    "  --fold-guard       halve steps that would turn a model triangle over (slower fits)\n"
+    "  --folds F          what to do when a fit would turn a model triangle over: stiffen (default:\n"
+    "                     redo the iteration's solve with lambda doubled until it does not, up to\n"
+    "                     256 lambda), halve (halve the LM steps; slower fits) or allow (nothing:\n"
+    "                     the paper's); --fold-guard is --folds halve\n"
     "  --binding B        a binding from 'dffd freeze MODEL CONTROL' (skips the freeze; --levels 1)\n"
     "  --landmarks F      3D landmarks 'k x y z': model vertex k belongs at (x, y, z)\n"
     "  --pp-model A.pp --pp-target B.pp   MeshLab picked points matched by name: each model pick\n"
@@ -171,11 +176,11 @@ void json_iteration(std::string& j, const dffd_fit_iteration& it, uint32_t level
                   "%s\n    {\"level\": %u, \"iteration\": %u, \"median_distance\": %.17g, \"rms_distance\": %.17g, "
                   "\"mean_weight\": %.17g, \"landmark_rms\": %.17g, \"inverted\": %u, \"lambda\": %.17g, "
                   "\"cost_before\": %.17g, \"cost_after\": %.17g, \"lm_steps\": %u, \"lm_accepted\": %u, "
-                  "\"fold_halvings\": %u, \"termination\": \"%s\", \"seconds\": %.6f, \"attach_s\": %.6f, "
+                  "\"fold_halvings\": %u, \"fold_stiffenings\": %u, \"termination\": \"%s\", \"seconds\": %.6f, \"attach_s\": %.6f, "
                   "\"assemble_s\": %.6f, \"solve_s\": %.6f}",
                   first ? "" : ",", level, i, it.median_distance, it.rms_distance, it.mean_weight, it.landmark_rms,
                   it.inverted, it.lambda, it.cost_before, it.cost_after, it.lm_steps, it.lm_accepted,
-                  it.fold_halvings, dffd_fit_termination_str(it.termination), seconds, it.attach_seconds,
+                  it.fold_halvings, it.fold_stiffenings, dffd_fit_termination_str(it.termination), seconds, it.attach_seconds,
                   it.assemble_seconds, it.solve_seconds);
     j += buf;
 }
@@ -201,7 +206,7 @@ int cmd_fit(int argc, char** argv) {
                                       "--lambda-final", "--landmarks", "--pp-model", "--pp-target", "--landmark-weight",
                                       "--columns", "--point-weights", "--normal-angle", "--mask", "--observations2d",
                                       "--cameras", "--weight2d", "--report", "--truth", "--threads", "--save-binding",
-                                      "--displacements", "--ply-format", "--ply-precision"},
+                                      "--displacements", "--ply-format", "--ply-precision", "--folds"},
                                      {"--stats", "--verbose", "--fold-guard", "--json"}, args);
         rc != kGoOn)
         return rc;
@@ -223,7 +228,13 @@ int cmd_fit(int argc, char** argv) {
         return fail(cmd, kExitUsage, "--lambda-final must be a number > 0");
     if (args.has("--lambda-final") && lambda_arg != "auto" && !(opt.lambda > 0))
         return fail(cmd, kExitUsage, "--lambda-final needs --lambda > 0");
-    opt.fold_guard = args.has("--fold-guard") ? 1 : 0;
+    const std::string folds = args.get("--folds", args.has("--fold-guard") ? "halve" : "stiffen");
+    if (args.has("--folds") && args.has("--fold-guard"))
+        return fail(cmd, kExitUsage, "--fold-guard is --folds halve: give one of them");
+    if (folds == "stiffen") opt.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    else if (folds == "halve") opt.fold_guard = DFFD_FIT_FOLDS_HALVE;
+    else if (folds == "allow") opt.fold_guard = DFFD_FIT_FOLDS_ALLOW;
+    else return fail(cmd, kExitUsage, "--folds must be stiffen, halve or allow");
     if (args.has("--weight2d") && (!parse_double(args.get("--weight2d"), opt.weight2d) || opt.weight2d < 0))
         return fail(cmd, kExitUsage, "--weight2d must be a number >= 0");
     if (args.has("--landmark-weight") &&
