@@ -6,10 +6,10 @@ and a render of the fit by `dffd render`.
 
     PYTHONPATH=build/python python3 examples/fit_demo.py --dffd build/dffd --out out/python
 
-Exits 1 when the fit does not lower the vertex error to the truth. It lowers it by 6% now (0.338 to
-0.318): the error is over the whole head, and the scan does not see the back, which the defaults
-let move (the README's Accuracy; the paper's method gives 0.252 here, the defaults of the last
-release 0.275, and the defaults fit the region the data cover better).
+Exits 1 when the fit does not cut the vertex error to the truth by at least 10% (it cuts it by 11%
+now: 0.338 to 0.300; the error is over the whole head, and the scan does not see the back, which
+the defaults let move: the README's Accuracy. The paper's method gives 0.252 here, the defaults
+before the fold guard and the softer lambda 0.275).
 """
 import argparse
 import pathlib
@@ -55,7 +55,7 @@ def main():
           f"{report['final']['median_distance']:.4g}, {report['fit_s']:.3f} s")
     print(f"rms vertex error to the truth: after align {before:.4f}, after fit {after:.4f}")
     print(f"wrote {out / 'head_fitted.obj'} and {out / 'render_fitted.png'}")
-    return 0 if after < before else 1
+    return 0 if after < 0.9 * before else 1
 
 
 if __name__ == "__main__":

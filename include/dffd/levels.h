@@ -113,7 +113,7 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
                              uint32_t* iterations, uint32_t* refine);
 
 /* The default stiffness for n_observations 3D attractors, the paper's lambda (the data term is a
- * sum over them): 0.3 sqrt(n / 10^4), not below 10^-3 (0.095 at 10^3, 0.3 at 10^4, 0.95 at 10^5).
+ * sum over them): 0.5 sqrt(n / 10^4), not below 10^-3 (0.16 at 10^3, 0.5 at 10^4, 1.58 at 10^5).
  * More data earn a softer fit, but less than in proportion (n / 10^4 would keep the balance of
  * data and regulariser, and gain nothing from more points); chosen by the accuracy suite with the
  * default fold guard, which stiffens an iteration whose solve would turn a triangle over. */

@@ -966,7 +966,7 @@ PYBIND11_MODULE(_dffd, mod) {
             "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
-            "lam: the stiffness (None: auto, 0.3 sqrt(k / 10^4)); iterations: one number or one per level; weights: 'robust', "
+            "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level; weights: 'robust', "
             "'exp' (the paper's) or 'none'; folds: 'stiffen' (lambda doubled while a solve would turn a model triangle "
             "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "
             "observations2d (j, 4) rows 'vertex camera u v' with cameras (c, 3, 4); landmarks (l, 4) rows 'vertex x y "

@@ -377,7 +377,7 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
 }
 
 double dffd_fit_lambda_default(uint32_t n_observations) {
-    const double l = 0.3 * sqrt((double)n_observations / 10000.0);
+    const double l = 0.5 * sqrt((double)n_observations / 10000.0);
     return l > 1e-3 ? l : 1e-3;
 }
 

@@ -216,7 +216,7 @@ def test_fit_report_and_binding(scene):
     T, _ = dffd.read_mesh(str(scene["truth"]))
     X, D, rep = dffd.fit(V, F, CV, CF, P, with_binding=True, threads=1)
     assert rep["format"] == "dffd fit report 2"
-    assert rep["lambda"] == 0.3 * math.sqrt(len(P) / 1e4)  # dffd_fit_lambda_default
+    assert rep["lambda"] == 0.5 * math.sqrt(len(P) / 1e4)  # dffd_fit_lambda_default
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
     assert len(rep["iterations"]) == 3 and rep["workers"] == 1
     B = rep["binding"]
