@@ -38,6 +38,9 @@ struct OurRun {
 };
 
 
+// --no-final-figures: neither side runs the closest-point pass after the last iteration.
+int g_final_figures = 1;
+
 // blocks: the scenario's envelope (bench::envelope_blocks).
 bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, uint32_t n, double lambda,
               uint32_t iterations, const dffd_parallel* par, std::vector<unsigned char>& mem, size_t* arena_bytes,
@@ -54,6 +57,7 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
     o.fold_guard = DFFD_FIT_FOLDS_ALLOW;  // and its unguarded steps
     o.lambda = lambda;
     o.iterations = iterations;
+    o.final_figures = g_final_figures;
     o.parallel = par;
     o.clock = [](void*) { return bench::now(); };
     dffd_fit_report rep;
@@ -107,6 +111,7 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) control_counts = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--no-peer")) use_peer = false;
+        else if (!std::strcmp(argv[i], "--no-final-figures")) g_final_figures = 0;
         else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--lambda") && i + 1 < argc) lambda = std::atof(argv[++i]);
         else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = bench::parse_list(argv[++i]);
@@ -120,7 +125,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "usage: %s [--quick] [--repeats R] [--controls n1,n2,...] [--lambda L] [--iterations I]"
                          " [--sizes n1,n2,...] [--ceres-solver NAME] [--ceres-iterations N] [--threads t1,t2,...]"
-                         " [--no-peer]\n",
+                         " [--no-peer] [--no-final-figures]\n",
                          argv[0]);
             return 2;
         }
@@ -167,7 +172,8 @@ int main(int argc, char** argv) {
 #endif
     std::printf("# attach_ms, assemble_ms, lm_ms: medians of the fit report's phase times (options' clock), summed over"
                 " the iterations: the deforms and closest-point passes with the distances and weights (the final pass"
-                " included), the assemblies of the normal equations, the Levenberg-Marquardt steps\n");
+                " included unless --no-final-figures; here final figures %s), the assemblies of the normal equations, the Levenberg-Marquardt steps\n",
+                g_final_figures ? "on" : "off");
     std::printf("# threads: workers of the host thread pool (platform/), the caller's thread included; the machine has"
                 " %u CPUs\n", dffd_platform_cpus());
     std::printf(
@@ -206,7 +212,7 @@ int main(int argc, char** argv) {
             if (!use_peer) continue;
             const double t0 = bench::now();
             if (!bench::ceres_fit(s, pts, n, lambda, iterations, true, solver.c_str(), ceres_its, (int)threads, cr,
-                                  err)) {
+                                  err, g_final_figures != 0)) {
                 std::fprintf(stderr, "%s\n", err.c_str());
                 return 1;
             }

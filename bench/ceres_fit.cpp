@@ -77,7 +77,7 @@ const char* ceres_version() { return CERES_VERSION_STRING; }
 
 bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double lambda, uint32_t iterations,
                bool exp_weights, const char* linear_solver, int max_iterations, int threads,
-               CeresFitResult& out, std::string& err) {
+               CeresFitResult& out, std::string& err, bool final_figures) {
     const dffd_binding* b = &s.binding;
     const uint32_t m = b->n_mesh_controls;
     // Element stiffness factors, once (the control mesh at rest).
@@ -132,6 +132,7 @@ bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double la
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
     for (uint32_t it = 0; it <= iterations; ++it) {
+        if (it == iterations && !final_figures) break;
         if (!att.attach(s, out.state.data(), points, n, exp_weights, at)) {
             err = "attach failed";
             return false;

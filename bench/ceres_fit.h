@@ -23,10 +23,11 @@ struct CeresFitResult {
     std::string linear_solver;
 };
 
-// false with err on failure.
+// false with err on failure. final_figures false: no attachment after the last iteration
+// (median_final 0), as dffd's options' final_figures 0.
 bool ceres_fit(const FitScenario& s, const double* points, uint32_t n, double lambda, uint32_t iterations,
                bool exp_weights, const char* linear_solver, int max_iterations, int threads,
-               CeresFitResult& out, std::string& err);
+               CeresFitResult& out, std::string& err, bool final_figures = true);
 const char* ceres_version();
 
 }  // namespace bench

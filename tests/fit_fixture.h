@@ -7,7 +7,9 @@
 
 #include <cmath>
 #include <vector>
+#include <algorithm>
 
+#include "dffd/closest.h"
 #include "dffd/fit.h"
 #include "dffd/simplify.h"
 #include "test_util.h"
@@ -133,6 +135,30 @@ inline dffd_fit_data fit_data(const double* pts, uint32_t n, const dffd_obs2d* o
 }
 
 inline dffd_fit_data fit_data(const std::vector<double>& pts) { return fit_data(pts.data(), (uint32_t)(pts.size() / 3)); }
+
+// Brute force: the closest point of q on the allowed triangles of (xyz, tri); its squared
+// distance and triangle (the lowest index among equals).
+inline double closest_brute(const std::vector<double>& xyz, const std::vector<uint32_t>& tri, const uint8_t* allowed,
+                     const double* q, uint32_t* which) {
+    double best = INFINITY;
+    for (size_t t = 0; t < tri.size() / 3; ++t) {
+        if (allowed && !allowed[t]) continue;
+        dffd_closest_hit h;
+        dffd_closest_point_triangle(q, &xyz[3 * (size_t)tri[3 * t]], &xyz[3 * (size_t)tri[3 * t + 1]],
+                                    &xyz[3 * (size_t)tri[3 * t + 2]], &h);
+        if (h.dist2 < best) {
+            best = h.dist2;
+            *which = (uint32_t)t;
+        }
+    }
+    return best;
+}
+
+inline double lower_kth(std::vector<double> v, size_t k) {
+    std::sort(v.begin(), v.end());
+    return v[k];
+}
+
 
 inline dffd_status run(Setup& S, const std::vector<double>& pts, const dffd_fit_options& o, std::vector<double>& fitted,
                 dffd_fit_report& rep, const std::vector<dffd_obs2d>& obs = {}, const std::vector<double>& cams = {}) {

@@ -33,29 +33,6 @@ std::vector<double> warped(const Model& m, double L, double amp) {
     return out;
 }
 
-// Brute force: the closest point of q on the allowed triangles of (xyz, tri); its squared
-// distance and triangle (the lowest index among equals).
-double closest_brute(const std::vector<double>& xyz, const std::vector<uint32_t>& tri, const uint8_t* allowed,
-                     const double* q, uint32_t* which) {
-    double best = INFINITY;
-    for (size_t t = 0; t < tri.size() / 3; ++t) {
-        if (allowed && !allowed[t]) continue;
-        dffd_closest_hit h;
-        dffd_closest_point_triangle(q, &xyz[3 * (size_t)tri[3 * t]], &xyz[3 * (size_t)tri[3 * t + 1]],
-                                    &xyz[3 * (size_t)tri[3 * t + 2]], &h);
-        if (h.dist2 < best) {
-            best = h.dist2;
-            *which = (uint32_t)t;
-        }
-    }
-    return best;
-}
-
-double lower_kth(std::vector<double> v, size_t k) {
-    std::sort(v.begin(), v.end());
-    return v[k];
-}
-
 }  // namespace
 
 TEST_CASE("robust kernel: w = exp(-|r| / max(3 sigma_MAD, median d0)), against a brute-force MAD") {

@@ -323,3 +323,53 @@ TEST_CASE("levels: the merged binding deforms to the fit, saves as version 2, lo
     CHECK(dffd_fit_run(&f, &merged, ctrl.tri.data(), nct, &d, nullptr, disp.data(), again.data(), &frep) ==
           DFFD_ERR_INVALID_ARGUMENT);
 }
+
+TEST_CASE("levels: a level before another has no final pass of its own, and its final figures are exact") {
+    // Level 0's final figures come from level 1's first attachment (the same model): they must be
+    // the distances of the data to level 0's model, recomputed here by brute force from its
+    // binding and displacements; the vertices must not depend on whether the last pass is run.
+    const Model head = load_head();
+    const double L = diagonal(head.xyz);
+    Rng r{17};
+    std::vector<double> pts = sample(warped(head, L, 0.03), head.tri, 1500, r);
+    for (int k = 0; k < 150; ++k)
+        for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * L);
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.iterations = 2;
+    dffd_fit_data d = fit_data(pts);
+    Levels lv;
+    make_levels(lv, {30, 120}, n);
+    std::vector<double> out(3 * 1487), out2(3 * 1487);
+    dffd_levels_report rep, rep2;
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, &o, nullptr,
+                            nullptr, out.data(), &rep, nullptr) == DFFD_OK);
+    std::vector<double> shape0(3 * 1487);
+    REQUIRE(dffd_deform(dffd_levels_binding(&lv.lv, 0), dffd_levels_displacements(&lv.lv, 0), shape0.data()) == DFFD_OK);
+    std::vector<double> dist(n);
+    double sum2 = 0, sum = 0, mx = 0;
+    for (uint32_t j = 0; j < n; ++j) {
+        uint32_t t;
+        dist[j] = std::sqrt(closest_brute(shape0, head.tri, nullptr, &pts[3 * (size_t)j], &t));
+        sum += dist[j];
+        sum2 += dist[j] * dist[j];
+        mx = std::fmax(mx, dist[j]);
+    }
+    const dffd_fit_report& r0 = rep.level[0];
+    CAPTURE(r0.median_final);
+    CHECK(r0.final_attach_seconds == 0.0);
+    CHECK(r0.median_final == doctest::Approx(lower_kth(dist, (n - 1) / 2)).epsilon(1e-9));
+    CHECK(r0.rms_final == doctest::Approx(std::sqrt(sum2 / n)).epsilon(1e-9));
+    CHECK(r0.mean_final == doctest::Approx(sum / n).epsilon(1e-9));
+    CHECK(r0.max_final == doctest::Approx(mx).epsilon(1e-9));
+    CHECK(r0.p95_final == doctest::Approx(lower_kth(dist, (size_t)((uint64_t)(n - 1) * 95 / 100))).epsilon(1e-9));
+    CHECK(r0.median_final > 0.0);
+    // Without the last level's final pass: the same vertices, bit for bit, and no figures.
+    o.final_figures = 0;
+    REQUIRE(dffd_levels_run(&lv.lv, head.xyz.data(), 1487, head.tri.data(), 2918, nullptr, 0, nullptr, 0, &d, &o, nullptr,
+                            nullptr, out2.data(), &rep2, nullptr) == DFFD_OK);
+    CHECK(std::memcmp(out.data(), out2.data(), sizeof(double) * out.size()) == 0);
+    CHECK(rep2.level[1].median_final == 0.0);
+    CHECK(rep2.level[0].median_final == rep.level[0].median_final);  // level 0's still from level 1's start
+}

@@ -184,6 +184,13 @@ typedef struct dffd_fit_options {
      * binding's rest. dffd_levels gives every level the model as it came, so that a later level
      * cannot turn over what an earlier one bent. */
     const double* fold_rest;
+    /* Nonzero (default): after the last iteration, one more closest-point pass gives the report's
+     * final figures (median_final .. max_final, landmark_rms_final, inverted_final). 0: that pass
+     * is skipped (the vertices and displacements are the same; those figures are 0 and
+     * final_attach_seconds 0), for a caller that does not read them: dffd_levels skips it at
+     * every level but the last and takes those figures from the next level's first attachment,
+     * the same model. */
+    int final_figures;
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -203,6 +210,10 @@ const char* dffd_fit_termination_str(uint32_t termination);
 typedef struct dffd_fit_iteration {  /* one outer iteration */
     double median_distance; /* data-to-model distances at the attachment (input units) */
     double rms_distance;
+    double mean_distance;   /* ... their mean, 90th and 95th percentiles (lower) and largest */
+    double p90_distance;
+    double p95_distance;
+    double max_distance;
     double cost_before;     /* C at the start of the LM */
     double cost_after;
     uint32_t lm_steps;      /* factorisations */

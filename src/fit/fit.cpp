@@ -419,6 +419,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->normal_max_angle = 60.0;
     o->fold_guard = DFFD_FIT_FOLDS_STIFFEN;
     o->fold_rest = nullptr;
+    o->final_figures = 1;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
@@ -460,6 +461,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
     for (uint32_t it = 0; it <= o->iterations; ++it) {
         const double t_start = tick();
         deform(f, b, S, f->verts);
+        if (it == o->iterations && !o->final_figures) break;  // the model is deformed; no figures wanted
         if (n_points) {
             const dffd_status st = attach(pr, it > 0);
             if (st != DFFD_OK) return st;
@@ -486,6 +488,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         dffd_fit_iteration& rep = report->it[it];
         rep.median_distance = med;
         rep.rms_distance = rms;
+        final_distances(f, n_points, &rep.mean_distance, &rep.p90_distance, &rep.p95_distance, &rep.max_distance);
         rep.attach_seconds = t_attached - t_start;
         rep.mean_weight = mean_w;
         rep.landmark_rms = landmark_rms(pr, S);

@@ -210,6 +210,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
     memcpy(w->shape, model, sizeof(double) * 3 * (size_t)n_vertices);
     report->n_levels = 0;
     auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
+    bool prev_skipped = false;  // the level before skipped its final pass
     for (uint32_t k = 0; k < l.n_levels; ++k) {
         const double t0 = tick();
         // The level's control mesh: the caller's (level 0), or simplified from the current shape.
@@ -245,9 +246,26 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
         dffd_fit_options ok = *o;
         if (iterations) ok.iterations = iterations[k];
         if (!ok.fold_rest) ok.fold_rest = model;  // folds judged against the model as it came
+        // A level followed by one that iterates needs no final pass of its own: the next level's
+        // first attachment is to the same model (its binding's rest), and gives its figures.
+        const bool next_iterates = k + 1 < l.n_levels && (iterations ? iterations[k + 1] : o->iterations) > 0;
+        if (next_iterates) ok.final_figures = 0;
         st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
                           w->displacement[k], w->shape, &report->level[k]);
         if (st != DFFD_OK) return st;
+        if (prev_skipped && report->level[k].iterations > 0) {
+            dffd_fit_report& prev = report->level[k - 1];
+            const dffd_fit_iteration& first = report->level[k].it[0];
+            prev.median_final = first.median_distance;
+            prev.rms_final = first.rms_distance;
+            prev.mean_final = first.mean_distance;
+            prev.p90_final = first.p90_distance;
+            prev.p95_final = first.p95_distance;
+            prev.max_final = first.max_distance;
+            prev.landmark_rms_final = first.landmark_rms;
+            prev.inverted_final = first.inverted;  // final_attach_seconds stays 0: no pass of its own
+        }
+        prev_skipped = next_iterates;
         w->levels_run = k + 1;
         report->n_levels = k + 1;
     }

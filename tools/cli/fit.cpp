@@ -235,6 +235,8 @@ int cmd_fit(int argc, char** argv) {
     else if (folds == "halve") opt.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") opt.fold_guard = DFFD_FIT_FOLDS_ALLOW;
     else return fail(cmd, kExitUsage, "--folds must be stiffen, halve or allow");
+    // The final closest-point pass only gives the report's and the stats line's figures.
+    opt.final_figures = args.has("--report") || args.has("--stats") || args.has("--json") ? 1 : 0;
     if (args.has("--weight2d") && (!parse_double(args.get("--weight2d"), opt.weight2d) || opt.weight2d < 0))
         return fail(cmd, kExitUsage, "--weight2d must be a number >= 0");
     if (args.has("--landmark-weight") &&
