@@ -381,6 +381,13 @@ expect 3 'fsw3.txt: 3 weights for the [0-9]+ points' -- "$dffd" fit "$head" "$tm
 expect 2 'levels must be an integer in 1..4' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --levels 5
 expect 2 'iterations: 3 numbers for 2 levels' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --iterations 2,1,1
 expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --weights tukey
+expect 2 'folds must be stiffen, halve or allow' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds never
+expect 2 'give one of them' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds halve --fold-guard
+# --fold-guard is --folds halve, byte for byte; the report names each iteration's stiffenings.
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fg1.obj" --fold-guard --report "$tmp/fg1.json" 2>/dev/null &&
+    "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fg2.obj" --folds halve 2>/dev/null || fail "fit --fold-guard / --folds halve"
+cmp -s "$tmp/fg1.obj" "$tmp/fg2.obj" || fail "--fold-guard and --folds halve differ"
+grep -q '"fold_stiffenings": 0' "$tmp/fg1.json" || fail "the report lacks fold_stiffenings"
 # A model too small for the subdivided level: the error names the counts.
 "$dffd" controls "$head" -n 24 -o "$tmp/m24.obj" 2>/dev/null && "$dffd" controls "$head" -n 6 -o "$tmp/c6.obj" 2>/dev/null ||
     fail "controls for the small level test"

@@ -219,6 +219,11 @@ def test_fit_report_and_binding(scene):
     assert rep["lambda"] == 0.5 * math.sqrt(len(P) / 1e4)  # dffd_fit_lambda_default
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
     assert len(rep["iterations"]) == 3 and rep["workers"] == 1
+    assert all(it["fold_stiffenings"] >= 0 for it in rep["iterations"])
+    with pytest.raises(ValueError, match="folds must be 'stiffen', 'halve' or 'allow'"):
+        dffd.fit(V, F, CV, CF, P, folds="never")
+    X2, _, _ = dffd.fit(V, F, CV, CF, P, folds="allow", levels=1, iterations=1, threads=1)
+    assert X2.shape == X.shape and np.isfinite(X2).all()
     B = rep["binding"]
     assert B.n_levels == 2 and D.shape == (B.n_controls, 3)
     Y = B.deform(D)
