@@ -191,6 +191,13 @@ typedef struct dffd_fit_options {
      * every level but the last and takes those figures from the next level's first attachment,
      * the same model. */
     int final_figures;
+    /* Nonzero: this fit object's last closest-point pass was over the same model triangles (and
+     * mask) and the same attractors, as between the levels of dffd_levels (which sets it): its
+     * hierarchy is refit to the model instead of built, and its attractors' order and last
+     * triangles start the search. The answers are the same bits either way (they do not depend
+     * on the tree, the order or the hints); when the counts of triangles, vertices or attractors
+     * differ the run starts cold. 0 (default): cold. */
+    int warm_start;
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);

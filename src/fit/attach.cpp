@@ -92,13 +92,26 @@ dffd_status attach(FitRun& pr, bool refit) {
                                                          pr.n_attach_tri, pr.workers.par, pr.workers.count)
                            : dffd_closest_build_parallel(&f->closest, f->verts, b->n_vertices, pr.attach_tri,
                                                          pr.n_attach_tri, pr.workers.par, pr.workers.count);
+    f->warm_facets = 0;
     if (st != DFFD_OK) return st;
     const Attractors source{&pr};
     const Pass<Attractors> pass{&f->closest, f->verts, pr.attach_tri, 1.0 / f->L, &source,
                                 PassBuffers{f->batch_q, f->batch_hint, f->batch_slot, f->batch_hit, f->worker_status,
                                             f->workers},
                                 pr.n_points, kPassBatch};
-    return run_pass(pr.workers, pass, attach_task);
+    st = run_pass(pr.workers, pass, attach_task);
+    if (st == DFFD_OK) {
+        f->warm_points = pr.n_points;
+        f->warm_facets = pr.n_attach_tri;
+        f->warm_vertices = b->n_vertices;
+    }
+    return st;
+}
+
+bool warm_usable(const FitRun& pr) {
+    const dffd_fit_work* f = pr.w;
+    return f->warm_facets && f->warm_facets == pr.n_attach_tri && f->warm_points == pr.n_points &&
+           f->warm_vertices == pr.b->n_vertices;
 }
 
 // f->order: the attractors in Morton order (spatial_sort.h), so that consecutive queries are

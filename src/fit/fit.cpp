@@ -118,6 +118,7 @@ dffd_status fit_layout(dffd_fit* f, dffd_arena* a, const dffd_fit_limits* l) {
     const dffd_status st = layout(w, a, l);
     if (st != DFFD_OK || a->measuring) return st;
     memset(w->facet_used, 0, l->max_triangles);
+    w->warm_points = w->warm_facets = w->warm_vertices = 0;
     f->work = w;
     return DFFD_OK;
 }
@@ -420,6 +421,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->fold_guard = DFFD_FIT_FOLDS_STIFFEN;
     o->fold_rest = nullptr;
     o->final_figures = 1;
+    o->warm_start = 0;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
@@ -453,7 +455,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         if (st != DFFD_OK) return st;
     }
     const uint32_t n_points = pr.n_points, n_obs2d = pr.n_obs2d;
-    start_attachments(f, pr.points, n_points);
+    const bool warm = o->warm_start && n_points && warm_usable(pr);
+    if (!warm) start_attachments(f, pr.points, n_points);
     const uint32_t n3 = pr.n3;
 
     // The options' clock, if any (0 without one).
@@ -463,7 +466,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         deform(f, b, S, f->verts);
         if (it == o->iterations && !o->final_figures) break;  // the model is deformed; no figures wanted
         if (n_points) {
-            const dffd_status st = attach(pr, it > 0);
+            const dffd_status st = attach(pr, it > 0 || warm);
             if (st != DFFD_OK) return st;
         }
         double med = 0.0, rms = 0.0, mean_w = 0.0;

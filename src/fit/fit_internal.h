@@ -26,6 +26,10 @@
 // limits.
 struct dffd_fit_work {
     dffd_closest closest;   // the current model's closest-point hierarchy
+    // What the last attachment pass left, for the options' warm_start: its hierarchy's facets and
+    // vertices and its attractors (0 when none is usable); the attractors' order and last
+    // triangles (order, hit_tri) stay from it.
+    uint32_t warm_points, warm_facets, warm_vertices;
     uint32_t max_controls;  // the limits': the stride of the per-worker scratch below
     uint32_t workers;       // per-worker scratch copies (the limits' max_workers, at least 1)
     uint64_t cap_blocks;    // 3 x 3 blocks the normal matrices can hold (the limits')
@@ -186,6 +190,10 @@ void start_attachments(dffd_fit_work* f, const double* points, uint32_t n);
 // Attaches every attractor to its closest facet of w->verts (the first pass builds the
 // hierarchy, later ones refit it): the hit_* arrays and dist.
 dffd_status attach(FitRun& pr, bool refit);
+// Whether the last attachment pass left a hierarchy of as many facets, over as many vertices, for
+// as many attractors as pr has: then it can be refit and its order and triangles kept as hints
+// (the answers do not depend on the tree, the order or the hints; only the speed does).
+bool warm_usable(const FitRun& pr);
 // Median and RMS of w->dist (reordering it).
 void distance_figures(dffd_fit_work* f, uint32_t n, double* median, double* rms);
 // hit_w from hit_r by the run's kernel (median: of the distances, input units; the first
