@@ -1,7 +1,7 @@
 #!/bin/bash
 # The default lambda's law, chosen by the accuracy suite: for each law lambda = C (n / 10^4)^P,
 # every shape and scan size of bench_suite fitted with the defaults but that lambda (the robust
-# kernel, the stiffening fold guard, the 60-vertex mesh then its subdivision, 2 and 1 iterations),
+# kernel, the stiffening fold guard, the 60-vertex mesh then its subdivision, 3 and 1 iterations),
 # against the paper's method on the same scan. Prints one line per case (mean symmetric surface
 # distance over the covered region, x1e-3 L; inverted triangles; paper / this; for the warps the
 # covered region's vertex error to the truth, RMS over L, and the paper's) and, per law, the
@@ -22,7 +22,7 @@ for law in "${laws[@]}"; do
         l=$(awk -v c="$c" -v p="$p" -v n="$n" 'BEGIN { printf "%.6g", c * exp(p * log(n / 1e4)) }')
         for shape in warp bumps head_man lion_head devil nefertiti; do
             # The clean warps only at 10^4 (bench_suite adds a clean scan of the single size asked).
-            "$suite" --shape "$shape" --sizes "$n" --methods "paper,robust:$l:levels=60/240:its=2/1:sub" |
+            "$suite" --shape "$shape" --sizes "$n" --methods "paper,robust:$l:levels=60/240:its=3/1:sub" |
                 awk -F, -v law="$law" -v lam="$l" -v big="$n" '
                     /^#/ || $1 == "shape" { next }
                     $2 == "clean" && big != 10000 { next }

@@ -260,7 +260,7 @@ cmp -s "$tmp/fs.xyz" "$tmp/fs2.xyz" && cmp -s "$tmp/ft.obj" "$tmp/ft2.obj" || fa
 "$dffd" controls "$head" -n 30 -o "$tmp/fc.obj" 2>/dev/null || fail "controls -n 30"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fit.obj" --report "$tmp/fit.json" --truth "$tmp/ft.obj" \
     --stats 2>"$tmp/err" || fail "fit failed: $(cat "$tmp/err")"
-grep -qE '^fit: vertices=1487 controls=[0-9]+ observations=[0-9]+ iterations=3 freeze_s=[0-9.]+ fit_s=[0-9.]+ median_initial=[0-9.e+-]+ median_final=[0-9.e+-]+ ' "$tmp/err" ||
+grep -qE '^fit: vertices=1487 controls=[0-9]+ observations=[0-9]+ iterations=4 freeze_s=[0-9.]+ fit_s=[0-9.]+ median_initial=[0-9.e+-]+ median_final=[0-9.e+-]+ ' "$tmp/err" ||
     fail "fit stats line: $(cat "$tmp/err")"
 # The defaults: two levels (the control mesh, then its subdivision), the robust kernel.
 grep -qE ' levels=30,[0-9]+ weights=robust ' "$tmp/err" || fail "fit default levels and weights: $(cat "$tmp/err")"
@@ -281,7 +281,7 @@ awk -v a="$tb" -v b="$ta" 'BEGIN { exit !(b < 0.6 * a) }' || fail "fit: truth rm
 [ "$(grep -c '^v ' "$tmp/fit.obj")" = 1487 ] || fail "fit output vertex count"
 cmp -s <(grep '^f ' "$tmp/fit.obj") <(grep '^f ' "$tmp/ft.obj") || fail "fit output faces differ from the model's"
 # The report: three iterations with their figures, then the final ones.
-[ "$(grep -c '"iteration": ' "$tmp/fit.json")" = 3 ] || fail "report iterations"
+[ "$(grep -c '"iteration": ' "$tmp/fit.json")" = 4 ] || fail "report iterations"
 for key in median_distance rms_distance cost_before cost_after lm_steps termination seconds; do
     [ "$(grep -o "\"$key\": " "$tmp/fit.json" | wc -l)" -ge 3 ] || fail "report lacks $key per iteration"
 done

@@ -201,7 +201,7 @@ TEST_CASE("levels: subdivision refines the fitted control mesh: V + E points, 4 
     REQUIRE(dffd_levels_default(1487, m, controls, its, &refine) == 2);
     CHECK(refine == DFFD_LEVELS_SUBDIVIDE);
     CHECK(controls[1] == 4 * m);
-    CHECK(its[0] == 2);
+    CHECK(its[0] == 3);
     CHECK(its[1] == 1);
     CHECK(dffd_levels_default(1487, 100, controls, its, &refine) == 1);  // 400 > 1487 / 6
     Levels lv;

@@ -6,7 +6,7 @@
 #      misalignment, sampled with noise 0.5% of its size, 20% outliers, the back missing;
 #   2. align: a robust ICP (rigid + scale) of the generic head to the scan;
 #   3. an automatic control mesh of 60 vertices on the aligned head;
-#   4. fit with the defaults: coarse to fine (the control mesh, 2 iterations, then its
+#   4. fit with the defaults: coarse to fine (the control mesh, 3 iterations, then its
 #      subdivision, 1 iteration), the robust kernel, lambda 0.5 sqrt(n / 10^4), the stiffening fold guard;
 #   5. the paper's method on the same inputs (one level, exp weights, lambda 1, 3 iterations);
 #   6. the error to the truth before and after;
@@ -35,7 +35,7 @@ echo "   wrote out/head_aligned.obj and out/align_matrix.txt"
 echo "== 3. An automatic control mesh of 60 vertices (quadric edge collapse of the aligned head)"
 "$dffd" controls "$out/head_aligned.obj" -n 60 -o "$out/control60.obj" --stats 2>&1 | sed 's/^/   /'
 
-echo "== 4. Fit with the defaults: coarse to fine (60 controls, 2 iterations; subdivided, 1), robust weights, lambda auto"
+echo "== 4. Fit with the defaults: coarse to fine (60 controls, 3 iterations; subdivided, 1), robust weights, lambda auto"
 "$dffd" fit "$out/head_aligned.obj" "$out/control60.obj" "$out/scan.xyz" -o "$out/head_fitted.obj" \
     --report "$out/report.json" --stats 2>&1 | sed 's/^/   /'
 echo "   wrote out/head_fitted.obj and out/report.json"

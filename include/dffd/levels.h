@@ -105,7 +105,7 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
 /* The defaults of `dffd fit` (and of the Python module and the one-call fit), chosen by the
  * accuracy suite (bench/bench_suite.cpp, the README's "Accuracy"): two levels, the caller's
  * control mesh of control_vertices and its subdivision (DFFD_LEVELS_SUBDIVIDE: about four times
- * as many control points, bounded by 4 control_vertices), with 2 and then 1 outer iterations; one
+ * as many control points, bounded by 4 control_vertices), with 3 and then 1 outer iterations; one
  * level of 3 iterations when four times the control mesh would be more than a sixth of the
  * model's vertices. Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
  * the number of levels. */

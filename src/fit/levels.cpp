@@ -389,7 +389,7 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
         iterations[0] = 3;  // one level: the single fit's iterations
         return 1;
     }
-    iterations[0] = 2;
+    iterations[0] = 3;
     controls[1] = (uint32_t)finer;
     iterations[1] = 1;
     return 2;

@@ -218,7 +218,7 @@ def test_fit_report_and_binding(scene):
     assert rep["format"] == "dffd fit report 2"
     assert rep["lambda"] == 0.5 * math.sqrt(len(P) / 1e4)  # dffd_fit_lambda_default
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
-    assert len(rep["iterations"]) == 3 and rep["workers"] == 1
+    assert len(rep["iterations"]) == 4 and rep["workers"] == 1  # 3 + 1: dffd_levels_default
     assert all(it["fold_stiffenings"] >= 0 for it in rep["iterations"])
     with pytest.raises(ValueError, match="folds must be 'stiffen', 'halve' or 'allow'"):
         dffd.fit(V, F, CV, CF, P, folds="never")
