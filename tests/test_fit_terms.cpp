@@ -33,6 +33,28 @@ std::vector<double> warped(const Model& m, double L, double amp) {
     return out;
 }
 
+// Model triangles of out turned more than 90 degrees from rest (or to no area; those without an
+// area at rest are skipped), counted here independently of the fit's own count.
+uint32_t turned_over(const std::vector<double>& rest, const std::vector<double>& out, const std::vector<uint32_t>& tri) {
+    uint32_t bad = 0;
+    for (size_t t = 0; t < tri.size(); t += 3) {
+        double n[2][3];
+        const std::vector<double>* v[2] = {&rest, &out};
+        for (int s = 0; s < 2; ++s) {
+            const double* a = &(*v[s])[3 * (size_t)tri[t]];
+            const double* b = &(*v[s])[3 * (size_t)tri[t + 1]];
+            const double* c = &(*v[s])[3 * (size_t)tri[t + 2]];
+            const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+            n[s][0] = e1[1] * e2[2] - e1[2] * e2[1];
+            n[s][1] = e1[2] * e2[0] - e1[0] * e2[2];
+            n[s][2] = e1[0] * e2[1] - e1[1] * e2[0];
+        }
+        if (n[0][0] * n[0][0] + n[0][1] * n[0][1] + n[0][2] * n[0][2] == 0) continue;  // no normal at rest
+        bad += !(n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2] > 0);
+    }
+    return bad;
+}
+
 }  // namespace
 
 TEST_CASE("robust kernel: w = exp(-|r| / max(3 sigma_MAD, median d0)), against a brute-force MAD") {
@@ -364,23 +386,7 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
     for (uint32_t k = 0; k < 5; ++k)
         CHECK(rep.it[k].lambda == doctest::Approx(2.0 * std::pow(0.01, k / 4.0)).epsilon(1e-12));
-    uint32_t inverted = 0;
-    for (size_t t = 0; t < S.head.tri.size(); t += 3) {
-        double n0[3], n1[3];
-        for (int pass = 0; pass < 2; ++pass) {
-            const std::vector<double>& x = pass ? fitted : S.head.xyz;
-            const double* a = &x[3 * (size_t)S.head.tri[t]];
-            const double* b = &x[3 * (size_t)S.head.tri[t + 1]];
-            const double* c = &x[3 * (size_t)S.head.tri[t + 2]];
-            const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-            double* nn = pass ? n1 : n0;
-            nn[0] = u[1] * v[2] - u[2] * v[1];
-            nn[1] = u[2] * v[0] - u[0] * v[2];
-            nn[2] = u[0] * v[1] - u[1] * v[0];
-        }
-        if (n0[0] * n0[0] + n0[1] * n0[1] + n0[2] * n0[2] == 0) continue;
-        inverted += !(n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2] > 0);
-    }
+    const uint32_t inverted = turned_over(S.head.xyz, fitted, S.head.tri);
     CHECK(rep.inverted_final == inverted);
     MESSAGE("inverted triangles after a fit down to lambda 0.02: " << inverted);
     std::vector<double> d(n);
@@ -396,27 +402,6 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     CHECK(rep.p95_final == doctest::Approx(lower_kth(d, (size_t)((uint64_t)(n - 1) * 95 / 100))).epsilon(1e-12));
     CHECK(rep.p90_final == doctest::Approx(lower_kth(d, (size_t)((uint64_t)(n - 1) * 90 / 100))).epsilon(1e-12));
     CHECK(rep.median_final == doctest::Approx(lower_kth(d, (n - 1) / 2)).epsilon(1e-12));
-}
-
-// Model triangles of out turned more than 90 degrees from rest (or to no area), counted here
-// independently of the fit's own count.
-uint32_t turned_over(const std::vector<double>& rest, const std::vector<double>& out, const std::vector<uint32_t>& tri) {
-    uint32_t bad = 0;
-    for (size_t t = 0; t < tri.size(); t += 3) {
-        double n[2][3];
-        const std::vector<double>* v[2] = {&rest, &out};
-        for (int s = 0; s < 2; ++s) {
-            const double* a = &(*v[s])[3 * (size_t)tri[t]];
-            const double* b = &(*v[s])[3 * (size_t)tri[t + 1]];
-            const double* c = &(*v[s])[3 * (size_t)tri[t + 2]];
-            const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-            n[s][0] = e1[1] * e2[2] - e1[2] * e2[1];
-            n[s][1] = e1[2] * e2[0] - e1[0] * e2[2];
-            n[s][2] = e1[0] * e2[1] - e1[1] * e2[0];
-        }
-        bad += !(n[0][0] * n[1][0] + n[0][1] * n[1][1] + n[0][2] * n[1][2] > 0);
-    }
-    return bad;
 }
 
 TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving or stiffening, none turns over") {

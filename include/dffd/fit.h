@@ -217,10 +217,6 @@ const char* dffd_fit_termination_str(uint32_t termination);
 typedef struct dffd_fit_iteration {  /* one outer iteration */
     double median_distance; /* data-to-model distances at the attachment (input units) */
     double rms_distance;
-    double mean_distance;   /* ... their mean, 90th and 95th percentiles (lower) and largest */
-    double p90_distance;
-    double p95_distance;
-    double max_distance;
     double cost_before;     /* C at the start of the LM */
     double cost_after;
     uint32_t lm_steps;      /* factorisations */
@@ -261,6 +257,12 @@ typedef struct dffd_fit_report {
     double max_final;
     double landmark_rms_final;
     uint32_t inverted_final;
+    /* The same four distance figures at the first iteration's attachment (the start), as
+     * it[0]'s median and RMS; what dffd_levels reports as the final figures of the level before. */
+    double mean_start;
+    double p90_start;
+    double p95_start;
+    double max_start;
 } dffd_fit_report;
 
 /* The fit's working memory (the attachments, the normal matrices, the state: src/fit/fit_internal.h),

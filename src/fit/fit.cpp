@@ -491,7 +491,9 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         dffd_fit_iteration& rep = report->it[it];
         rep.median_distance = med;
         rep.rms_distance = rms;
-        final_distances(f, n_points, &rep.mean_distance, &rep.p90_distance, &rep.p95_distance, &rep.max_distance);
+        if (it == 0)
+            final_distances(f, n_points, &report->mean_start, &report->p90_start, &report->p95_start,
+                            &report->max_start);
         rep.attach_seconds = t_attached - t_start;
         rep.mean_weight = mean_w;
         rep.landmark_rms = landmark_rms(pr, S);
@@ -515,7 +517,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         // The stiffening guard: the solve again from the same start with lambda doubled while
         // the model it gives folds a triangle that was not folded (f->verts is free here: the
         // next iteration deforms it again).
-        if (o->fold_guard == DFFD_FIT_FOLDS_STIFFEN) {
+        if (pr.folds == DFFD_FIT_FOLDS_STIFFEN) {
             const double lambda_it = pr.lambda;
             for (uint32_t k = 0; k < kStiffenings; ++k) {
                 deform(f, b, S, f->verts);

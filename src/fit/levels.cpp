@@ -259,10 +259,10 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
             const dffd_fit_iteration& first = report->level[k].it[0];
             prev.median_final = first.median_distance;
             prev.rms_final = first.rms_distance;
-            prev.mean_final = first.mean_distance;
-            prev.p90_final = first.p90_distance;
-            prev.p95_final = first.p95_distance;
-            prev.max_final = first.max_distance;
+            prev.mean_final = report->level[k].mean_start;
+            prev.p90_final = report->level[k].p90_start;
+            prev.p95_final = report->level[k].p95_start;
+            prev.max_final = report->level[k].max_start;
             prev.landmark_rms_final = first.landmark_rms;
             prev.inverted_final = first.inverted;  // final_attach_seconds stays 0: no pass of its own
         }
