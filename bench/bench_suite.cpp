@@ -269,6 +269,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t == "guard") m.folds = DFFD_FIT_FOLDS_HALVE;
         else if (t == "stiff") m.folds = DFFD_FIT_FOLDS_STIFFEN;
         else if (t == "allow") m.folds = DFFD_FIT_FOLDS_ALLOW;
+        else if (t == "local") m.folds = DFFD_FIT_FOLDS_LOCAL;
         else if (t == "sub") m.refine = DFFD_LEVELS_SUBDIVIDE;
         else if (t.rfind("mad=", 0) == 0) m.mad = std::atof(v.c_str());
         else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
@@ -573,6 +574,33 @@ int main(int argc, char** argv) {
             return true;
         };
         for (const std::string& mname : methods) {
+            if (mname == "floor") {
+                // Not a fit: the target itself simplified to the model's vertex count (free
+                // connectivity, QEM positions), judged like a fit. What a mesh of that size can
+                // reach, roughly: the fitted head keeps the generic head's connectivity.
+                std::vector<double> fx;
+                std::vector<uint32_t> ft;
+                const uint32_t nv = (uint32_t)start.vertex_count();
+                if (t.mesh.vertex_count() > nv) {
+                    if (!bench::control_mesh(t.mesh, nv, fx, ft, err)) {
+                        std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+                        return 1;
+                    }
+                } else {
+                    fx = t.mesh.xyz;
+                    ft = t.mesh.tri;
+                }
+                bench::Surface fm;
+                if (!fm.build(fx, ft, err)) {
+                    std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
+                    return 1;
+                }
+                const bench::SurfaceDistance d = bench::surface_distance(fm, target, covered, samples, 5);
+                std::printf("%s,%s,%u,floor,0,%.6g,%.6g,,,0,,\n", shape.c_str(), sc.kind.c_str(), sc.n, d.mean / L,
+                            d.p95 / L);
+                std::fflush(stdout);
+                continue;
+            }
             Method m;
             if (!parse_method(mname, m, err)) {
                 std::fprintf(stderr, "bench_suite: %s\n", err.c_str());

@@ -381,7 +381,7 @@ expect 3 'fsw3.txt: 3 weights for the [0-9]+ points' -- "$dffd" fit "$head" "$tm
 expect 2 'levels must be an integer in 1..4' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --levels 5
 expect 2 'iterations: 3 numbers for 2 levels' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --iterations 2,1,1
 expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --weights tukey
-expect 2 'folds must be stiffen, halve or allow' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds never
+expect 2 'folds must be local, stiffen, halve or allow' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds never
 expect 2 'give one of them' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds halve --fold-guard
 # --fold-guard is --folds halve, byte for byte; the report names each iteration's stiffenings.
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fg1.obj" --fold-guard --report "$tmp/fg1.json" 2>/dev/null &&

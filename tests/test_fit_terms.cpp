@@ -404,17 +404,17 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     CHECK(rep.median_final == doctest::Approx(lower_kth(d, (n - 1) / 2)).epsilon(1e-12));
 }
 
-TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving or stiffening, none turns over") {
+TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving or stiffening (global or local), none turns over") {
     Setup S;
     make_setup(S, 60, 6000);
     Rng r{61};
     std::vector<double> pts = sample(warped(S.head, S.L, 0.03), S.head.tri, 3000, r);
     for (int k = 0; k < 1000; ++k)
         for (int a = 0; a < 3; ++a) pts.push_back((r.uniform() - 0.5) * S.L);
-    uint32_t inverted[3];
-    double err[3];
+    uint32_t inverted[4];
+    double err[4];
     const std::vector<double> truth = warped(S.head, S.L, 0.03);
-    for (int guard = DFFD_FIT_FOLDS_ALLOW; guard <= DFFD_FIT_FOLDS_STIFFEN; ++guard) {
+    for (int guard = DFFD_FIT_FOLDS_ALLOW; guard <= DFFD_FIT_FOLDS_LOCAL; ++guard) {
         dffd_fit_options o;
         dffd_fit_options_default(&o);
         o.kernel = DFFD_FIT_KERNEL_NONE;
@@ -434,20 +434,25 @@ TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving o
             if (guard != DFFD_FIT_FOLDS_ALLOW) CHECK(rep.it[k].inverted == 0);  // each iteration starts without a fold
             halvings += rep.it[k].fold_halvings;
             stiffenings += rep.it[k].fold_stiffenings;
-            CHECK(rep.it[k].fold_stiffenings <= 8);
-            // The iteration's lambda: the options' doubled once per stiffening, exactly.
-            CHECK(rep.it[k].lambda == std::ldexp(o.lambda, (int)rep.it[k].fold_stiffenings));
+            const int s = (int)rep.it[k].fold_stiffenings;
+            CHECK(s <= (guard == DFFD_FIT_FOLDS_LOCAL ? 16 : 8));
+            // The iteration's lambda: the options' doubled once per stiffening, exactly (LOCAL:
+            // once per stiffening after its 8 local ones).
+            const int doublings = guard == DFFD_FIT_FOLDS_STIFFEN ? s : guard == DFFD_FIT_FOLDS_LOCAL ? std::max(0, s - 8) : 0;
+            CHECK(rep.it[k].lambda == std::ldexp(o.lambda, doublings));
         }
         CHECK((halvings > 0) == (guard == DFFD_FIT_FOLDS_HALVE));
-        CHECK((stiffenings > 0) == (guard == DFFD_FIT_FOLDS_STIFFEN));
+        CHECK((stiffenings > 0) == (guard == DFFD_FIT_FOLDS_STIFFEN || guard == DFFD_FIT_FOLDS_LOCAL));
     }
     MESSAGE("inverted triangles without a guard " << inverted[0] << ", halving " << inverted[1] << ", stiffening "
-                                                  << inverted[2] << "; vertex RMS to the truth " << err[0] << ", "
-                                                  << err[1] << ", " << err[2] << " L");
+                                                  << inverted[2] << ", local " << inverted[3] << "; vertex RMS to the truth "
+                                                  << err[0] << ", " << err[1] << ", " << err[2] << ", " << err[3] << " L");
     CHECK(inverted[0] > 0);  // the case folds: the guards have something to prevent
     CHECK(inverted[1] == 0);
     CHECK(inverted[2] == 0);
-    CHECK(err[2] < err[0]);  // the stiffened fit is closer to the truth than the folded one
+    CHECK(inverted[3] == 0);
+    CHECK(err[2] < err[0]);  // the stiffened fits are closer to the truth than the folded one
+    CHECK(err[3] < err[0]);
 }
 
 TEST_CASE("fold guards: an invalid mode or a non-finite rest is an invalid argument") {
@@ -457,10 +462,10 @@ TEST_CASE("fold guards: an invalid mode or a non-finite rest is an invalid argum
     std::vector<double> pts = sample(S.head.xyz, S.head.tri, 500, r);
     dffd_fit_options o;
     dffd_fit_options_default(&o);
-    CHECK(o.fold_guard == DFFD_FIT_FOLDS_STIFFEN);
+    CHECK(o.fold_guard == DFFD_FIT_FOLDS_LOCAL);
     std::vector<double> fitted;
     dffd_fit_report rep;
-    o.fold_guard = 3;
+    o.fold_guard = 4;
     CHECK(run(S, pts, o, fitted, rep) == DFFD_ERR_INVALID_ARGUMENT);
     o.fold_guard = -1;
     CHECK(run(S, pts, o, fitted, rep) == DFFD_ERR_INVALID_ARGUMENT);

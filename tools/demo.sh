@@ -7,7 +7,7 @@
 #   2. align: a robust ICP (rigid + scale) of the generic head to the scan;
 #   3. an automatic control mesh of 60 vertices on the aligned head;
 #   4. fit with the defaults: coarse to fine (the control mesh, 3 iterations, then its
-#      subdivision, 1 iteration), the robust kernel, lambda 0.5 sqrt(n / 10^4), the stiffening fold guard;
+#      subdivision, 1 iteration), the robust kernel, lambda 0.5 sqrt(n / 10^4), the local stiffening fold guard;
 #   5. the paper's method on the same inputs (one level, exp weights, lambda 1, 3 iterations);
 #   6. the error to the truth before and after;
 #   7. pictures of the head before and after the fit, the scan's points on the first;

@@ -139,13 +139,20 @@ typedef enum dffd_fit_folds {
     DFFD_FIT_FOLDS_HALVE = 1,   /* each LM step that would fold one is halved until it does not
                                    (at most 12 times, else not taken). The whole step shrinks, so
                                    a fold anywhere slows the fit everywhere */
-    DFFD_FIT_FOLDS_STIFFEN = 2  /* (default) after the outer iteration's solve, if the model it
+    DFFD_FIT_FOLDS_STIFFEN = 2, /* after the outer iteration's solve, if the model it
                                    gives folds a triangle, the solve is redone from the same
                                    start with lambda doubled, up to 8 times (then the stiffest
                                    solution is kept): the iteration's lambda is the smallest of
                                    lambda, 2 lambda, 4 lambda, ... that folds nothing. The data
                                    keep pulling at full strength, only the regulariser grows for
                                    that iteration (the report's lambda and fold_stiffenings) */
+    DFFD_FIT_FOLDS_LOCAL = 3    /* (default) as STIFFEN, but first only where the folds are: each
+                                   redo doubles the stiffness of the control triangles that touch
+                                   a control in the Sibson rows of a newly folded triangle's
+                                   corners, up to 8 times, while the rest of the control mesh
+                                   keeps its lambda; if folds remain, lambda is then doubled as
+                                   STIFFEN does, up to 8 times. The multipliers are 1 again at
+                                   every outer iteration */
 } dffd_fit_folds;
 
 struct dffd_fit_iteration;
@@ -179,7 +186,7 @@ typedef struct dffd_fit_options {
                                  (default): lambda throughout */
     double landmark_weight;   /* weight of the landmark term; default 1 */
     double normal_max_angle;  /* degrees, for dffd_fit_data.point_normals; default 60 */
-    int fold_guard;           /* dffd_fit_folds; default STIFFEN (ALLOW: the paper's) */
+    int fold_guard;           /* dffd_fit_folds; default LOCAL (ALLOW: the paper's) */
     /* The rest pose that folds are judged against (3 per model vertex), or NULL (default): the
      * binding's rest. dffd_levels gives every level the model as it came, so that a later level
      * cannot turn over what an earlier one bent. */
@@ -235,7 +242,8 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
                                   from the rest pose (or lost its area), at the attachment (the
                                   options' fold_rest, if given) */
     uint32_t fold_halvings;    /* steps halved by the fold guard in this iteration (HALVE) */
-    uint32_t fold_stiffenings; /* times lambda was doubled in this iteration (STIFFEN) */
+    uint32_t fold_stiffenings; /* solves redone by STIFFEN or LOCAL in this iteration (lambda
+                                  doublings, and LOCAL's local doublings first) */
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {

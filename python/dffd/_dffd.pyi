@@ -66,7 +66,7 @@ def fit(
     point_weights: Optional[Floats] = None,
     point_normals: Optional[Floats] = None,
     lambda_final: float = 0.0,
-    folds: str = "stiffen",
+    folds: str = "local",
     threads: Optional[int] = None,
     with_binding: bool = False,
     mask: Optional[Ints] = None,

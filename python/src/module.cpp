@@ -713,10 +713,11 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
     so.fit.weight2d = weight2d;
     so.fit.landmark_weight = landmark_weight;
     so.fit.lambda_final = lambda_final;
-    if (folds == "stiffen") so.fit.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    if (folds == "local") so.fit.fold_guard = DFFD_FIT_FOLDS_LOCAL;
+    else if (folds == "stiffen") so.fit.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
     else if (folds == "halve") so.fit.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") so.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
-    else throw py::value_error("folds must be 'stiffen', 'halve' or 'allow', not '" + folds + "'");
+    else throw py::value_error("folds must be 'local', 'stiffen', 'halve' or 'allow', not '" + folds + "'");
     so.threads = threads_arg(threads);
     if (observations2d.is_none() != cameras.is_none())
         throw py::value_error("observations2d and cameras go together");
@@ -957,17 +958,18 @@ PYBIND11_MODULE(_dffd, mod) {
             py::arg("levels") = py::none(), py::arg("refine") = "subdivide", py::arg("observations2d") = py::none(),
             py::arg("cameras") = py::none(), py::arg("weight2d") = 1.0, py::arg("landmarks") = py::none(),
             py::arg("landmark_weight") = 1.0, py::arg("point_weights") = py::none(),
-            py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("folds") = "stiffen",
+            py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("folds") = "local",
             py::arg("threads") = py::none(), py::arg("with_binding") = false, py::arg("mask") = py::none(),
             py::arg("binding") = py::none(),
             "fit(V, F, CV, CF, points, *, lam=None, iterations=None, weights='robust', levels=None, "
             "refine='subdivide', observations2d=None, cameras=None, weight2d=1.0, landmarks=None, "
-            "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, folds='stiffen', "
+            "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, folds='local', "
             "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
             "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level; weights: 'robust', "
-            "'exp' (the paper's) or 'none'; folds: 'stiffen' (lambda doubled while a solve would turn a model triangle "
+            "'exp' (the paper's) or 'none'; folds: 'local' (the stiffness doubled around the folds while a solve would "
+            "turn a model triangle over, then as 'stiffen'), 'stiffen' (lambda doubled while a solve would turn a model triangle "
             "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "
             "observations2d (j, 4) rows 'vertex camera u v' with cameras (c, 3, 4); landmarks (l, 4) rows 'vertex x y "
             "z'; point_weights (k,), point_normals (k, 3); mask: indices of model triangles that may not attract "

@@ -184,6 +184,22 @@ uint32_t new_folds(const FitRun& pr) {
     return bad;
 }
 
+uint32_t mark_hot_controls(const FitRun& pr) {
+    const dffd_binding* b = pr.b;
+    dffd_fit_work* f = pr.w;
+    memset(f->ctrl_hot, 0, pr.m);
+    uint32_t bad = 0;
+    for (uint32_t t = 0; t < b->n_triangles; ++t) {
+        const uint32_t* tri = b->triangles + 3 * (size_t)t;
+        if (f->folded[t] || !turned_over(pr, tri)) continue;
+        ++bad;
+        for (int c = 0; c < 3; ++c)
+            for (uint32_t e = b->row_start[tri[c]]; e < b->row_start[tri[c] + 1]; ++e)
+                if (b->col[e] < pr.m) f->ctrl_hot[b->col[e]] = 1;
+    }
+    return bad;
+}
+
 void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max) {
     *mean = *p90 = *p95 = *max = 0.0;
     if (n == 0) return;

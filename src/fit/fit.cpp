@@ -77,6 +77,8 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(facet_list, uint32_t, l->max_triangles);
     DFFD_CARVE(facet_used, uint8_t, l->max_triangles);
     DFFD_CARVE(folded, uint8_t, l->max_triangles);
+    DFFD_CARVE(tri_stiff, double, l->max_control_triangles);
+    DFFD_CARVE(ctrl_hot, uint8_t, mc);
     DFFD_CARVE(b_half, double, 2 * n3);
     DFFD_CARVE(rows_ctrl, uint32_t, mc * nw);
     DFFD_CARVE(rows_pos, uint32_t, mc * nw);
@@ -139,7 +141,7 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->robust_floor >= 0.0) || !isfinite(o->robust_floor) ||
         !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
-        !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_STIFFEN)
+        !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_LOCAL)
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
@@ -418,7 +420,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->lambda_final = 0.0;
     o->landmark_weight = 1.0;
     o->normal_max_angle = 60.0;
-    o->fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    o->fold_guard = DFFD_FIT_FOLDS_LOCAL;
     o->fold_rest = nullptr;
     o->final_figures = 1;
     o->warm_start = 0;
@@ -514,22 +516,43 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         memcpy(f->lin_point, S, sizeof(double) * n3);
         InnerProblem inner{&pr, f->lin_point, S, 0.0, 0};
         dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
-        // The stiffening guard: the solve again from the same start with lambda doubled while
-        // the model it gives folds a triangle that was not folded (f->verts is free here: the
-        // next iteration deforms it again).
-        if (pr.folds == DFFD_FIT_FOLDS_STIFFEN) {
+        // The stiffening guards: the solve again from the same start while the model it gives
+        // folds a triangle that was not folded (f->verts is free here: the next iteration deforms
+        // it again). STIFFEN doubles lambda each time; LOCAL first doubles, up to kStiffenings
+        // times, the stiffness of the control triangles touching a control in the rows of a new
+        // fold's corners (the rest of the control mesh keeps its lambda), then, if folds remain,
+        // goes on as STIFFEN. The multipliers are 1 again for the next iteration.
+        if (pr.folds == DFFD_FIT_FOLDS_STIFFEN || pr.folds == DFFD_FIT_FOLDS_LOCAL) {
             const double lambda_it = pr.lambda;
-            for (uint32_t k = 0; k < kStiffenings; ++k) {
+            const bool local = pr.folds == DFFD_FIT_FOLDS_LOCAL && n_control_triangles;
+            bool scaled = false;
+            if (local)
+                for (uint32_t t = 0; t < n_control_triangles; ++t) f->tri_stiff[t] = 1.0;
+            for (uint32_t k = 0; k < (local ? 2 : 1) * kStiffenings; ++k) {
                 deform(f, b, S, f->verts);
-                if (new_folds(pr) == 0) break;
+                if (local && k < kStiffenings) {
+                    if (mark_hot_controls(pr) == 0) break;
+                    for (uint32_t t = 0; t < n_control_triangles; ++t) {
+                        const uint32_t* c = control_triangles + 3 * (size_t)t;
+                        if (f->ctrl_hot[c[0]] | f->ctrl_hot[c[1]] | f->ctrl_hot[c[2]]) f->tri_stiff[t] *= 2.0;
+                    }
+                    scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, f->tri_stiff);
+                    scaled = true;
+                } else {
+                    if (new_folds(pr) == 0) break;
+                    pr.lambda *= 2.0;
+                }
                 memcpy(S, f->lin_point, sizeof(double) * n3);
-                pr.lambda *= 2.0;
                 InnerProblem again{&pr, f->lin_point, S, 0.0, 0};
                 sum = dffd::lm::solve(again, inner_options(*o, n_obs2d > 0));
                 ++rep.fold_stiffenings;
             }
             rep.lambda = pr.lambda;
             pr.lambda = lambda_it;
+            if (scaled) {  // K at rest again (the same terms, times 1: the same bits as at setup)
+                for (uint32_t t = 0; t < n_control_triangles; ++t) f->tri_stiff[t] = 1.0;
+                scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, f->tri_stiff);
+            }
         }
         rep.solve_seconds = tick() - t_assembled;
         rep.cost_before = sum.initial_cost;

@@ -80,6 +80,8 @@ struct dffd_fit_work {
     uint32_t* facet_list;  // the model triangles with face hits
     uint8_t* facet_used;   // per model triangle: in facet_list (all 0 between assemblies)
     uint8_t* folded;       // per model triangle: turned over at the outer iteration's start
+    double* tri_stiff;     // per control triangle: its stiffness multiplier (DFFD_FIT_FOLDS_LOCAL)
+    uint8_t* ctrl_hot;     // per control: in a newly folded triangle's rows (DFFD_FIT_FOLDS_LOCAL)
     uint32_t* edge_hits;   // the attachments on an edge or a vertex (the memory of sort_tmp)
     double* b_half;        // 2 x 3m: each half of the assembly's part of rhs
     // Per worker (max_controls each): a facet's merged Sibson rows (assemble.cpp, FacetRows).
@@ -206,6 +208,8 @@ double set_weights(FitRun& pr, double median, bool first);
 uint32_t inverted_triangles(const FitRun& pr, bool mark = false);
 // Model triangles of w->verts turned over that w->folded does not flag (new folds).
 uint32_t new_folds(const FitRun& pr);
+// The new folds' count, w->ctrl_hot set to 1 for the controls in their corners' rows (0 elsewhere).
+uint32_t mark_hot_controls(const FitRun& pr);
 // The final figures of the attractors' distances (w->dist, reordered): mean, 90th and 95th
 // percentiles (lower), largest.
 void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max);
@@ -233,6 +237,9 @@ void copy_normal_matrix(const FitRun& pr);
 // stiffness.cpp. K of the control triangles at rest (w->k_*; none: K = 0).
 dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
                              uint32_t* n_degenerate, uint32_t* first_degenerate);
+// w->k_val again, each control triangle's terms times scale[t] (the pattern unchanged).
+void scaled_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
+                      const double* scale);
 // lambda / 2 sum over the axes of S^T K S; its gradient added to gout when given.
 double regulariser(const FitRun& pr, const double* S, double* gout);
 // lambda K added to the factorisation's matrix A (its lower envelope).

@@ -52,10 +52,10 @@ dffd_status stiffness_terms(const double* xyz, uint32_t m, const uint32_t* trian
             const double cot = ((u[0] * w[0] + u[1] * w[1]) + u[2] * w[2]) / twice_area;
             // the edge (j, k) opposite vertex i
             const double h = 0.5 * cot;
-            add(v[j], v[j], h);
-            add(v[k], v[k], h);
-            add(v[j], v[k], -h);
-            add(v[k], v[j], -h);
+            add(t, v[j], v[j], h);
+            add(t, v[k], v[k], h);
+            add(t, v[j], v[k], -h);
+            add(t, v[k], v[j], -h);
         }
     }
     if (n_degenerate) *n_degenerate = bad;
@@ -108,12 +108,23 @@ dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, co
     f->k_start[m] = out;
     for (uint32_t e = 0; e < out; ++e) f->k_val[e] = 0.0;
     const dffd_status st = stiffness_terms(xyz, m, tri, nt, n_degenerate, first_degenerate,
-                                           [&](uint32_t r, uint32_t c, double v) {
+                                           [&](uint32_t, uint32_t r, uint32_t c, double v) {
                                                uint32_t e = f->k_start[r];
                                                while (f->k_col[e] != c) ++e;  // in the pattern by construction
                                                f->k_val[e] += v;
                                            });
     return st;
+}
+
+void scaled_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
+                      const double* scale) {
+    for (uint32_t e = 0; e < f->k_start[m]; ++e) f->k_val[e] = 0.0;
+    uint32_t bad, first;
+    stiffness_terms(xyz, m, tri, nt, &bad, &first, [&](uint32_t t, uint32_t r, uint32_t c, double v) {
+        uint32_t e = f->k_start[r];
+        while (f->k_col[e] != c) ++e;
+        f->k_val[e] += scale[t] * v;
+    });
 }
 
 // Stiffness energy lambda / 2 sum_axis S^T K S; gradient (lambda K kron I) S added to g.
@@ -162,7 +173,7 @@ dffd_status dffd_stiffness(const double* xyz, uint32_t m, const uint32_t* triang
     if (!xyz || !K || (!triangles && nt)) return DFFD_ERR_INVALID_ARGUMENT;
     memset(K, 0, sizeof(double) * (size_t)m * m);
     return stiffness_terms(xyz, m, triangles, nt, n_degenerate, first_degenerate,
-                           [&](uint32_t r, uint32_t c, double v) { K[(size_t)r * m + c] += v; });
+                           [&](uint32_t, uint32_t r, uint32_t c, double v) { K[(size_t)r * m + c] += v; });
 }
 
 }  // extern "C"

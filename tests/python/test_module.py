@@ -220,7 +220,7 @@ def test_fit_report_and_binding(scene):
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
     assert len(rep["iterations"]) == 4 and rep["workers"] == 1  # 3 + 1: dffd_levels_default
     assert all(it["fold_stiffenings"] >= 0 for it in rep["iterations"])
-    with pytest.raises(ValueError, match="folds must be 'stiffen', 'halve' or 'allow'"):
+    with pytest.raises(ValueError, match="folds must be 'local', 'stiffen', 'halve' or 'allow'"):
         dffd.fit(V, F, CV, CF, P, folds="never")
     X2, _, _ = dffd.fit(V, F, CV, CF, P, folds="allow", levels=1, iterations=1, threads=1)
     assert X2.shape == X.shape and np.isfinite(X2).all()

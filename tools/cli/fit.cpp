@@ -28,7 +28,7 @@ namespace {
 const char* kHelp =
     "usage: dffd fit MODEL CONTROL POINTS -o OUT [--levels K] [--refine subdivide|simplify]\n"
     "                [--lambda L|auto] [--iterations I[,I2,...]] [--weights robust|exp|none]\n"
-    "                [--lambda-final L] [--folds stiffen|halve|allow] [--binding B]\n"
+    "                [--lambda-final L] [--folds local|stiffen|halve|allow] [--binding B]\n"
     "                [--landmarks F] [--pp-model A.pp --pp-target B.pp] [--landmark-weight W]\n"
     "                [--columns SPEC] [--point-weights F] [--normal-angle DEG] [--mask F]\n"
     "                [--observations2d F --cameras F [--weight2d W]]\n"
@@ -42,7 +42,8 @@ const char* kHelp =
     "of MODEL's format keeps everything else MODEL has (OBJ vt/vn and the faces' corner\n"
     "indices, materials, groups, comments; every PLY property), with the normals recomputed.\n"
     "The defaults are those the accuracy suite chose (README, 'Accuracy'): the robust kernel,\n"
-    "lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened where a solve would fold the model,\n"
+    "lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened locally where a solve would fold the\n"
+    "model,\n"
     "and two levels: CONTROL (3 iterations), then CONTROL\n"
     "subdivided (1 iteration). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3\n"
     "--folds allow.\n"
@@ -58,10 +59,11 @@ const char* kHelp =
     "  --weights K        robust (default: exp(-d / s), s from the residuals' spread and the start),\n"
     "                     exp (the paper's: w = exp(-d / median d)) or none\n"
     "  --lambda-final L   lambda goes geometrically from --lambda to L over the iterations\n"
-    "  --folds F          what to do when a fit would turn a model triangle over: stiffen (default:\n"
-    "                     redo the iteration's solve with lambda doubled until it does not, up to\n"
-    "                     256 lambda), halve (halve the LM steps; slower fits) or allow (nothing:\n"
-    "                     the paper's); --fold-guard is --folds halve\n"
+    "  --folds F          what to do when a fit would turn a model triangle over: local (default:\n"
+    "                     redo the iteration's solve with the stiffness doubled around the folds,\n"
+    "                     up to 8 times, then as stiffen), stiffen (redo it with lambda doubled\n"
+    "                     until it does not, up to 256 lambda), halve (halve the LM steps; slower\n"
+    "                     fits) or allow (nothing: the paper's); --fold-guard is --folds halve\n"
     "  --binding B        a binding from 'dffd freeze MODEL CONTROL' (skips the freeze; --levels 1)\n"
     "  --landmarks F      3D landmarks 'k x y z': model vertex k belongs at (x, y, z)\n"
     "  --pp-model A.pp --pp-target B.pp   MeshLab picked points matched by name: each model pick\n"
@@ -228,13 +230,14 @@ int cmd_fit(int argc, char** argv) {
         return fail(cmd, kExitUsage, "--lambda-final must be a number > 0");
     if (args.has("--lambda-final") && lambda_arg != "auto" && !(opt.lambda > 0))
         return fail(cmd, kExitUsage, "--lambda-final needs --lambda > 0");
-    const std::string folds = args.get("--folds", args.has("--fold-guard") ? "halve" : "stiffen");
+    const std::string folds = args.get("--folds", args.has("--fold-guard") ? "halve" : "local");
     if (args.has("--folds") && args.has("--fold-guard"))
         return fail(cmd, kExitUsage, "--fold-guard is --folds halve: give one of them");
-    if (folds == "stiffen") opt.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
+    if (folds == "local") opt.fold_guard = DFFD_FIT_FOLDS_LOCAL;
+    else if (folds == "stiffen") opt.fold_guard = DFFD_FIT_FOLDS_STIFFEN;
     else if (folds == "halve") opt.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") opt.fold_guard = DFFD_FIT_FOLDS_ALLOW;
-    else return fail(cmd, kExitUsage, "--folds must be stiffen, halve or allow");
+    else return fail(cmd, kExitUsage, "--folds must be local, stiffen, halve or allow");
     // The final closest-point pass only gives the report's and the stats line's figures.
     opt.final_figures = args.has("--report") || args.has("--stats") || args.has("--json") ? 1 : 0;
     if (args.has("--weight2d") && (!parse_double(args.get("--weight2d"), opt.weight2d) || opt.weight2d < 0))
