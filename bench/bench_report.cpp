@@ -498,8 +498,8 @@ int main(int argc, char** argv) {
                   "thousandths of L (the start's bounding-box diagonal); inv: inverted model triangles; time: the "
                   "whole fit, freeze(s) included, one thread. **paper**: lambda 1, weights exp, 3 iterations, one "
                   "level, no fold guard (the paper's method); **robust**: the robust kernel at the default lambda "
-                  "(0.5 sqrt(n / 10^4)) with the default fold guard (lambda doubled while a solve would turn a "
-                  "model triangle over), 3 iterations, one level; **default** (`dffd fit`'s): the same, coarse to "
+                  "(0.5 sqrt(n / 10^4)) with the default fold guard (the stiffness doubled around the folds while a "
+                  "solve would turn a model triangle over), 3 iterations, one level; **default** (`dffd fit`'s): the same, coarse to "
                   "fine (the 60-vertex mesh, 3 iterations, then its subdivision, 1 iteration).\n\n";
             md += "| shape | scan | points | start | paper: mean / p95, inv, time | robust | default | paper / default "
                   "|\n|---|---|---|---|---|---|---|---|\n";

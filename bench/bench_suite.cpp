@@ -225,7 +225,7 @@ struct Method {
     double lambda_final = 0.0;
     std::vector<uint32_t> levels;
     std::vector<uint32_t> its;  // per level (one value: every level)
-    int folds = DFFD_FIT_FOLDS_STIFFEN;  // dffd_fit_folds (the paper: ALLOW)
+    int folds = DFFD_FIT_FOLDS_LOCAL;  // dffd_fit_folds: the core's default (parse_method; the paper: ALLOW)
     bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
     bool auto_levels = false;   // dffd_levels_default of the control mesh
     uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
@@ -237,6 +237,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
     m.name = name;
     dffd_fit_options d;
     dffd_fit_options_default(&d);
+    m.folds = d.fold_guard;
     std::vector<std::string> tok;
     for (size_t p = 0; p <= name.size();) {
         const size_t q = std::min(name.find(':', p), name.size());

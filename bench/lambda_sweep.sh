@@ -1,7 +1,7 @@
 #!/bin/bash
 # The default lambda's law, chosen by the accuracy suite: for each law lambda = C (n / 10^4)^P,
 # every shape and scan size of bench_suite fitted with the defaults but that lambda (the robust
-# kernel, the stiffening fold guard, the 60-vertex mesh then its subdivision, 3 and 1 iterations),
+# kernel, the local stiffening fold guard, the 60-vertex mesh then its subdivision, 3 and 1 iterations),
 # against the paper's method on the same scan. Prints one line per case (mean symmetric surface
 # distance over the covered region, x1e-3 L; inverted triangles; paper / this; for the warps the
 # covered region's vertex error to the truth, RMS over L, and the paper's) and, per law, the

@@ -435,10 +435,10 @@ TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving o
             halvings += rep.it[k].fold_halvings;
             stiffenings += rep.it[k].fold_stiffenings;
             const int s = (int)rep.it[k].fold_stiffenings;
-            CHECK(s <= (guard == DFFD_FIT_FOLDS_LOCAL ? 16 : 8));
+            CHECK(s <= (guard == DFFD_FIT_FOLDS_LOCAL ? 14 : 8));
             // The iteration's lambda: the options' doubled once per stiffening, exactly (LOCAL:
-            // once per stiffening after its 8 local ones).
-            const int doublings = guard == DFFD_FIT_FOLDS_STIFFEN ? s : guard == DFFD_FIT_FOLDS_LOCAL ? std::max(0, s - 8) : 0;
+            // once per stiffening after its 6 local ones).
+            const int doublings = guard == DFFD_FIT_FOLDS_STIFFEN ? s : guard == DFFD_FIT_FOLDS_LOCAL ? std::max(0, s - 6) : 0;
             CHECK(rep.it[k].lambda == std::ldexp(o.lambda, doublings));
         }
         CHECK((halvings > 0) == (guard == DFFD_FIT_FOLDS_HALVE));

@@ -20,6 +20,11 @@ using dffd::kPassBatch;
 
 // The stiffening fold guard's lambda doublings per outer iteration (at most 256 lambda).
 constexpr uint32_t kStiffenings = 8;
+// The local fold guard's doublings around the folds before it doubles lambda (at most 64 times
+// the stiffness there). Chosen by the suite's lion, man and face mask at 10^4 and 10^5 points:
+// 3, 4 and 5 local rounds each lose a case (worse than the paper's method, or under 1.5x), 8 is
+// slower and no better.
+constexpr uint32_t kLocalStiffenings = 6;
 
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
@@ -518,8 +523,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         dffd::lm::Summary sum = dffd::lm::solve(inner, inner_options(*o, n_obs2d > 0));
         // The stiffening guards: the solve again from the same start while the model it gives
         // folds a triangle that was not folded (f->verts is free here: the next iteration deforms
-        // it again). STIFFEN doubles lambda each time; LOCAL first doubles, up to kStiffenings
-        // times, the stiffness of the control triangles touching a control in the rows of a new
+        // it again). STIFFEN doubles lambda each time; LOCAL first doubles, up to
+        // kLocalStiffenings times, the stiffness of the control triangles touching a control in the rows of a new
         // fold's corners (the rest of the control mesh keeps its lambda), then, if folds remain,
         // goes on as STIFFEN. The multipliers are 1 again for the next iteration.
         if (pr.folds == DFFD_FIT_FOLDS_STIFFEN || pr.folds == DFFD_FIT_FOLDS_LOCAL) {
@@ -528,9 +533,9 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
             bool scaled = false;
             if (local)
                 for (uint32_t t = 0; t < n_control_triangles; ++t) f->tri_stiff[t] = 1.0;
-            for (uint32_t k = 0; k < (local ? 2 : 1) * kStiffenings; ++k) {
+            for (uint32_t k = 0; k < (local ? kLocalStiffenings : 0) + kStiffenings; ++k) {
                 deform(f, b, S, f->verts);
-                if (local && k < kStiffenings) {
+                if (local && k < kLocalStiffenings) {
                     if (mark_hot_controls(pr) == 0) break;
                     for (uint32_t t = 0; t < n_control_triangles; ++t) {
                         const uint32_t* c = control_triangles + 3 * (size_t)t;

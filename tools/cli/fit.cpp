@@ -61,7 +61,7 @@ const char* kHelp =
     "  --lambda-final L   lambda goes geometrically from --lambda to L over the iterations\n"
     "  --folds F          what to do when a fit would turn a model triangle over: local (default:\n"
     "                     redo the iteration's solve with the stiffness doubled around the folds,\n"
-    "                     up to 8 times, then as stiffen), stiffen (redo it with lambda doubled\n"
+    "                     up to 6 times, then as stiffen), stiffen (redo it with lambda doubled\n"
     "                     until it does not, up to 256 lambda), halve (halve the LM steps; slower\n"
     "                     fits) or allow (nothing: the paper's); --fold-guard is --folds halve\n"
     "  --binding B        a binding from 'dffd freeze MODEL CONTROL' (skips the freeze; --levels 1)\n"
