@@ -230,6 +230,8 @@ struct Method {
     bool auto_levels = false;   // dffd_levels_default of the control mesh
     uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
     double mad = 0, floor = -1;              // :mad=C, :floor=F (the robust kernel's; default: the core's)
+    uint32_t more = 0;                       // :more=N, more_iterations (default: 0; 'default': dffd fit's)
+    double drop = -1;                        // :drop=X, more_min_drop (default: the core's)
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -254,6 +256,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         m.folds = d.fold_guard;
         m.auto_lambda = true;
         m.auto_levels = true;
+        m.more = DFFD_LEVELS_MORE_ITERATIONS;
     } else if (tok[0] == "none" || tok[0] == "exp" || tok[0] == "robust") {
         m.kernel = tok[0] == "none" ? DFFD_FIT_KERNEL_NONE : tok[0] == "exp" ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_ROBUST;
     } else {
@@ -273,6 +276,8 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t == "local") m.folds = DFFD_FIT_FOLDS_LOCAL;
         else if (t == "sub") m.refine = DFFD_LEVELS_SUBDIVIDE;
         else if (t.rfind("mad=", 0) == 0) m.mad = std::atof(v.c_str());
+        else if (t.rfind("more=", 0) == 0) m.more = (uint32_t)std::atoi(v.c_str());
+        else if (t.rfind("drop=", 0) == 0) m.drop = std::atof(v.c_str());
         else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
         else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
@@ -303,6 +308,8 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     o.fold_guard = m.folds;
     if (m.mad > 0) o.robust_mad_factor = m.mad;
     if (m.floor >= 0) o.robust_floor = m.floor;
+    o.more_iterations = m.more;
+    if (m.drop >= 0) o.more_min_drop = m.drop;
 }
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every

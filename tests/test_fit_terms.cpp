@@ -477,3 +477,76 @@ TEST_CASE("fold guards: an invalid mode or a non-finite rest is an invalid argum
     rest[7] = S.head.xyz[7];
     CHECK(run(S, pts, o, fitted, rep) == DFFD_OK);
 }
+
+TEST_CASE("more iterations: each one added follows a drop of the median beyond more_min_drop, and equals asking for it") {
+    Setup S;
+    make_setup(S, 60, 6000);  // the head's 1487 vertices and 3000 points on its triangles
+    Rng r{63};
+    // A large warp: the fit still moves after one iteration, so there is something to add.
+    const std::vector<double> pts = sample(warped(S.head, S.L, 0.08), S.head.tri, 3000, r);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    CHECK(o.more_iterations == 0);  // the core adds none unless asked (dffd fit asks: DFFD_LEVELS_MORE_ITERATIONS)
+    CHECK(o.more_min_drop == 0.1);
+    o.iterations = 1;
+    o.more_iterations = 5;
+    o.more_min_drop = 0.05;
+    std::vector<double> fitted;
+    dffd_fit_report rep;
+    REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
+    MESSAGE("iterations run " << rep.iterations << " (1 asked, up to 5 more)");
+    REQUIRE(rep.iterations >= 2);  // seed 63: the first iteration drops the median by far more than 5%
+    REQUIRE(rep.iterations <= 6);
+    // Iteration k >= 1 exists only because the median at its start fell by more than 5% from
+    // the one before; a stop before the cap means the last drop was not enough.
+    for (uint32_t k = 1; k < rep.iterations; ++k)
+        CHECK(rep.it[k].median_distance < 0.95 * rep.it[k - 1].median_distance);
+    if (rep.iterations < 6) CHECK(!(rep.median_final < 0.95 * rep.it[rep.iterations - 1].median_distance));
+    // A higher bar stops before the cap: the last drop was not enough.
+    {
+        dffd_fit_options high = o;
+        high.more_min_drop = 0.3;
+        std::vector<double> fh;
+        dffd_fit_report rh;
+        REQUIRE(run(S, pts, high, fh, rh) == DFFD_OK);
+        MESSAGE("with more_min_drop 0.3: " << rh.iterations << " iterations");
+        CHECK(rh.iterations >= 2);
+        CHECK(rh.iterations < 6);
+        for (uint32_t k = 1; k < rh.iterations; ++k) CHECK(rh.it[k].median_distance < 0.7 * rh.it[k - 1].median_distance);
+        CHECK(!(rh.median_final < 0.7 * rh.it[rh.iterations - 1].median_distance));
+    }
+    // The same bits as a fit asked for that many iterations outright.
+    dffd_fit_options same = o;
+    same.iterations = rep.iterations;
+    same.more_iterations = 0;
+    std::vector<double> fitted2;
+    dffd_fit_report rep2;
+    REQUIRE(run(S, pts, same, fitted2, rep2) == DFFD_OK);
+    CHECK(rep2.iterations == rep.iterations);
+    CHECK(std::memcmp(fitted.data(), fitted2.data(), sizeof(double) * fitted.size()) == 0);
+    CHECK(rep2.median_final == rep.median_final);
+    // Without the final figures the same iterations run (their pass measures the drop).
+    dffd_fit_options quiet = o;
+    quiet.final_figures = 0;
+    REQUIRE(run(S, pts, quiet, fitted2, rep2) == DFFD_OK);
+    CHECK(rep2.iterations == rep.iterations);
+    CHECK(std::memcmp(fitted.data(), fitted2.data(), sizeof(double) * fitted.size()) == 0);
+    CHECK(rep2.median_final == 0.0);
+    // A schedule stays at lambda_final in the added iterations.
+    dffd_fit_options sched = o;
+    sched.iterations = 2;
+    sched.lambda = 1.0;
+    sched.lambda_final = 0.25;
+    sched.more_min_drop = 0.0;  // any drop adds one
+    REQUIRE(run(S, pts, sched, fitted2, rep2) == DFFD_OK);
+    for (uint32_t k = 2; k < rep2.iterations; ++k) CHECK(rep2.it[k].lambda == 0.25);
+    // Bad values are refused.
+    dffd_fit_options bad = o;
+    bad.more_min_drop = 1.0;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+    bad.more_min_drop = NAN;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+    bad = o;
+    bad.more_iterations = DFFD_FIT_MAX_ITERATIONS + 1;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+}

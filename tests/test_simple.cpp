@@ -114,6 +114,7 @@ TEST_CASE("simple: the defaults are dffd fit's plan, and the levels' run bit for
     dffd_fit_options fo;
     dffd_fit_options_default(&fo);
     fo.lambda = dffd_fit_lambda_default(s.np());
+    fo.more_iterations = DFFD_LEVELS_MORE_ITERATIONS;  // dffd fit's, with its default iterations
     std::vector<double> ref(3 * (size_t)s.n());
     dffd_levels_report rep;
     const dffd_fit_data d = data_of(s);

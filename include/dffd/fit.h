@@ -205,6 +205,13 @@ typedef struct dffd_fit_options {
      * on the tree, the order or the hints); when the counts of triangles, vertices or attractors
      * differ the run starts cold. 0 (default): cold. */
     int warm_start;
+    /* Up to this many outer iterations more than `iterations` (default 0: none), one at a time
+     * while the fit is still moving: another iteration runs when the median distance measured at
+     * the start of the next one (the pass that gives the final figures) is below (1 -
+     * more_min_drop) times the one before. dffd_levels uses it at its last level only. A
+     * stiffness schedule (lambda_final) stays at lambda_final in the added iterations. */
+    uint32_t more_iterations;
+    double more_min_drop;     /* default 0.1 */
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);

@@ -108,7 +108,10 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
  * as many control points, bounded by 4 control_vertices), with 3 and then 1 outer iterations; one
  * level of 3 iterations when four times the control mesh would be more than a sixth of the
  * model's vertices. Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
- * the number of levels. */
+ * the number of levels. With these iterations, `dffd fit` also lets its last level run up to
+ * DFFD_LEVELS_MORE_ITERATIONS more while the fit still moves (dffd_fit_options.more_iterations,
+ * more_min_drop 0.1). */
+#define DFFD_LEVELS_MORE_ITERATIONS 3
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
                              uint32_t* iterations, uint32_t* refine);
 

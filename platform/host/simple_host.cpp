@@ -158,6 +158,7 @@ void dffd_simple_options_default(dffd_simple_options* o) {
     dffd_fit_options_default(&o->fit);
     o->lambda_auto = 1;
     o->refine = DFFD_LEVELS_SUBDIVIDE;
+    o->fit.more_iterations = DFFD_LEVELS_MORE_ITERATIONS;
 }
 
 dffd_simple* dffd_simple_create(void) {
@@ -264,6 +265,7 @@ dffd_status dffd_simple_run(dffd_simple* h, const double* model, uint32_t n, con
     }
 
     dffd_fit_options opt = so.fit;
+    if (so.n_iterations) opt.more_iterations = 0;  // iterations asked for: exactly those
     if (so.lambda_auto) opt.lambda = dffd_fit_lambda_default(data->n_points);
     if (!(opt.lambda >= 0) || !std::isfinite(opt.lambda))
         return input_error(DFFD_ERR_INVALID_ARGUMENT, "lambda must be a finite number >= 0");

@@ -967,7 +967,7 @@ PYBIND11_MODULE(_dffd, mod) {
             "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
-            "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level; weights: 'robust', "
+            "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level (None: 3 then 1, and up to 3 more at the last level while the median distance falls by over 10 percent an iteration); weights: 'robust', "
             "'exp' (the paper's) or 'none'; folds: 'local' (the stiffness doubled around the folds while a solve would "
             "turn a model triangle over, then as 'stiffen'), 'stiffen' (lambda doubled while a solve would turn a model triangle "
             "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "

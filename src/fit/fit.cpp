@@ -146,7 +146,8 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->robust_floor >= 0.0) || !isfinite(o->robust_floor) ||
         !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
-        !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_LOCAL)
+        !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_LOCAL ||
+        o->more_iterations > DFFD_FIT_MAX_ITERATIONS || !(o->more_min_drop >= 0.0) || !(o->more_min_drop < 1.0))
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
@@ -426,6 +427,8 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->landmark_weight = 1.0;
     o->normal_max_angle = 60.0;
     o->fold_guard = DFFD_FIT_FOLDS_LOCAL;
+    o->more_iterations = 0;
+    o->more_min_drop = 0.1;
     o->fold_rest = nullptr;
     o->final_figures = 1;
     o->warm_start = 0;
@@ -468,10 +471,14 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
 
     // The options' clock, if any (0 without one).
     auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
-    for (uint32_t it = 0; it <= o->iterations; ++it) {
+    // The iterations to run: o->iterations, and more while more_iterations allows (see fit.h).
+    uint32_t n_its = o->iterations, more_left = o->more_iterations;
+    double prev_med = 0.0;
+    for (uint32_t it = 0; it <= n_its; ++it) {
         const double t_start = tick();
         deform(f, b, S, f->verts);
-        if (it == o->iterations && !o->final_figures) break;  // the model is deformed; no figures wanted
+        const bool may_extend = more_left > 0 && it == n_its && it > 0 && n_points && n_its < DFFD_FIT_MAX_ITERATIONS;
+        if (it == n_its && !o->final_figures && !may_extend) break;  // the model is deformed; no figures wanted
         if (n_points) {
             const dffd_status st = attach(pr, it > 0 || warm);
             if (st != DFFD_OK) return st;
@@ -480,12 +487,17 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         // Weights from the distances (the median of the same distances the report shows).
         if (n_points) {
             distance_figures(f, n_points, &med, &rms);
+            if (may_extend && med < (1.0 - o->more_min_drop) * prev_med) {
+                ++n_its;
+                --more_left;
+            }
             // distance_figures reordered f->dist: the weights come from r (not after the last
             // attachment, which only gives the final figures).
-            if (it < o->iterations) mean_w = set_weights(pr, med, it == 0);
+            if (it < n_its) mean_w = set_weights(pr, med, it == 0);
         }
         const double t_attached = tick();
-        if (it == o->iterations) {
+        if (it == n_its && !o->final_figures) break;  // measured for more_iterations only
+        if (it == n_its) {
             report->median_final = med;
             report->rms_final = rms;
             report->final_attach_seconds = t_attached - t_start;
@@ -497,6 +509,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         }
         dffd_fit_iteration& rep = report->it[it];
         rep.median_distance = med;
+        prev_med = med;
         rep.rms_distance = rms;
         if (it == 0)
             final_distances(f, n_points, &report->mean_start, &report->p90_start, &report->p95_start,
@@ -507,7 +520,9 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         rep.inverted = inverted_triangles(pr, true);
         // The stiffness schedule: lambda to lambda_final geometrically over the iterations.
         if (o->lambda_final > 0.0 && o->iterations > 1)
-            pr.lambda = o->lambda * dffd_exp((double)it / (o->iterations - 1) * dffd_log(o->lambda_final / o->lambda));
+            pr.lambda = it >= o->iterations ? o->lambda_final
+                                                : o->lambda * dffd_exp((double)it / (o->iterations - 1) *
+                                                                       dffd_log(o->lambda_final / o->lambda));
         rep.lambda = pr.lambda;
         if (n_points) assemble(pr);
         else {

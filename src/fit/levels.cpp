@@ -251,6 +251,7 @@ dffd_status run_levels(dffd_levels* lv, const double* model, uint32_t n_vertices
         const bool next_iterates = k + 1 < l.n_levels && (iterations ? iterations[k + 1] : o->iterations) > 0;
         if (next_iterates) ok.final_figures = 0;
         ok.warm_start = k > 0;  // the same model triangles and data as the level before
+        if (k + 1 < l.n_levels) ok.more_iterations = 0;  // at the last level only
         st = dffd_fit_run(&w->fit, &w->binding[k], w->control_tri[k], w->n_control_tri[k], data, &ok,
                           w->displacement[k], w->shape, &report->level[k]);
         if (st != DFFD_OK) return st;

@@ -45,7 +45,7 @@ const char* kHelp =
     "lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened locally where a solve would fold the\n"
     "model,\n"
     "and two levels: CONTROL (3 iterations), then CONTROL\n"
-    "subdivided (1 iteration). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3\n"
+    "subdivided (1 iteration, and up to 3 more while the fit still moves). The paper's method: --levels 1 --weights exp --lambda 1 --iterations 3\n"
     "--folds allow.\n"
     "\n"
     "  --levels K         control meshes, coarse to fine (1..4; default: 2, or 1 when four times\n"
@@ -55,7 +55,8 @@ const char* kHelp =
     "                     (the fitted model simplified to 4x the vertices)\n"
     "  --lambda L         regulariser weight, the paper's lambda (default auto: 0.5 sqrt(n / 10^4))\n"
     "  --iterations I     outer iterations per level, one number or one per level (default 3,1\n"
-    "                     with two levels, 3 with one)\n"
+    "                     with two levels, 3 with one, and then at the last level up to 3 more,\n"
+    "                     each while the last one lowered the median distance by over 10%)\n"
     "  --weights K        robust (default: exp(-d / s), s from the residuals' spread and the start),\n"
     "                     exp (the paper's: w = exp(-d / median d)) or none\n"
     "  --lambda-final L   lambda goes geometrically from --lambda to L over the iterations\n"
@@ -487,6 +488,7 @@ int cmd_fit(int argc, char** argv) {
     Progress prog;
     uint32_t total_its = 0;
     for (uint32_t k = 0; k < L; ++k) total_its += plan.iterations[k];
+    if (!so.n_iterations) total_its += so.fit.more_iterations;  // at most that many more at the last level
     prog.total = total_its;
     prog.verbose = args.has("--verbose");
     prog.seconds.reserve(total_its);  // the callback must not allocate: it runs inside the fit

@@ -55,8 +55,10 @@ typedef enum dffd_simple_stage {
 typedef void (*dffd_simple_hook_fn)(void* user, uint32_t stage, int after);
 
 typedef struct dffd_simple_options {
-    /* Every level's fit options (dffd_fit_options_default; the robust kernel). Their lambda is
-     * used only when lambda_auto is 0; their iterations never (see below). parallel: the
+    /* Every level's fit options (dffd_fit_options_default, the robust kernel, but
+     * more_iterations DFFD_LEVELS_MORE_ITERATIONS). Their lambda is used only when lambda_auto
+     * is 0; their iterations never (see below), their more_iterations only with the default
+     * iterations (n_iterations 0), at the last level. parallel: the
      * caller's workers, or NULL for a pool of `threads` made by the run. */
     dffd_fit_options fit;
     int lambda_auto;        /* nonzero (default): lambda = dffd_fit_lambda_default(n_points) */
