@@ -123,7 +123,9 @@ typedef struct dffd_simple_info {
     dffd_error core_error; /* the core's record of a freeze or levels failure (status.h) */
     uint32_t n_levels;     /* levels planned */
     uint32_t controls[DFFD_LEVELS_MAX];   /* control-mesh vertices planned per level */
-    uint32_t iterations[DFFD_LEVELS_MAX]; /* outer iterations per level */
+    uint32_t iterations[DFFD_LEVELS_MAX]; /* outer iterations per level, as planned (the last level
+                                             may run up to fit.more_iterations more: the report
+                                             has the count run) */
     double lambda;         /* the lambda used (auto resolved) */
     uint32_t workers;      /* workers the fit had (1: the calling thread) */
     double freeze_seconds; /* the freezes (levels: each level's refinement and freeze) */
