@@ -218,6 +218,7 @@ int cmd_fit(int argc, char** argv) {
         return fail(cmd, kExitUsage, std::string("expected MODEL CONTROL POINTS -o OUT\n") + kHelp);
     dffd_fit_options opt;
     dffd_fit_options_default(&opt);
+    opt.more_iterations = DFFD_LEVELS_MORE_ITERATIONS;  // as the one-call fit (dffd_simple_options_default)
     const std::string lambda_arg = args.get("--lambda", "auto");
     if (lambda_arg != "auto" && (!parse_double(lambda_arg, opt.lambda) || opt.lambda < 0))
         return fail(cmd, kExitUsage, "--lambda must be a number >= 0 or auto");
@@ -488,7 +489,7 @@ int cmd_fit(int argc, char** argv) {
     Progress prog;
     uint32_t total_its = 0;
     for (uint32_t k = 0; k < L; ++k) total_its += plan.iterations[k];
-    if (!so.n_iterations) total_its += so.fit.more_iterations;  // at most that many more at the last level
+    if (!so.n_iterations) total_its += opt.more_iterations;  // at most that many more at the last level
     prog.total = total_its;
     prog.verbose = args.has("--verbose");
     prog.seconds.reserve(total_its);  // the callback must not allocate: it runs inside the fit
