@@ -225,7 +225,7 @@ struct Method {
     double lambda_final = 0.0;
     std::vector<uint32_t> levels;
     std::vector<uint32_t> its;  // per level (one value: every level)
-    int folds = DFFD_FIT_FOLDS_LOCAL;  // dffd_fit_folds: the core's default (parse_method; the paper: ALLOW)
+    int folds = DFFD_FIT_FOLDS_LOCAL;  // dffd_fit_folds (parse_method sets the core's default; the paper: ALLOW)
     bool auto_lambda = false;   // dffd_fit_lambda_default of the scan's size
     bool auto_levels = false;   // dffd_levels_default of the control mesh
     uint32_t refine = DFFD_LEVELS_SIMPLIFY;  // :sub for DFFD_LEVELS_SUBDIVIDE
@@ -253,7 +253,6 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
     } else if (tok[0] == "default") {  // dffd fit's defaults: the core's kernel, levels and lambda
         m.kernel = d.kernel;
         m.lambda_final = d.lambda_final;
-        m.folds = d.fold_guard;
         m.auto_lambda = true;
         m.auto_levels = true;
         m.more = DFFD_LEVELS_MORE_ITERATIONS;

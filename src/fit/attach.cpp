@@ -176,26 +176,19 @@ uint32_t inverted_triangles(const FitRun& pr, bool mark) {
     return bad;
 }
 
-uint32_t new_folds(const FitRun& pr) {
-    const dffd_binding* b = pr.b;
-    uint32_t bad = 0;
-    for (uint32_t t = 0; t < b->n_triangles; ++t)
-        bad += !pr.w->folded[t] && turned_over(pr, b->triangles + 3 * (size_t)t);
-    return bad;
-}
-
-uint32_t mark_hot_controls(const FitRun& pr) {
+uint32_t new_folds(const FitRun& pr, bool mark_hot) {
     const dffd_binding* b = pr.b;
     dffd_fit_work* f = pr.w;
-    memset(f->ctrl_hot, 0, pr.m);
+    if (mark_hot) memset(f->ctrl_hot, 0, pr.m);
     uint32_t bad = 0;
     for (uint32_t t = 0; t < b->n_triangles; ++t) {
         const uint32_t* tri = b->triangles + 3 * (size_t)t;
         if (f->folded[t] || !turned_over(pr, tri)) continue;
         ++bad;
-        for (int c = 0; c < 3; ++c)
-            for (uint32_t e = b->row_start[tri[c]]; e < b->row_start[tri[c] + 1]; ++e)
-                if (b->col[e] < pr.m) f->ctrl_hot[b->col[e]] = 1;
+        if (mark_hot)
+            for (int c = 0; c < 3; ++c)
+                for (uint32_t e = b->row_start[tri[c]]; e < b->row_start[tri[c] + 1]; ++e)
+                    if (b->col[e] < pr.m) f->ctrl_hot[b->col[e]] = 1;
     }
     return bad;
 }

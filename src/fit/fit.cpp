@@ -551,7 +551,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
             for (uint32_t k = 0; k < (local ? kLocalStiffenings : 0) + kStiffenings; ++k) {
                 deform(f, b, S, f->verts);
                 if (local && k < kLocalStiffenings) {
-                    if (mark_hot_controls(pr) == 0) break;
+                    if (new_folds(pr, true) == 0) break;
                     for (uint32_t t = 0; t < n_control_triangles; ++t) {
                         const uint32_t* c = control_triangles + 3 * (size_t)t;
                         if (f->ctrl_hot[c[0]] | f->ctrl_hot[c[1]] | f->ctrl_hot[c[2]]) f->tri_stiff[t] *= 2.0;
@@ -569,10 +569,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
             }
             rep.lambda = pr.lambda;
             pr.lambda = lambda_it;
-            if (scaled) {  // K at rest again (the same terms, times 1: the same bits as at setup)
-                for (uint32_t t = 0; t < n_control_triangles; ++t) f->tri_stiff[t] = 1.0;
-                scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, f->tri_stiff);
-            }
+            if (scaled)  // K at rest again: the same terms as at setup, the same bits
+                scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, nullptr);
         }
         rep.solve_seconds = tick() - t_assembled;
         rep.cost_before = sum.initial_cost;

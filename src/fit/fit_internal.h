@@ -206,10 +206,9 @@ double set_weights(FitRun& pr, double median, bool first);
 // pr.fold_rest (or whose area vanished while the rest had some); with mark, also flags them in
 // w->folded (1: turned over, 0: not).
 uint32_t inverted_triangles(const FitRun& pr, bool mark = false);
-// Model triangles of w->verts turned over that w->folded does not flag (new folds).
-uint32_t new_folds(const FitRun& pr);
-// The new folds' count, w->ctrl_hot set to 1 for the controls in their corners' rows (0 elsewhere).
-uint32_t mark_hot_controls(const FitRun& pr);
+// Model triangles of w->verts turned over that w->folded does not flag (new folds); with
+// mark_hot, w->ctrl_hot is 1 for the controls in their corners' rows and 0 elsewhere.
+uint32_t new_folds(const FitRun& pr, bool mark_hot = false);
 // The final figures of the attractors' distances (w->dist, reordered): mean, 90th and 95th
 // percentiles (lower), largest.
 void final_distances(dffd_fit_work* f, uint32_t n, double* mean, double* p90, double* p95, double* max);
@@ -237,7 +236,7 @@ void copy_normal_matrix(const FitRun& pr);
 // stiffness.cpp. K of the control triangles at rest (w->k_*; none: K = 0).
 dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
                              uint32_t* n_degenerate, uint32_t* first_degenerate);
-// w->k_val again, each control triangle's terms times scale[t] (the pattern unchanged).
+// w->k_val again, each control triangle's terms times scale[t] (NULL: K at rest; the pattern unchanged).
 void scaled_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
                       const double* scale);
 // lambda / 2 sum over the axes of S^T K S; its gradient added to gout when given.

@@ -66,6 +66,19 @@ dffd_status stiffness_terms(const double* xyz, uint32_t m, const uint32_t* trian
 
 }  // namespace
 
+// f->k_val over the pattern k_start / k_col: the terms of dffd_stiffness, each control triangle's
+// times scale[t] (NULL: as they are).
+static dffd_status stiffness_values(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
+                             const double* scale, uint32_t* n_degenerate, uint32_t* first_degenerate) {
+    for (uint32_t e = 0; e < f->k_start[m]; ++e) f->k_val[e] = 0.0;
+    return stiffness_terms(xyz, m, tri, nt, n_degenerate, first_degenerate,
+                           [&](uint32_t t, uint32_t r, uint32_t c, double v) {
+                               uint32_t e = f->k_start[r];
+                               while (f->k_col[e] != c) ++e;  // in the pattern by construction
+                               f->k_val[e] += scale ? scale[t] * v : v;
+                           });
+}
+
 // f->k_start, k_col, k_val for the control triangles (none: K = 0, no entries). Uses f->ctrl_scratch
 // as scratch.
 dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
@@ -106,25 +119,13 @@ dffd_status sparse_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, co
             if (e == b0 || f->k_col[e] != f->k_col[e - 1]) f->k_col[out++] = f->k_col[e];
     }
     f->k_start[m] = out;
-    for (uint32_t e = 0; e < out; ++e) f->k_val[e] = 0.0;
-    const dffd_status st = stiffness_terms(xyz, m, tri, nt, n_degenerate, first_degenerate,
-                                           [&](uint32_t, uint32_t r, uint32_t c, double v) {
-                                               uint32_t e = f->k_start[r];
-                                               while (f->k_col[e] != c) ++e;  // in the pattern by construction
-                                               f->k_val[e] += v;
-                                           });
-    return st;
+    return stiffness_values(f, xyz, m, tri, nt, nullptr, n_degenerate, first_degenerate);
 }
 
 void scaled_stiffness(dffd_fit_work* f, const double* xyz, uint32_t m, const uint32_t* tri, uint32_t nt,
                       const double* scale) {
-    for (uint32_t e = 0; e < f->k_start[m]; ++e) f->k_val[e] = 0.0;
     uint32_t bad, first;
-    stiffness_terms(xyz, m, tri, nt, &bad, &first, [&](uint32_t t, uint32_t r, uint32_t c, double v) {
-        uint32_t e = f->k_start[r];
-        while (f->k_col[e] != c) ++e;
-        f->k_val[e] += scale[t] * v;
-    });
+    stiffness_values(f, xyz, m, tri, nt, scale, &bad, &first);
 }
 
 // Stiffness energy lambda / 2 sum_axis S^T K S; gradient (lambda K kron I) S added to g.

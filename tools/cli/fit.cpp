@@ -216,8 +216,11 @@ int cmd_fit(int argc, char** argv) {
     if (args.positional.size() != 3 || !args.has("-o"))
         return fail(cmd, kExitUsage, std::string("expected MODEL CONTROL POINTS -o OUT\n") + kHelp);
     dffd_fit_options opt;
-    dffd_fit_options_default(&opt);
-    opt.more_iterations = DFFD_LEVELS_MORE_ITERATIONS;  // as the one-call fit (dffd_simple_options_default)
+    {
+        dffd_simple_options defaults;  // dffd fit's are the one-call fit's (added iterations included)
+        dffd_simple_options_default(&defaults);
+        opt = defaults.fit;
+    }
     const std::string lambda_arg = args.get("--lambda", "auto");
     if (lambda_arg != "auto" && (!parse_double(lambda_arg, opt.lambda) || opt.lambda < 0))
         return fail(cmd, kExitUsage, "--lambda must be a number >= 0 or auto");
