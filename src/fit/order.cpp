@@ -24,52 +24,54 @@ namespace fit {
 
 namespace {
 
-// A dot product in a fixed order (four running sums, then (s0 + s1) + (s2 + s3)): the same bits
-// on every machine, and four independent chains instead of one.
-inline double dot(const double* a, const double* b, uint32_t n) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-    uint32_t p = 0;
-    for (; p + 4 <= n; p += 4) {
-        s0 += a[p] * b[p];
-        s1 += a[p + 1] * b[p + 1];
-        s2 += a[p + 2] * b[p + 2];
-        s3 += a[p + 3] * b[p + 3];
-    }
-    for (; p < n; ++p) s0 += a[p] * b[p];
-    return (s0 + s1) + (s2 + s3);
-}
-
-// Four dot products of a0 .. a3 with b, each exactly as dot() (the same four running sums, the
-// same final adds): the same bits, with four times the independent chains (dot alone waits on
-// its adds' latency).
-inline void dot4(const double* a0, const double* a1, const double* a2, const double* a3, const double* b,
-                 uint32_t n, double* out) {
-    double s[4][4] = {{0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0}};
-    const double* a[4] = {a0, a1, a2, a3};
+// R dot products of a[0] .. a[R - 1] with b, each in a fixed order: four running sums (element p
+// into sum p mod 4; the tail's into sum 0), then (s0 + s1) + (s2 + s3). The same bits on every
+// machine and for every R (R = 1 is the plain dot product); R rows share each load of b, and
+// each row has four independent chains instead of one.
+template <int R>
+inline void dotn(const double* const* a, const double* b, uint32_t n, double* out) {
+    double s[R][4];
     uint32_t p = 0;
 #if defined(__SSE2__)
     // The running sums two to a register, lane by lane the same IEEE operations.
-    __m128d x[4][2];
-    for (int r = 0; r < 4; ++r) x[r][0] = x[r][1] = _mm_setzero_pd();
+    __m128d x[R][2];
+    for (int r = 0; r < R; ++r) x[r][0] = x[r][1] = _mm_setzero_pd();
     for (; p + 4 <= n; p += 4) {
         const __m128d b0 = _mm_loadu_pd(b + p), b1 = _mm_loadu_pd(b + p + 2);
-        for (int r = 0; r < 4; ++r) {
+        for (int r = 0; r < R; ++r) {
             x[r][0] = _mm_add_pd(x[r][0], _mm_mul_pd(_mm_loadu_pd(a[r] + p), b0));
             x[r][1] = _mm_add_pd(x[r][1], _mm_mul_pd(_mm_loadu_pd(a[r] + p + 2), b1));
         }
     }
-    for (int r = 0; r < 4; ++r) {
+    for (int r = 0; r < R; ++r) {
         _mm_storeu_pd(s[r], x[r][0]);
         _mm_storeu_pd(s[r] + 2, x[r][1]);
     }
 #else
+    for (int r = 0; r < R; ++r) s[r][0] = s[r][1] = s[r][2] = s[r][3] = 0.0;
     for (; p + 4 <= n; p += 4)
-        for (int r = 0; r < 4; ++r)
+        for (int r = 0; r < R; ++r)
             for (int c = 0; c < 4; ++c) s[r][c] += a[r][p + c] * b[p + c];
 #endif
     for (; p < n; ++p)
-        for (int r = 0; r < 4; ++r) s[r][0] += a[r][p] * b[p];
-    for (int r = 0; r < 4; ++r) out[r] = (s[r][0] + s[r][1]) + (s[r][2] + s[r][3]);
+        for (int r = 0; r < R; ++r) s[r][0] += a[r][p] * b[p];
+    for (int r = 0; r < R; ++r) out[r] = (s[r][0] + s[r][1]) + (s[r][2] + s[r][3]);
+}
+
+inline double dot(const double* a, const double* b, uint32_t n) {
+    double d;
+    dotn<1>(&a, b, n, &d);
+    return d;
+}
+
+// dotn for a count known only at run time (1 to 4).
+inline void dot_rows(const double* const* a, uint32_t count, const double* b, uint32_t n, double* out) {
+    switch (count) {
+        case 1: dotn<1>(a, b, n, out); break;
+        case 2: dotn<2>(a, b, n, out); break;
+        case 3: dotn<3>(a, b, n, out); break;
+        default: dotn<4>(a, b, n, out); break;
+    }
 }
 
 constexpr uint32_t kPanel = 32;
@@ -94,8 +96,8 @@ inline void row_entries(double* A, const uint32_t* env, const uint64_t* off, uin
     }
 }
 
-// Task g: rows p1 + 4 g .. + 3 (below the panel), their entries in the panel's columns; four
-// rows that start at the same column for a given column share its dot4.
+// Task g: rows p1 + 4 g .. + 3 (below the panel), their entries in the panel's columns; the rows
+// that start at the same column for a given column share its loads (dotn).
 void panel_rows(void* ctx, uint32_t g, uint32_t) {
     const CholCtx& cc = *(const CholCtx*)ctx;
     const uint32_t n = cc.n;
@@ -115,23 +117,31 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
     for (uint32_t j = cc.p0; j < cc.p1; ++j) {
         const double* rj = cc.A + cc.off[j];
         const uint32_t fj = cc.env[j];
+        const double inv = 1.0 / rj[j - fj];
+        // The rows that reach column j, in runs of the same start lo = max(f, fj) (a group often
+        // straddles two block rows of different envelopes); each run shares its loads of row j.
         uint32_t lo[4];
-        bool same = true;
+        bool todo[4];
         for (uint32_t q = 0; q < 4; ++q) {
             lo[q] = f[q] > fj ? f[q] : fj;
-            same = same && f[q] <= j && lo[q] == lo[0];
+            todo[q] = f[q] <= j;
         }
-        const double inv = 1.0 / rj[j - fj];
-        if (same) {
+        for (uint32_t q = 0; q < 4; ++q) {
+            if (!todo[q]) continue;
+            const double* a[4];
+            uint32_t rows[4], nr = 0;
+            for (uint32_t k = q; k < 4; ++k)
+                if (todo[k] && lo[k] == lo[q]) {
+                    todo[k] = false;
+                    rows[nr] = k;
+                    a[nr++] = r[k] + (lo[q] - f[k]);
+                }
             double d[4];
-            const uint32_t l0 = lo[0];
-            dot4(r[0] + (l0 - f[0]), r[1] + (l0 - f[1]), r[2] + (l0 - f[2]), r[3] + (l0 - f[3]), rj + (l0 - fj),
-                 j - l0, d);
-            for (uint32_t q = 0; q < 4; ++q) r[q][j - f[q]] = (r[q][j - f[q]] - d[q]) * inv;
-        } else {
-            for (uint32_t q = 0; q < 4; ++q)
-                if (f[q] <= j)
-                    r[q][j - f[q]] = (r[q][j - f[q]] - dot(r[q] + (lo[q] - f[q]), rj + (lo[q] - fj), j - lo[q])) * inv;
+            dot_rows(a, nr, rj + (lo[q] - fj), j - lo[q], d);
+            for (uint32_t k = 0; k < nr; ++k) {
+                double& e = r[rows[k]][j - f[rows[k]]];
+                e = (e - d[k]) * inv;
+            }
         }
     }
 }
