@@ -490,6 +490,63 @@ TEST_CASE("workers: the same bits with 1, 2 and 3 threads and with scrambled tas
     }
 }
 
+TEST_CASE("envelope Cholesky: the AVX and the build's kernels give the same bits, and L L^T = A") {
+    // A random symmetric, strictly diagonally dominant matrix (hence positive definite) whose row
+    // i has entries from column env[i] on: by 3 x 3 blocks of random block envelopes (as the fit's)
+    // and, second, row by row; 600 rows (beyond kParallelCholesky: the panels go through
+    // run_tasks). The factor must reproduce A to 1e-13 relative (an independent product, in long
+    // double) and the two kernels must agree bit for bit.
+    for (int by_blocks = 1; by_blocks >= 0; --by_blocks) {
+        const uint32_t seed = 4242u + (uint32_t)by_blocks, n = 600;
+        CAPTURE(seed);
+        Rng r(seed);
+        std::vector<uint32_t> env(n);
+        for (uint32_t i = 0; i < n; ++i) {
+            const uint32_t I = i / 3;
+            if (by_blocks) {
+                if (i % 3 == 0) env[i] = 3 * (I - std::min<uint32_t>(I, (uint32_t)(r.uniform() * 60)));
+                else env[i] = env[i - 1];
+            } else {
+                env[i] = i - std::min<uint32_t>(i, (uint32_t)(r.uniform() * 200));
+            }
+        }
+        std::vector<uint64_t> off(n + 1);
+        for (uint32_t i = 0; i < n; ++i) off[i + 1] = off[i] + (i - env[i]) + 1;
+        std::vector<double> A(off[n]);
+        std::vector<double> absrow(n, 0.0);
+        for (uint32_t i = 0; i < n; ++i)
+            for (uint32_t j = env[i]; j < i; ++j) {
+                const double v = 2.0 * r.uniform() - 1.0;
+                A[off[i] + (j - env[i])] = v;
+                absrow[i] += std::fabs(v);
+                absrow[j] += std::fabs(v);
+            }
+        for (uint32_t i = 0; i < n; ++i) A[off[i] + (i - env[i])] = 1.0 + absrow[i];
+        std::vector<double> L0 = A, L1 = A;
+        REQUIRE(dffd::fit::cholesky_env_kernel(L0.data(), n, env.data(), off.data(), dffd::kInline, false));
+        REQUIRE(dffd::fit::cholesky_env_kernel(L1.data(), n, env.data(), off.data(), dffd::kInline, true));
+        CHECK(std::memcmp(L0.data(), L1.data(), L0.size() * sizeof(double)) == 0);
+        // The entry points' own: the dispatching cholesky_env gives the same bits too.
+        std::vector<double> L2 = A;
+        REQUIRE(dffd::fit::cholesky_env(L2.data(), n, env.data(), off.data(), dffd::kInline));
+        CHECK(std::memcmp(L0.data(), L2.data(), L0.size() * sizeof(double)) == 0);
+        double worst = 0.0;
+        for (uint32_t i = 0; i < n; ++i)
+            for (uint32_t j = env[i]; j <= i; ++j) {
+                long double s = 0.0L;
+                const uint32_t lo = std::max(env[i], env[j]);
+                for (uint32_t k = lo; k <= j; ++k)
+                    s += (long double)L0[off[i] + (k - env[i])] * (long double)L0[off[j] + (k - env[j])];
+                const double a = A[off[i] + (j - env[i])];
+                worst = std::max(worst, (double)std::fabs(s - (long double)a) / A[off[i] + (i - env[i])]);
+            }
+        CHECK(worst < 1e-13);
+        MESSAGE(std::string(by_blocks ? "block" : "row") << " envelopes: " << off[n] << " entries, largest |L L^T - A| / A_ii "
+                                              << worst << ", AVX kernels "
+                                              << std::string(dffd::fit::cholesky_env_avx_available() ? "taken" : "not available"));
+    }
+}
+
 TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one block less is the capacity status") {
     uint32_t controls = 0;
     SUBCASE("60 controls (the whole lower triangle)") { controls = 60; }

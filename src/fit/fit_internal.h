@@ -7,7 +7,7 @@
 //                  and the gradient, the passes over the stored matrices;
 //   stiffness.cpp  the cotangent stiffness of the control mesh;
 //   order.cpp      the controls' reverse Cuthill-McKee order, the envelope storage and its
-//                  Cholesky factorisation.
+//                  Cholesky factorisation (its kernels: envelope_kernels.h).
 // Tests and benchmarks include it to read the attachments and the matrices (dffd_fit.work).
 #ifndef DFFD_FIT_INTERNAL_H
 #define DFFD_FIT_INTERNAL_H
@@ -250,6 +250,12 @@ dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, 
 // Cholesky of the lower envelope in place (env: each row's first column, off: where it starts);
 // false when the matrix is not positive definite. Panels on the workers from 128 unknowns on.
 bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const Workers& workers);
+// For the tests: whether cholesky_env takes its AVX kernels on this processor (x86-64 built by
+// GCC, the processor and the system with AVX), and cholesky_env by the chosen kernels (the AVX
+// ones only when available, else the build's own); both give the same bits.
+bool cholesky_env_avx_available();
+bool cholesky_env_kernel(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const Workers& workers,
+                         bool avx_kernel);
 // Solves L L^T x = x with the factor of cholesky_env.
 void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, const uint64_t* off, double* x);
 
