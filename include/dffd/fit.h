@@ -55,11 +55,16 @@ extern "C" {
 #endif
 
 #define DFFD_FIT_MAX_ITERATIONS 64
+/* The most control points a fit takes (corners included). Beyond a few thousand, size the
+ * normal matrices by their envelope (max_envelope_blocks, dffd_fit_envelope_blocks): the whole
+ * triangle grows as the square of the controls. */
+#define DFFD_FIT_MAX_CONTROLS (1u << 20)
 
 typedef struct dffd_fit_limits {
     uint32_t max_vertices;          /* model vertices */
     uint32_t max_triangles;         /* model triangles */
-    uint32_t max_controls;          /* control points, corners included (the binding's) */
+    uint32_t max_controls;          /* control points, corners included (the binding's), at most
+                                     * DFFD_FIT_MAX_CONTROLS */
     uint32_t max_control_triangles; /* control-mesh triangles (regulariser) */
     uint32_t max_observations;      /* 3D attractors */
     uint32_t max_observations2d;    /* 2D observations */

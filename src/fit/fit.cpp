@@ -28,7 +28,7 @@ constexpr uint32_t kLocalStiffenings = 6;
 
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
-           l->max_controls <= 4096 && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
+           l->max_controls <= DFFD_FIT_MAX_CONTROLS && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
            l->max_observations < (1u << 30) && l->max_observations2d < (1u << 30) &&
            l->max_cameras < (1u << 20) && l->max_control_triangles < (1u << 30) && l->max_workers <= kMaxWorkers &&
            l->max_landmarks < (1u << 24);
@@ -70,7 +70,6 @@ dffd_status layout(dffd_fit_work* f, dffd_arena* a, const dffd_fit_limits* l) {
     DFFD_CARVE(cover_end, uint32_t, n3);
     DFFD_CARVE(perm, uint32_t, mc);
     DFFD_CARVE(pos, uint32_t, mc);
-    DFFD_CARVE(coupling, uint64_t, mc * ((mc + 63) / 64));
     DFFD_CARVE(ctrl_scratch, uint32_t, mc);
     DFFD_CARVE(dperm, double, n3);
     DFFD_CARVE(perm_vec, double, n3);

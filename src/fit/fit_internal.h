@@ -63,7 +63,6 @@ struct dffd_fit_work {
     uint32_t* cover_end;  // 3m: the last row whose envelope reaches each column
     uint32_t* perm;     // m: the factorisation's order, position -> control (reverse Cuthill-McKee)
     uint32_t* pos;      // m: control -> position
-    uint64_t* coupling;  // m x ceil(m / 64) bits: which controls share a facet's rows
     uint32_t* ctrl_scratch;  // m: the order's couplings per control; the stiffness' row cursors
     double* dperm;      // 3m, factorisation's order: S - S0
     double* perm_vec;   // 3m, factorisation's order: the step's right side, then the step
@@ -245,7 +244,8 @@ double regulariser(const FitRun& pr, const double* S, double* gout);
 void add_stiffness(const FitRun& pr, double* A);
 
 // order.cpp. The order and the storage of the normal matrices for this run: perm, pos, bfirst,
-// fenv, block_off, row_off, cover_end. DFFD_ERR_CAPACITY when the envelope exceeds the limits.
+// fenv, block_off, row_off, cover_end (H and factor are its scratch: the coupling's lists and
+// bits). DFFD_ERR_CAPACITY when the envelope exceeds the limits.
 dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, uint32_t n_control_triangles);
 // Cholesky of the lower envelope in place (env: each row's first column, off: where it starts);
 // false when the matrix is not positive definite. Panels on the workers from 128 unknowns on.

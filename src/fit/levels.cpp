@@ -48,7 +48,7 @@ bool valid(const dffd_levels_limits* l) {
     if (!l || l->max_vertices < 5 || l->max_triangles == 0 || l->n_levels == 0 || l->n_levels > DFFD_LEVELS_MAX)
         return false;
     for (uint32_t k = 0; k < l->n_levels; ++k)
-        if (l->controls[k] < 4 || l->controls[k] > 4096 - kCorners) return false;
+        if (l->controls[k] < 4 || l->controls[k] > DFFD_FIT_MAX_CONTROLS - kCorners) return false;
     return l->refine <= DFFD_LEVELS_SUBDIVIDE;
 }
 
@@ -386,7 +386,7 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
     controls[0] = control_vertices;
     *refine = DFFD_LEVELS_SUBDIVIDE;
     const uint64_t finer = 4ull * control_vertices;
-    if (finer > model_vertices / 6 || finer + kCorners > 4096) {
+    if (finer > model_vertices / 6 || finer + kCorners > DFFD_FIT_MAX_CONTROLS) {
         iterations[0] = 3;  // one level: the single fit's iterations
         return 1;
     }

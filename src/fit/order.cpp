@@ -7,7 +7,10 @@
 // natural order and the dense factorisation; beyond, reverse Cuthill-McKee (BFS from a vertex of
 // least degree, neighbours by increasing degree then index, each component in turn, reversed),
 // whose envelope is a small fraction of the dense triangle for surface-like coupling, and the
-// envelope factorisation then costs sum over rows of (row width)^2 / 2 instead of n^3 / 6.
+// envelope factorisation then costs sum over rows of (row width)^2 / 2 instead of n^3 / 6. The
+// fit keeps the coupling as adjacency lists, built in the memory of its matrices before their
+// assembly (no memory of its own, none growing with m^2: they are at most twice the envelope);
+// the planner (dffd_fit_envelope_blocks) as bits in the caller's scratch.
 //
 // The factorisation keeps a fixed loop order (no reassociation: the same bits on every machine).
 #include "fit_internal.h"
@@ -68,39 +71,21 @@ using base::dot;
 inline bool cholesky_avx_usable() { return __builtin_cpu_supports("avx"); }
 #endif
 
-// The working arrays of envelope_order (m controls): the coupling bits (m ceil(m / 64) words),
-// degree, perm, pos, first (m each), and a facet's merged rows (idx: m, U: 3 m).
-struct OrderArrays {
-    uint64_t* adj;
-    uint32_t* degree;
-    uint32_t* perm;
-    uint32_t* pos;
-    uint32_t* first;  // per block row of the new order: its first coupled block column
-    uint32_t* idx;
-    double* U;
-};
-
-void envelope_order(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles,
-                    uint32_t n_control_triangles, const OrderArrays& w) {
-    if (m < kEnvelopeMin) {
-        for (uint32_t i = 0; i < m; ++i) {
-            w.perm[i] = w.pos[i] = i;
-            w.first[i] = 0;
-        }
-        return;
-    }
-    const size_t W = ((size_t)m + 63) / 64;
-    uint64_t* adj = w.adj;
-    memset(adj, 0, sizeof(uint64_t) * W * m);
-    auto couple_all = [&](const uint32_t* idx, uint32_t n) {
+// Which controls are coupled, for the controls [c0, c1): bit k of row i - c0 (W words a row) is
+// set when controls i and k share a model facet's or vertex's Sibson rows or a control triangle
+// (i with itself included). idx (m) and U (3 m) hold a facet's merged rows.
+void couple_rows(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles, uint32_t n_control_triangles,
+                 uint64_t* bits, size_t W, uint32_t c0, uint32_t c1, uint32_t* idx, double* U) {
+    memset(bits, 0, sizeof(uint64_t) * W * (c1 - c0));
+    auto couple_all = [&](const uint32_t* id, uint32_t n) {
         for (uint32_t s = 0; s < n; ++s) {
-            uint64_t* row = adj + (size_t)idx[s] * W;
-            for (uint32_t t = 0; t < n; ++t) row[idx[t] >> 6] |= 1ull << (idx[t] & 63);
+            if (id[s] - c0 >= c1 - c0) continue;  // outside [c0, c1) (unsigned)
+            uint64_t* row = bits + (size_t)(id[s] - c0) * W;
+            for (uint32_t t = 0; t < n; ++t) row[id[t] >> 6] |= 1ull << (id[t] & 63);
         }
     };
-    uint32_t* idx = w.idx;
     for (uint32_t t = 0; t < b->n_triangles; ++t)
-        couple_all(idx, facet_union(b, m, b->triangles + 3 * (size_t)t, idx, w.U));
+        couple_all(idx, facet_union(b, m, b->triangles + 3 * (size_t)t, idx, U));
     for (uint32_t k = 0; k < b->n_vertices; ++k) {  // vertices in no facet (2D observations)
         uint32_t n = 0;
         for (uint32_t e = b->row_start[k]; e < b->row_start[k + 1]; ++e)
@@ -108,14 +93,66 @@ void envelope_order(const dffd_binding* b, uint32_t m, const uint32_t* control_t
         couple_all(idx, n);
     }
     for (uint32_t t = 0; t < n_control_triangles; ++t) couple_all(control_triangles + 3 * (size_t)t, 3);
-    uint32_t* degree = w.degree;
-    uint32_t* perm = w.perm;
-    uint32_t* pos = w.pos;
-    for (uint32_t i = 0; i < m; ++i) {
+}
+
+// The coupling graph as bits (the planner's: m rows of W words) or as adjacency lists (the fit's:
+// control i's neighbours adj[start[i] .. start[i + 1]), increasing); either way each control's
+// neighbours in increasing order, itself included, so the order below is the same.
+struct BitGraph {
+    const uint64_t* bits;
+    size_t W;
+    uint32_t degree(uint32_t i) const {
         uint32_t d = 0;
-        for (size_t q = 0; q < W; ++q) d += (uint32_t)__builtin_popcountll(adj[i * W + q]);
-        degree[i] = d;
+        for (size_t q = 0; q < W; ++q) d += (uint32_t)__builtin_popcountll(bits[i * W + q]);
+        return d;
     }
+    template <class F>
+    void each(uint32_t i, F f) const {
+        const uint64_t* row = bits + (size_t)i * W;
+        for (size_t q = 0; q < W; ++q)
+            for (uint64_t x = row[q]; x; x &= x - 1) f((uint32_t)(q * 64 + (size_t)__builtin_ctzll(x)));
+    }
+};
+
+struct ListGraph {
+    const uint32_t* start;
+    const uint32_t* adj;
+    uint32_t degree(uint32_t i) const { return start[i + 1] - start[i]; }
+    template <class F>
+    void each(uint32_t i, F f) const {
+        for (uint32_t e = start[i]; e < start[i + 1]; ++e) f(adj[e]);
+    }
+};
+
+// The adjacency lists of the coupling (ListGraph) in start (m + 1) and adj (cap entries), built
+// from the coupling bits of as many controls at a time as bits (words) holds: false when adj
+// cannot hold them or bits not one row.
+bool coupling_lists(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles,
+                    uint32_t n_control_triangles, uint64_t* bits, size_t words, uint32_t* start, uint32_t* adj,
+                    size_t cap, uint32_t* idx, double* U) {
+    const size_t W = ((size_t)m + 63) / 64;
+    const size_t chunk = words / W < m ? words / W : m;
+    if (chunk == 0) return false;
+    size_t nnz = 0;
+    for (uint32_t c0 = 0; c0 < m; c0 += (uint32_t)chunk) {
+        const uint32_t c1 = m - c0 < chunk ? m : c0 + (uint32_t)chunk;
+        couple_rows(b, m, control_triangles, n_control_triangles, bits, W, c0, c1, idx, U);
+        const BitGraph g{bits, W};
+        for (uint32_t i = c0; i < c1; ++i) {
+            start[i] = (uint32_t)nnz;
+            if (nnz + g.degree(i - c0) > cap) return false;
+            g.each(i - c0, [&](uint32_t k) { adj[nnz++] = k; });
+        }
+    }
+    start[m] = (uint32_t)nnz;
+    return true;
+}
+
+// Reverse Cuthill-McKee of the graph g into perm and pos, and the envelope's first block column
+// of each block row in the new order (degree: m of scratch).
+template <class G>
+void rcm_order(const G& g, uint32_t m, uint32_t* degree, uint32_t* perm, uint32_t* pos, uint32_t* first_col) {
+    for (uint32_t i = 0; i < m; ++i) degree[i] = g.degree(i);
     // Cuthill-McKee into perm (perm doubles as the BFS queue); pos marks the visited.
     for (uint32_t i = 0; i < m; ++i) pos[i] = kNone;
     uint32_t head = 0, tail = 0;
@@ -128,21 +165,18 @@ void envelope_order(const dffd_binding* b, uint32_t m, const uint32_t* control_t
         while (head < tail) {
             const uint32_t x = perm[head++];
             const uint32_t first = tail;
-            const uint64_t* row = adj + (size_t)x * W;
-            for (size_t q = 0; q < W; ++q)
-                for (uint64_t bits = row[q]; bits; bits &= bits - 1) {
-                    const uint32_t y = (uint32_t)(q * 64 + (size_t)__builtin_ctzll(bits));
-                    if (pos[y] != kNone) continue;
-                    // Insert y into [first, tail) by (degree, index).
-                    uint32_t at_q = tail++;
-                    while (at_q > first && (degree[perm[at_q - 1]] > degree[y] ||
-                                            (degree[perm[at_q - 1]] == degree[y] && perm[at_q - 1] > y))) {
-                        perm[at_q] = perm[at_q - 1];
-                        --at_q;
-                    }
-                    perm[at_q] = y;
-                    pos[y] = 0;  // visited (the final positions are set below)
+            g.each(x, [&](uint32_t y) {
+                if (pos[y] != kNone) return;
+                // Insert y into [first, tail) by (degree, index).
+                uint32_t at_q = tail++;
+                while (at_q > first && (degree[perm[at_q - 1]] > degree[y] ||
+                                        (degree[perm[at_q - 1]] == degree[y] && perm[at_q - 1] > y))) {
+                    perm[at_q] = perm[at_q - 1];
+                    --at_q;
                 }
+                perm[at_q] = y;
+                pos[y] = 0;  // visited (the final positions are set below)
+            });
         }
     }
     for (uint32_t i = 0, j = m - 1; i < j; ++i, --j) {  // reversed
@@ -154,13 +188,16 @@ void envelope_order(const dffd_binding* b, uint32_t m, const uint32_t* control_t
     // Envelope: the first coupled block of each block row, in the new order.
     for (uint32_t I = 0; I < m; ++I) {
         uint32_t first = I;
-        const uint64_t* row = adj + (size_t)perm[I] * W;
-        for (size_t q = 0; q < W; ++q)
-            for (uint64_t bits = row[q]; bits; bits &= bits - 1) {
-                const uint32_t J = pos[(uint32_t)(q * 64 + (size_t)__builtin_ctzll(bits))];
-                first = J < first ? J : first;
-            }
-        w.first[I] = first;
+        g.each(perm[I], [&](uint32_t k) { first = pos[k] < first ? pos[k] : first; });
+        first_col[I] = first;
+    }
+}
+
+// The natural order and the whole triangle (below kEnvelopeMin controls).
+void natural_order(uint32_t m, uint32_t* perm, uint32_t* pos, uint32_t* first) {
+    for (uint32_t i = 0; i < m; ++i) {
+        perm[i] = pos[i] = i;
+        first[i] = 0;
     }
 }
 
@@ -226,8 +263,20 @@ void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, const 
 dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, uint32_t n_control_triangles) {
     dffd_fit_work* f = pr.w;
     const uint32_t m = pr.m;
-    const OrderArrays w{f->coupling, f->ctrl_scratch, f->perm, f->pos, f->bfirst, f->rows_ctrl, f->rows_U};
-    envelope_order(pr.b, m, control_triangles, n_control_triangles, w);
+    if (m < kEnvelopeMin) {
+        natural_order(m, f->perm, f->pos, f->bfirst);
+    } else {
+        // The coupling's lists in H and its bits in factor (both free until the assembly; each
+        // 72 bytes a block). The lists need 2 entries a coupled pair, and each pair is a block of
+        // the envelope: when they do not fit, neither does the envelope.
+        uint32_t* start = (uint32_t*)f->H;
+        size_t cap = 18 * (size_t)f->cap_blocks - (m + 1);
+        cap = cap < 0xffffffffu ? cap : 0xffffffffu;  // the lists' offsets are 32-bit
+        if (!coupling_lists(pr.b, m, control_triangles, n_control_triangles, (uint64_t*)f->factor,
+                            9 * (size_t)f->cap_blocks, start, start + m + 1, cap, f->rows_ctrl, f->rows_U))
+            return DFFD_ERR_CAPACITY;
+        rcm_order(ListGraph{start, start + m + 1}, m, f->ctrl_scratch, f->perm, f->pos, f->bfirst);
+    }
     if (envelope_blocks(f->bfirst, m) > f->cap_blocks) return DFFD_ERR_CAPACITY;
     uint64_t bo = 0, ro = 0;
     for (uint32_t I = 0; I < m; ++I) {
@@ -279,16 +328,16 @@ dffd_status dffd_fit_envelope_blocks(const dffd_binding* b, const uint32_t* cont
     }
     if (!scratch || scratch_bytes < dffd_fit_envelope_scratch(m)) return DFFD_ERR_CAPACITY;
     const size_t W = ((size_t)m + 63) / 64;
-    OrderArrays w;
-    w.adj = (uint64_t*)scratch;
-    w.U = (double*)(w.adj + (size_t)m * W);
-    w.degree = (uint32_t*)(w.U + 3 * (size_t)m);
-    w.perm = w.degree + m;
-    w.pos = w.perm + m;
-    w.first = w.pos + m;
-    w.idx = w.first + m;
-    envelope_order(b, m, control_triangles, n_control_triangles, w);
-    *blocks = envelope_blocks(w.first, m);
+    uint64_t* bits = (uint64_t*)scratch;
+    double* U = (double*)(bits + (size_t)m * W);
+    uint32_t* degree = (uint32_t*)(U + 3 * (size_t)m);
+    uint32_t* perm = degree + m;
+    uint32_t* pos = perm + m;
+    uint32_t* first = pos + m;
+    uint32_t* idx = first + m;
+    couple_rows(b, m, control_triangles, n_control_triangles, bits, W, 0, m, idx, U);
+    rcm_order(BitGraph{bits, W}, m, degree, perm, pos, first);
+    *blocks = envelope_blocks(first, m);
     return DFFD_OK;
 }
 
