@@ -9,6 +9,7 @@
 //             [--sizes n1,n2,...] [--ceres-solver DENSE_NORMAL_CHOLESKY|DENSE_QR|SPARSE_NORMAL_CHOLESKY]
 //             [--ceres-iterations N]   (Ceres' LM iterations per outer iteration, default 20)
 //             [--threads t1,t2,...]    (workers, default 1: each count gets its rows, Ceres too)
+//             [--subdivide K]          (the head split 1-to-4 K times first: more controls than 1487)
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -101,6 +102,7 @@ int main(int argc, char** argv) {
     int repeats = 7;
     std::vector<uint32_t> control_counts = {60};
     uint32_t iterations = 3;
+    uint32_t subdivisions = 0;  // --subdivide K: the head's triangles split 1-to-4 K times (more controls)
     bool use_peer = true;
     double lambda = 1.0;
     std::vector<uint32_t> sizes = {1000, 2000, 5000, 10000, 20000, 50000, 100000};
@@ -111,6 +113,7 @@ int main(int argc, char** argv) {
         if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--controls") && i + 1 < argc) control_counts = bench::parse_list(argv[++i]);
         else if (!std::strcmp(argv[i], "--no-peer")) use_peer = false;
+        else if (!std::strcmp(argv[i], "--subdivide") && i + 1 < argc) subdivisions = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--no-final-figures")) g_final_figures = 0;
         else if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = (uint32_t)std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--lambda") && i + 1 < argc) lambda = std::atof(argv[++i]);
@@ -125,7 +128,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr,
                          "usage: %s [--quick] [--repeats R] [--controls n1,n2,...] [--lambda L] [--iterations I]"
                          " [--sizes n1,n2,...] [--ceres-solver NAME] [--ceres-iterations N] [--threads t1,t2,...]"
-                         " [--no-peer] [--no-final-figures]\n",
+                         " [--no-peer] [--no-final-figures] [--subdivide K]\n",
                          argv[0]);
             return 2;
         }
@@ -143,7 +146,7 @@ int main(int argc, char** argv) {
     std::string err;
     for (size_t k = 0; k < control_counts.size(); ++k) {
         if (!bench::make_fit_scenario(DFFD_BENCH_DATA_DIR "/head_cgal.obj", control_counts[k], max_n, scenarios[k],
-                                      err)) {
+                                      err, subdivisions)) {
             std::fprintf(stderr, "%s\n", err.c_str());
             return 1;
         }
@@ -152,10 +155,11 @@ int main(int argc, char** argv) {
     std::printf("%s\n", bench::header_line().c_str());
     for (const bench::FitScenario& s : scenarios)
         std::printf(
-            "# scenario: generic head %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
+            "# scenario: generic head%s %u vertices %u triangles, automatic control mesh %u vertices %zu triangles"
             " + 8 corners; scan = head warped (0.03 L), noise 0.005 L, back missing, 20%% outliers; lambda %g,"
             " %u iterations, robust weights exp\n",
-            s.binding.n_vertices, s.binding.n_triangles, s.binding.n_mesh_controls, s.control_tri.size() / 3, lambda,
+            subdivisions ? " (triangles split 1-to-4 at the midpoints)" : "", s.binding.n_vertices, s.binding.n_triangles,
+            s.binding.n_mesh_controls, s.control_tri.size() / 3, lambda,
             iterations);
 #ifdef DFFD_WITH_CERES
     if (use_peer)

@@ -30,9 +30,11 @@ struct FitScenario {
 
 // Loads the head, makes the control mesh (about `controls` vertices) and the binding, and a scan
 // of at least max(`max_points`, 10^5) points (surface + 20% outliers, noise 0.5%, back missing),
-// shuffled: the first n points are the same whatever max_points.
+// shuffled: the first n points are the same whatever max_points. subdivisions: the model's
+// triangles split 1-to-4 at their edges' midpoints that many times first (for more controls than
+// the model has vertices).
 bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_t max_points, FitScenario& s,
-                       std::string& err);
+                       std::string& err, uint32_t subdivisions = 0);
 
 // The normal matrices' envelope of the scenario: the blocks its fit limits need
 // (dffd_fit_envelope_blocks); 0 if it cannot be planned.

@@ -55,13 +55,24 @@ inline double dot(const double* a, const double* b, uint32_t n) {
     return d;
 }
 
-// dotn for a count known only at run time (1 to 4).
+// Rows a task takes together: 8 with AVX (8 accumulator registers of 16), 4 otherwise.
+constexpr uint32_t kGroup = DFFD_ENV_AVX ? 8 : 4;
+
+// dotn for a count known only at run time (1 to kGroup).
 inline void dot_rows(const double* const* a, uint32_t count, const double* b, uint32_t n, double* out) {
     switch (count) {
         case 1: dotn<1>(a, b, n, out); break;
         case 2: dotn<2>(a, b, n, out); break;
         case 3: dotn<3>(a, b, n, out); break;
-        default: dotn<4>(a, b, n, out); break;
+        case 4: dotn<4>(a, b, n, out); break;
+#if DFFD_ENV_AVX
+        case 5: dotn<5>(a, b, n, out); break;
+        case 6: dotn<6>(a, b, n, out); break;
+        case 7: dotn<7>(a, b, n, out); break;
+        default: dotn<8>(a, b, n, out); break;
+#else
+        default: break;
+#endif
     }
 }
 
@@ -82,16 +93,16 @@ inline void row_entries(double* A, const uint32_t* env, const uint64_t* off, uin
 void panel_rows(void* ctx, uint32_t g, uint32_t) {
     const CholCtx& cc = *(const CholCtx*)ctx;
     const uint32_t n = cc.n;
-    const uint32_t i0 = cc.p1 + 4 * g;
-    const uint32_t cnt = n - i0 < 4 ? n - i0 : 4;
-    if (cnt < 4) {
+    const uint32_t i0 = cc.p1 + kGroup * g;
+    const uint32_t cnt = n - i0 < kGroup ? n - i0 : kGroup;
+    if (cnt < kGroup) {
         for (uint32_t q = 0; q < cnt; ++q) row_entries(cc.A, cc.env, cc.off, i0 + q, cc.p0, cc.p1);
         return;
     }
     // r[q]: row i0 + q shifted so that r[q][j] is its column j (for j >= f[q] only).
-    double* r[4];
-    uint32_t f[4];
-    for (uint32_t q = 0; q < 4; ++q) {
+    double* r[kGroup];
+    uint32_t f[kGroup];
+    for (uint32_t q = 0; q < kGroup; ++q) {
         f[q] = cc.env[i0 + q];
         r[q] = cc.A + cc.off[i0 + q];
     }
@@ -101,23 +112,23 @@ void panel_rows(void* ctx, uint32_t g, uint32_t) {
         const double inv = 1.0 / rj[j - fj];
         // The rows that reach column j, in runs of the same start lo = max(f, fj) (a group often
         // straddles two block rows of different envelopes); each run shares its loads of row j.
-        uint32_t lo[4];
-        bool todo[4];
-        for (uint32_t q = 0; q < 4; ++q) {
+        uint32_t lo[kGroup];
+        bool todo[kGroup];
+        for (uint32_t q = 0; q < kGroup; ++q) {
             lo[q] = f[q] > fj ? f[q] : fj;
             todo[q] = f[q] <= j;
         }
-        for (uint32_t q = 0; q < 4; ++q) {
+        for (uint32_t q = 0; q < kGroup; ++q) {
             if (!todo[q]) continue;
-            const double* a[4];
-            uint32_t rows[4], nr = 0;
-            for (uint32_t k = q; k < 4; ++k)
+            const double* a[kGroup];
+            uint32_t rows[kGroup], nr = 0;
+            for (uint32_t k = q; k < kGroup; ++k)
                 if (todo[k] && lo[k] == lo[q]) {
                     todo[k] = false;
                     rows[nr] = k;
                     a[nr++] = r[k] + (lo[q] - f[k]);
                 }
-            double d[4];
+            double d[kGroup];
             dot_rows(a, nr, rj + (lo[q] - fj), j - lo[q], d);
             for (uint32_t k = 0; k < nr; ++k) {
                 double& e = r[rows[k]][j - f[rows[k]]];
@@ -144,7 +155,7 @@ bool cholesky(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, c
         if (p1 == n) break;
         cc.p0 = p0;
         cc.p1 = p1;
-        run_tasks(n >= kParallelCholesky ? workers : kInline, (n - p1 + 3) / 4, panel_rows, &cc);
+        run_tasks(n >= kParallelCholesky ? workers : kInline, (n - p1 + kGroup - 1) / kGroup, panel_rows, &cc);
     }
     return true;
 }
