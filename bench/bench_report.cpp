@@ -271,38 +271,116 @@ int main(int argc, char** argv) {
                               fmt("%.2fx", delaunay.num(r, "throughput_ratio_vs_cgal")) + "** |\n";
     }
     // closest.csv's comparison lines with Embree (bench_closest_embree): '# embree_vs_dffd,N,key=value,...'.
+    struct EmbreeRow {
+        std::string n, ours, hinted, theirs, ratio, ratio_h, worst;
+    };
+    std::vector<EmbreeRow> embree;
+    bool closest_loaded = false;
     if (FILE* f = std::fopen((rep.dir + "/closest.csv").c_str(), "r")) {
+        closest_loaded = true;
         char buf[1024];
-        bool any = false;
         while (std::fgets(buf, sizeof buf, f)) {
             const std::string line(buf);
             if (line.rfind("# embree_vs_dffd,", 0) != 0) continue;
             const std::vector<std::string> parts = split_csv(line.substr(2));
-            std::string n, ours, hinted, theirs, ratio, ratio_h, worst;
+            EmbreeRow e;
             for (size_t i = 1; i < parts.size(); ++i) {
                 const size_t eq = parts[i].find('=');
                 const std::string k = eq == std::string::npos ? "" : parts[i].substr(0, eq);
                 std::string v = eq == std::string::npos ? parts[i] : parts[i].substr(eq + 1);
                 while (!v.empty() && (v.back() == '\n' || v.back() == '\r')) v.pop_back();
-                if (i == 1) n = v;
-                else if (k == "dffd_ns") ours = v;
-                else if (k == "dffd_hinted_ns") hinted = v;
-                else if (k == "embree_ns") theirs = v;
-                else if (k == "ratio") ratio = v;
-                else if (k == "ratio_hinted") ratio_h = v;
-                else if (k == "embree_max_disagreement") worst = v;
+                if (i == 1) e.n = v;
+                else if (k == "dffd_ns") e.ours = v;
+                else if (k == "dffd_hinted_ns") e.hinted = v;
+                else if (k == "embree_ns") e.theirs = v;
+                else if (k == "ratio") e.ratio = v;
+                else if (k == "ratio_hinted") e.ratio_h = v;
+                else if (k == "embree_max_disagreement") e.worst = v;
             }
-            if (n != "10000" && n != "100000") continue;
-            md += "| closest point on the head, " + n + " noisy queries, 1 thread: unhinted / hinted by the previous "
-                  "answers (exact, double) | " + ours + " / " + hinted + " ns a query | Embree " + theirs +
-                  " ns (float; distances off by up to " + worst + " of the diagonal) | **" + ratio + "x / " + ratio_h +
-                  "x** |\n";
-            any = true;
+            if (e.n == "10000" || e.n == "100000") embree.push_back(e);
         }
         std::fclose(f);
-        if (!any) md += "| closest point, against Embree | | Embree not run | - |\n";
     }
+    for (const EmbreeRow& e : embree)
+        md += "| closest point on the head, " + e.n + " noisy queries, 1 thread: unhinted / hinted by the previous "
+              "answers (exact, double) | " + e.ours + " / " + e.hinted + " ns a query | Embree " + e.theirs +
+              " ns (float; distances off by up to " + e.worst + " of the diagonal) | **" + e.ratio + "x / " +
+              e.ratio_h + "x** |\n";
+    if (closest_loaded && embree.empty()) md += "| closest point, against Embree | | Embree not run | - |\n";
     md += "\n";
+
+    // ---- the performance goals: one row a goal, from the same CSVs ----------------------------
+    {
+        const Table many = load(rep.dir, "many_controls"), many4 = load(rep.dir, "many_controls_10000");
+        md += "## Performance goals\n\nOne row a goal, each figure from the CSVs of this directory. *met*: the goal "
+              "holds at the median.\n\n| goal | dffd | peer | ratio | met |\n|---|---|---|---|---|\n";
+        auto yes = [](bool ok) { return std::string(ok ? "yes" : "no"); };
+        for (const char* threads : {"1", "2"}) {
+            const std::vector<size_t> r =
+                select(fig6b, {{"impl", "dffd"}, {"threads", threads}, {"observations", "10000"}});
+            if (r.empty()) continue;
+            const std::vector<size_t> p =
+                select(fig6b, {{"impl", "ceres"}, {"threads", threads}, {"observations", "10000"}});
+            const double ms = fig6b.num(r[0], "median_ms"), goal = threads[0] == '1' ? 12.0 : 8.0;
+            md += "| fit, 10^4 observations, 3 iterations, head, " + fig6b.str(r[0], "controls") + " controls, " +
+                  threads + (threads[0] == '1' ? " thread" : " threads") + ": <= " + fmt("%.0f", goal) + " ms | " +
+                  fmt("%.1f", ms) + " ms (attach " + fmt("%.1f", fig6b.num(r[0], "attach_ms")) + ", assemble " +
+                  fmt("%.1f", fig6b.num(r[0], "assemble_ms")) + ", LM " + fmt("%.1f", fig6b.num(r[0], "lm_ms")) +
+                  ") | " +
+                  (p.empty() ? std::string("Ceres not run | - | ")
+                             : "Ceres " + fmt("%.0f", fig6b.num(p[0], "median_ms")) + " ms | " +
+                                   fmt("%.1fx", fig6b.num(r[0], "speedup_vs_ceres")) + " | ") +
+                  yes(ms <= goal) + " |\n";
+        }
+        for (const EmbreeRow& e : embree)
+            md += "| closest point, head, " + e.n + " noisy queries, 1 thread: >= 3x Embree a query | " + e.ours +
+                  " ns (hinted " + e.hinted + " ns) | Embree " + e.theirs + " ns | " + e.ratio + "x (hinted " +
+                  e.ratio_h + "x) | " + yes(std::atof(e.ratio.c_str()) >= 3.0) + " |\n";
+        for (const char* d : {"uniform", "clustered", "sphere"})
+            for (size_t r : select(delaunay, {{"impl", "dffd"}, {"distribution", d}, {"n", "1000000"}})) {
+                const std::vector<size_t> p =
+                    select(delaunay, {{"impl", "cgal"}, {"distribution", d}, {"n", "1000000"}});
+                const double ratio = delaunay.num(r, "throughput_ratio_vs_cgal");
+                const double bpp = delaunay.num(r, "arena_bytes_per_point");
+                md += std::string("| Delaunay, 10^6 points, ") + d + ", 1 thread: >= 3x CGAL, <= 300 B/point | " +
+                      fmt("%.0f", 1e3 * delaunay.num(r, "median_s")) + " ms, " + fmt("%.0f", bpp) + " B/point | " +
+                      (p.empty() ? std::string("CGAL not run | - | -")
+                                 : "CGAL " + fmt("%.0f", 1e3 * delaunay.num(p[0], "median_s")) + " ms | " +
+                                       fmt("%.2fx", ratio) + " | " + yes(ratio >= 3.0 && bpp <= 300.0)) +
+                      " |\n";
+            }
+        for (size_t r : select(freeze, {{"impl", "dffd"}})) {
+            const std::vector<size_t> p = select(freeze, {{"impl", "cgal"}, {"controls", freeze.str(r, "controls")}});
+            const double ratio = freeze.num(r, "speedup_vs_cgal");
+            md += "| freeze, head, " + freeze.str(r, "controls") + " controls: >= 12x CGAL | " +
+                  fmt("%.2f", freeze.num(r, "median_ms")) + " ms | " +
+                  (p.empty() ? std::string("CGAL not run | - | -")
+                             : "CGAL " + fmt("%.1f", freeze.num(p[0], "median_ms")) + " ms | " + fmt("%.1fx", ratio) +
+                                   " | " + yes(ratio >= 12.0)) +
+                  " |\n";
+        }
+        for (const char* threads : {"1", "2"})
+            for (size_t r : select(fitctrl, {{"impl", "dffd"}, {"threads", threads}})) {
+                if (fitctrl.num(r, "controls") < 900) continue;
+                const double ms = fitctrl.num(r, "median_ms");
+                md += "| fit, 10^4 observations, head, " + fitctrl.str(r, "controls") + " controls, " + threads +
+                      (threads[0] == '1' ? " thread" : " threads") + ": <= 150 ms | " + fmt("%.0f", ms) + " ms (LM " +
+                      fmt("%.0f", fitctrl.num(r, "lm_ms")) + "), arena " + bytes_str(fitctrl.num(r, "arena_bytes")) +
+                      " | - | - | " + yes(ms <= 150.0) + " |\n";
+            }
+        for (const Table* t : {&many, &many4})
+            for (size_t r : select(*t, {{"impl", "dffd"}, {"threads", "1"}})) {
+                const double m = t->num(r, "controls") - 8, arena = t->num(r, "arena_bytes");
+                const double whole = 144.0 * m * (m + 1) / 2;  // the two matrices over the whole lower triangle
+                md += "| fit, 10^4 observations, the head split 1-to-4 twice, " + t->str(r, "controls") +
+                      " controls, 1 thread: runs here, memory with the envelope | " +
+                      fmt("%.2f", 1e-3 * t->num(r, "median_ms")) + " s (LM " + fmt("%.2f", 1e-3 * t->num(r, "lm_ms")) +
+                      " s), arena " + bytes_str(arena) + " | the two matrices over the whole triangle: " +
+                      bytes_str(whole) + " | " + fmt("%.2f", arena / whole) + " of it | " +
+                      yes(std::isfinite(arena) && arena < whole) + " |\n";
+            }
+        md += "\n";
+    }
 
     // ---- Fig. 6(a) --------------------------------------------------------------------------
     md += "## Fig. 6(a): convergence against lambda\n\n";

@@ -96,6 +96,12 @@ main() {
     else
         run scaling_fit_controls "$bin/bench_fit" --no-peer --controls 30,60,120,240,480,960 --sizes 10000 \
             --repeats 5 --threads "$threads"
+        # Many controls: the head split 1-to-4 twice (23459 vertices), 960 and 3000 controls, then
+        # 10^4 (one run of about a minute and a half, 1.7 GiB of arena).
+        run many_controls "$bin/bench_fit" --no-peer --subdivide 2 --controls 960,3000 --sizes 10000 --repeats 3 \
+            --threads 1
+        run many_controls_10000 "$bin/bench_fit" --no-peer --subdivide 2 --controls 10000 --sizes 10000 --repeats 1 \
+            --threads 1
     fi
     run delaunay "$delaunay" "${quick[@]}"
     # 6. Accuracy against the number of control points.
