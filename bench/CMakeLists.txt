@@ -77,6 +77,12 @@ add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE dffd_bench_fit)
 target_compile_options(bench_fit PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(bench_fit PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# The coupling graph's orderings: the fit's envelope against a minimum-degree factor (counts).
+add_executable(bench_ordering bench_ordering.cpp)
+target_link_libraries(bench_ordering PRIVATE dffd_bench_fit Eigen3::Eigen)
+target_compile_options(bench_ordering PRIVATE ${DFFD_WARNINGS})
+target_include_directories(bench_ordering PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_definitions(bench_ordering PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # The fit's convergence against the truth (Fig. 6(a), and against the number of control points).
 add_executable(bench_accuracy bench_accuracy.cpp)
 target_link_libraries(bench_accuracy PRIVATE dffd_bench_fit)
