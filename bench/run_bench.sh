@@ -102,6 +102,9 @@ main() {
             --threads 1
         run many_controls_10000 "$bin/bench_fit" --no-peer --subdivide 2 --controls 10000 --sizes 10000 --repeats 1 \
             --threads 1
+        # Their orderings: the envelope against a minimum-degree factor (counts, a few seconds).
+        run ordering_head "$bin/bench_ordering" --controls 240,960
+        run ordering_split "$bin/bench_ordering" --subdivide 2 --controls 960,3000,10000
     fi
     run delaunay "$delaunay" "${quick[@]}"
     # 6. Accuracy against the number of control points.
