@@ -77,6 +77,11 @@ add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE dffd_bench_fit)
 target_compile_options(bench_fit PRIVATE ${DFFD_WARNINGS} ${DFFD_FP_FLAGS})
 target_compile_definitions(bench_fit PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+# Whether the fit's closest triangles could be certified from pass to pass (brute force).
+add_executable(bench_coherence bench_coherence.cpp)
+target_link_libraries(bench_coherence PRIVATE dffd_bench_fit)
+target_compile_options(bench_coherence PRIVATE ${DFFD_WARNINGS})
+target_compile_definitions(bench_coherence PRIVATE DFFD_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 # The coupling graph's orderings: the fit's envelope against a minimum-degree factor (counts).
 add_executable(bench_ordering bench_ordering.cpp)
 target_link_libraries(bench_ordering PRIVATE dffd_bench_fit Eigen3::Eigen)

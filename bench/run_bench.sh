@@ -105,6 +105,8 @@ main() {
         # Their orderings: the envelope against a minimum-degree factor (counts, a few seconds).
         run ordering_head "$bin/bench_ordering" --controls 240,960
         run ordering_split "$bin/bench_ordering" --subdivide 2 --controls 960,3000,10000
+        # Certified coherence of the fit's attachments, by brute force (a few seconds).
+        run coherence "$bin/bench_coherence" --points 10000
     fi
     run delaunay "$delaunay" "${quick[@]}"
     # 6. Accuracy against the number of control points.
