@@ -603,6 +603,112 @@ TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one
                      << whole << " for the whole triangle");
 }
 
+TEST_CASE("coupling lists: the same order in any chunks, an envelope that holds every coupling, capacity errors") {
+    Setup S;
+    make_setup(S, 200, 2000);
+    const uint32_t m = S.b.n_mesh_controls, nct = (uint32_t)(S.ctrl.tri.size() / 3);
+    REQUIRE(m >= 128);
+    const size_t W = ((size_t)m + 63) / 64;
+    // Every coupled pair, independently: the union of a triangle's corners' rows, a vertex's row, a
+    // control triangle.
+    std::vector<std::vector<uint8_t>> coupled(m, std::vector<uint8_t>(m, 0));
+    auto couple = [&](const std::vector<uint32_t>& ids) {
+        for (uint32_t i : ids)
+            for (uint32_t k : ids) coupled[i][k] = 1;
+    };
+    for (uint32_t t = 0; t < S.b.n_triangles; ++t) {
+        std::vector<uint32_t> ids;
+        for (int c = 0; c < 3; ++c) {
+            const uint32_t v = S.b.triangles[3 * t + c];
+            for (uint32_t e = S.b.row_start[v]; e < S.b.row_start[v + 1]; ++e)
+                if (S.b.col[e] < m) ids.push_back(S.b.col[e]);
+        }
+        couple(ids);
+    }
+    for (size_t t = 0; t < S.ctrl.tri.size(); t += 3) couple({S.ctrl.tri[t], S.ctrl.tri[t + 1], S.ctrl.tri[t + 2]});
+    size_t entries = 0;
+    for (uint32_t i = 0; i < m; ++i)
+        for (uint32_t k = 0; k < m; ++k) entries += coupled[i][k];
+    std::vector<uint64_t> scratch(dffd_fit_envelope_scratch(m) / 8 + 1);
+    uint64_t planned = 0;
+    REQUIRE(dffd_fit_envelope_blocks(&S.b, S.ctrl.tri.data(), nct, scratch.data(), scratch.size() * 8, &planned) ==
+            DFFD_OK);
+    std::vector<uint32_t> perm0;
+    for (uint32_t chunk : {m, 64u, 7u, 1u}) {
+        CAPTURE(chunk);
+        std::vector<uint64_t> bits(chunk * W);
+        std::vector<uint32_t> start(m + 1), adj(entries), sc(3 * (size_t)m), perm(m), pos(m), first(m);
+        std::vector<double> U(3 * (size_t)m);
+        REQUIRE(dffd::fit::order_from_lists(&S.b, m, S.ctrl.tri.data(), nct, bits.data(), bits.size(), start.data(),
+                                            adj.data(), adj.size(), sc.data(), U.data(), perm.data(), pos.data(),
+                                            first.data()));
+        CHECK(start[m] == entries);
+        uint64_t blocks = 0;
+        bool is_perm = true, covered = true;
+        std::vector<uint8_t> seen(m, 0);
+        for (uint32_t I = 0; I < m; ++I) {
+            blocks += (uint64_t)(I - first[I]) + 1;
+            is_perm = is_perm && perm[I] < m && !seen[perm[I]] && pos[perm[I]] == I;
+            if (perm[I] < m) seen[perm[I]] = 1;
+        }
+        for (uint32_t i = 0; i < m && is_perm; ++i)
+            for (uint32_t k = 0; k < m; ++k)
+                if (coupled[i][k]) {
+                    const uint32_t hi = std::max(pos[i], pos[k]), lo = std::min(pos[i], pos[k]);
+                    covered = covered && first[hi] <= lo;
+                }
+        CHECK(is_perm);
+        CHECK(covered);
+        CHECK(blocks == planned);  // the planner's bits give the same order
+        if (perm0.empty()) perm0 = perm;
+        CHECK(perm == perm0);
+        // One entry short: the lists do not fit.
+        CHECK_FALSE(dffd::fit::order_from_lists(&S.b, m, S.ctrl.tri.data(), nct, bits.data(), bits.size(),
+                                                start.data(), adj.data(), entries - 1, sc.data(), U.data(),
+                                                perm.data(), pos.data(), first.data()));
+    }
+    {
+        // Less than one row of bits.
+        std::vector<uint64_t> bits(W - 1 ? W - 1 : 1);
+        std::vector<uint32_t> start(m + 1), adj(entries), sc(3 * (size_t)m), perm(m), pos(m), first(m);
+        std::vector<double> U(3 * (size_t)m);
+        CHECK_FALSE(dffd::fit::order_from_lists(&S.b, m, S.ctrl.tri.data(), nct, bits.data(), W - 1, start.data(),
+                                                adj.data(), adj.size(), sc.data(), U.data(), perm.data(), pos.data(),
+                                                first.data()));
+    }
+    // A fit whose limits give the matrices almost nothing: the capacity status, nothing written
+    // beyond them (the sanitizer builds check).
+    Rng r(77);
+    std::vector<double> pts = sample(S.head.xyz, S.head.tri, 500, r);
+    for (uint64_t tiny : {uint64_t{1}, uint64_t{m / 18}, uint64_t{m}}) {
+        CAPTURE(tiny);
+        dffd_fit_limits fl = S.f.limits;
+        fl.max_envelope_blocks = tiny;
+        test_util::ArenaBuffer mem(dffd_fit_size(&fl));
+        dffd_arena a;
+        dffd_arena_init(&a, mem.data(), mem.size());
+        dffd_fit f;
+        REQUIRE(dffd_fit_init(&f, &a, &fl) == DFFD_OK);
+        dffd_fit_options o;
+        dffd_fit_options_default(&o);
+        std::vector<double> dP(3 * (size_t)S.b.n_controls), fitted(3 * (size_t)S.b.n_vertices);
+        dffd_fit_report rep;
+        const dffd_fit_data d = fit_data(pts);
+        CHECK(dffd_fit_run(&f, &S.b, S.ctrl.tri.data(), nct, &d, &o, dP.data(), fitted.data(), &rep) ==
+              DFFD_ERR_CAPACITY);
+    }
+    MESSAGE(m << " controls: " << entries << " coupled entries, " << planned << " envelope blocks");
+}
+
+TEST_CASE("the controls' limit: DFFD_FIT_MAX_CONTROLS") {
+    dffd_fit_limits fl{1487, 2918, 4097, 100, 1000, 0, 0, 1, 1u << 20, 0};
+    CHECK(dffd_fit_size(&fl) > 0);  // beyond the old 4096
+    fl.max_controls = DFFD_FIT_MAX_CONTROLS;
+    CHECK(dffd_fit_size(&fl) > 0);
+    fl.max_controls = DFFD_FIT_MAX_CONTROLS + 1;
+    CHECK(dffd_fit_size(&fl) == 0);
+}
+
 TEST_CASE("bad input and limits") {
     Setup S;
     make_setup(S, 30, 100, 10, 1);

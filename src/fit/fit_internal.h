@@ -256,6 +256,12 @@ bool cholesky_env(double* A, uint32_t n, const uint32_t* env, const uint64_t* of
 bool cholesky_env_avx_available();
 bool cholesky_env_kernel(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, const Workers& workers,
                          bool avx_kernel);
+// For the tests: the fit's order (perm, pos and first, m each) from the coupling's lists (start:
+// m + 1, adj: cap entries) built from the bits of words / ceil(m / 64) controls at a time (bits:
+// words), as order_controls does; scratch 3 m, U 3 m. False when the lists do not fit.
+bool order_from_lists(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles,
+                      uint32_t n_control_triangles, uint64_t* bits, size_t words, uint32_t* start, uint32_t* adj,
+                      size_t cap, uint32_t* scratch, double* U, uint32_t* perm, uint32_t* pos, uint32_t* first);
 // Solves L L^T x = x with the factor of cholesky_env.
 void cholesky_env_solve(const double* L, uint32_t n, const uint32_t* env, const uint64_t* off, double* x);
 

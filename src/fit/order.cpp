@@ -319,6 +319,7 @@ dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, 
         // The coupling's lists in H and its bits in factor (both free until the assembly; each
         // 72 bytes a block). The lists need 2 entries a coupled pair, and each pair is a block of
         // the envelope: when they do not fit, neither does the envelope.
+        if (18 * (size_t)f->cap_blocks <= (size_t)m + 1) return DFFD_ERR_CAPACITY;  // not even the offsets
         uint32_t* start = (uint32_t*)f->H;
         size_t cap = 18 * (size_t)f->cap_blocks - (m + 1);
         cap = cap < 0xffffffffu ? cap : 0xffffffffu;  // the lists' offsets are 32-bit
@@ -351,6 +352,15 @@ dffd_status order_controls(const FitRun& pr, const uint32_t* control_triangles, 
                 e = e > 3 * I + 2 ? e : 3 * I + 2;
             }
     return DFFD_OK;
+}
+
+bool order_from_lists(const dffd_binding* b, uint32_t m, const uint32_t* control_triangles,
+                      uint32_t n_control_triangles, uint64_t* bits, size_t words, uint32_t* start, uint32_t* adj,
+                      size_t cap, uint32_t* scratch, double* U, uint32_t* perm, uint32_t* pos, uint32_t* first) {
+    if (!coupling_lists(b, m, control_triangles, n_control_triangles, bits, words, start, adj, cap, scratch, U))
+        return false;
+    rcm_order(ListGraph{start, adj}, m, scratch + m, perm, pos, first, scratch + 2 * (size_t)m);
+    return true;
 }
 
 }  // namespace fit
