@@ -494,9 +494,10 @@ expect_fail 3 'beyond the supported range' "$tmp/huge.obj" quiet "o.obj" -- \
     "$dffd" align "$tmp/huge.obj" --points "$P" -o "$out/o.obj"
 expect_fail 3 'beyond the supported range' "$tmp/huge.obj" quiet "" -- "$dffd" compare "$tmp/huge.obj" "$tmp/huge.obj"
 
-# Capacity (exit 4): more control points than the fit's dense limit takes.
-awk 'BEGIN { for (i = 0; i < 4090; ++i) printf "%.6f %.6f %.6f\n", sin(i), cos(1.3 * i), sin(0.7 * i + 1) }' >"$tmp/many.xyz"
-expect_fail 4 '4090 control points, the fit takes at most 4087' "$tmp/many.xyz" quiet "o.obj" -- \
+# Capacity (exit 4): more control points than the fit takes (DFFD_FIT_MAX_CONTROLS, 2^20, with the
+# 8 corners).
+awk 'BEGIN { for (i = 0; i < 1048569; ++i) printf "%.6f %.6f %.6f\n", sin(i), cos(1.3 * i), sin(0.7 * i + 1) }' >"$tmp/many.xyz"
+expect_fail 4 '1048569 control points, the fit takes at most 1048568' "$tmp/many.xyz" quiet "o.obj" -- \
     "$dffd" fit "$M" "$tmp/many.xyz" "$P" -o "$out/o.obj"
 # Numeric failure (exit 6): coordinates so large that the Sibson volumes overflow.
 awk '/^v / { printf "v %.17g %.17g %.17g\n", $2 * 1e100, $3 * 1e100, $4 * 1e100; next } { print }' "$M" >"$tmp/vast.obj"

@@ -225,8 +225,10 @@ dffd_status dffd_simple_run(dffd_simple* h, const double* model, uint32_t n, con
     if (data->n_points && !data->points) return input_error(DFFD_ERR_INVALID_ARGUMENT, "the points are NULL");
     if (data->n_points == 0 && data->n_obs2d == 0)
         return input_error(DFFD_ERR_INVALID_ARGUMENT, "no observations: a fit needs 3D points or 2D observations");
-    if ((uint64_t)m + 8 >= 4096)
-        return input_error(DFFD_ERR_CAPACITY, "too many control points: the fit takes at most 4087 (and the 8 corners)",
+    if ((uint64_t)m + 8 > DFFD_FIT_MAX_CONTROLS)
+        return input_error(DFFD_ERR_CAPACITY,
+                           "too many control points: the fit takes at most 1048568 (DFFD_FIT_MAX_CONTROLS less the 8 "
+                           "corners)",
                            DFFD_ITEM_COUNT, m);
     if (n >= (1u << 30)) return input_error(DFFD_ERR_CAPACITY, "too many model vertices (at most 2^30)", DFFD_ITEM_COUNT, n);
     if (data->n_points >= (1u << 30))

@@ -426,9 +426,10 @@ int cmd_fit(int argc, char** argv) {
             return fail(cmd, kExitInput, args.get("--truth") + ": has " + std::to_string(truth.vertex_count()) +
                                              " vertices, the model " + std::to_string(model.vertex_count()));
     }
-    if (control.vertex_count() + 8 >= 4096)
+    if (control.vertex_count() + 8 > DFFD_FIT_MAX_CONTROLS)
         return fail(cmd, kExitCapacity, control_path + ": " + std::to_string(control.vertex_count()) +
-                                            " control points, the fit takes at most 4087 (and the 8 corners)");
+                                            " control points, the fit takes at most " +
+                                            std::to_string(DFFD_FIT_MAX_CONTROLS - 8) + " (and the 8 corners)");
     if (model.vertex_count() >= (1u << 30) || np >= (1u << 30))
         return fail(cmd, kExitCapacity, (model.vertex_count() >= (1u << 30) ? model_path : points_path) +
                                             ": too many vertices or points (at most 2^30)");
