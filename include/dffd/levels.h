@@ -107,7 +107,8 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
  * control mesh of control_vertices and its subdivision (DFFD_LEVELS_SUBDIVIDE: about four times
  * as many control points, bounded by 4 control_vertices), with 3 and then 1 outer iterations; one
  * level of 3 iterations when four times the control mesh would be more than a sixth of the
- * model's vertices. Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
+ * model's vertices or, with the corners, more than 4096 controls (levels size their matrices for
+ * the whole lower triangle of the largest level: 1.2 GB at 4096). Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
  * the number of levels. With these iterations, `dffd fit` also lets its last level run up to
  * DFFD_LEVELS_MORE_ITERATIONS more while the fit still moves (dffd_fit_options.more_iterations,
  * more_min_drop 0.1). */

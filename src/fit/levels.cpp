@@ -386,7 +386,10 @@ uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices,
     controls[0] = control_vertices;
     *refine = DFFD_LEVELS_SUBDIVIDE;
     const uint64_t finer = 4ull * control_vertices;
-    if (finer > model_vertices / 6 || finer + kCorners > DFFD_FIT_MAX_CONTROLS) {
+    // Levels size their matrices for the whole lower triangle of the largest level (its envelope
+    // is not known before the level before it is fitted): the default stays within 4096 controls
+    // (1.2 GB for those matrices) and gives one level beyond.
+    if (finer > model_vertices / 6 || finer + kCorners > 4096) {
         iterations[0] = 3;  // one level: the single fit's iterations
         return 1;
     }
