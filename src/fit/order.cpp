@@ -291,6 +291,8 @@ bool cholesky_env_kernel(double* A, uint32_t n, const uint32_t* env, const uint6
                          bool avx_kernel) {
 #if DFFD_FIT_AVX_DISPATCH
     if (avx_kernel && cholesky_avx_usable()) return avx::cholesky(A, n, env, off, workers);
+#else
+    (void)avx_kernel;  // no AVX kernels in this build: the build's own
 #endif
     return base::cholesky(A, n, env, off, workers);
 }
