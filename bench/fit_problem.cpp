@@ -1,13 +1,11 @@
 // The fit benchmarks' scenario and attachment step (fit_problem.h).
 #include "fit_problem.h"
 
-#include <map>
-#include <utility>
-
 #include <cmath>
 #include <cstring>
 #include <utility>
 
+#include "bench_common.h"
 #include "dffd/fit.h"
 #include "dffd/simplify.h"
 #include "dffd/synth/synth.h"
@@ -15,34 +13,10 @@
 
 namespace bench {
 
-// Each triangle split 1-to-4 at its edges' midpoints (the shape unchanged, four times the
-// triangles): a finer model for more control points than the head has vertices.
-void split_midpoints(dffd_io::Mesh& m) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    std::vector<uint32_t> tri;
-    tri.reserve(4 * m.tri.size());
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-        const std::pair<uint32_t, uint32_t> key(a < b ? a : b, a < b ? b : a);
-        const auto it = mid.find(key);
-        if (it != mid.end()) return it->second;
-        const uint32_t v = (uint32_t)(m.xyz.size() / 3);
-        for (int k = 0; k < 3; ++k) m.xyz.push_back(0.5 * (m.xyz[3 * (size_t)a + k] + m.xyz[3 * (size_t)b + k]));
-        mid.emplace(key, v);
-        return v;
-    };
-    for (size_t t = 0; t < m.tri.size(); t += 3) {
-        const uint32_t a = m.tri[t], b = m.tri[t + 1], c = m.tri[t + 2];
-        const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-        const uint32_t add[12] = {a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca};
-        tri.insert(tri.end(), add, add + 12);
-    }
-    m.tri = std::move(tri);
-}
-
 bool make_fit_scenario(const std::string& model_path, uint32_t controls, uint32_t max_points, FitScenario& s,
                        std::string& err, uint32_t subdivisions) {
     if (!dffd_io::read_mesh(model_path, s.model, err)) return false;
-    for (uint32_t k = 0; k < subdivisions; ++k) split_midpoints(s.model);
+    for (uint32_t k = 0; k < subdivisions; ++k) s.model = subdivide(s.model);  // bench_common.h
     const uint32_t n = (uint32_t)s.model.vertex_count(), nt = (uint32_t)s.model.triangle_count();
     dffd_simplify_limits sl{n, nt};
     std::vector<unsigned char> smem(dffd_simplify_size(&sl));
