@@ -155,7 +155,12 @@ bool cholesky(double* A, uint32_t n, const uint32_t* env, const uint64_t* off, c
         if (p1 == n) break;
         cc.p0 = p0;
         cc.p1 = p1;
-        run_tasks(n >= kParallelCholesky ? workers : kInline, (n - p1 + kGroup - 1) / kGroup, panel_rows, &cc);
+        // The rows after the last one whose envelope reaches the panel have nothing in its
+        // columns: no tasks for them (in a reverse Cuthill-McKee order most rows are there).
+        uint32_t last = n;
+        while (last > p1 && env[last - 1] >= p1) --last;
+        if (last == p1) continue;
+        run_tasks(n >= kParallelCholesky ? workers : kInline, (last - p1 + kGroup - 1) / kGroup, panel_rows, &cc);
     }
     return true;
 }
