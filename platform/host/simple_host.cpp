@@ -227,8 +227,8 @@ dffd_status dffd_simple_run(dffd_simple* h, const double* model, uint32_t n, con
         return input_error(DFFD_ERR_INVALID_ARGUMENT, "no observations: a fit needs 3D points or 2D observations");
     if ((uint64_t)m + 8 > DFFD_FIT_MAX_CONTROLS)
         return input_error(DFFD_ERR_CAPACITY,
-                           "too many control points: the fit takes at most 1048568 (DFFD_FIT_MAX_CONTROLS less the 8 "
-                           "corners)",
+                           "too many control points: the fit takes at most DFFD_FIT_MAX_CONTROLS (2^20), the 8 "
+                           "corners included",
                            DFFD_ITEM_COUNT, m);
     if (n >= (1u << 30)) return input_error(DFFD_ERR_CAPACITY, "too many model vertices (at most 2^30)", DFFD_ITEM_COUNT, n);
     if (data->n_points >= (1u << 30))

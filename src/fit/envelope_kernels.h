@@ -88,8 +88,8 @@ inline void row_entries(double* A, const uint32_t* env, const uint64_t* off, uin
     }
 }
 
-// Task g: rows p1 + 4 g .. + 3 (below the panel), their entries in the panel's columns; the rows
-// that start at the same column for a given column share its loads (dotn).
+// Task g: rows p1 + kGroup g .. + kGroup - 1 (below the panel), their entries in the panel's
+// columns; the rows that start at the same column for a given column share its loads (dotn).
 void panel_rows(void* ctx, uint32_t g, uint32_t) {
     const CholCtx& cc = *(const CholCtx*)ctx;
     const uint32_t n = cc.n;

@@ -149,9 +149,6 @@ bool coupling_lists(const dffd_binding* b, uint32_t m, const uint32_t* control_t
     return true;
 }
 
-// Reverse Cuthill-McKee of the graph g into perm and pos, and the envelope's first block column
-// of each block row in the new order (degree, stamp: m each of scratch). Each component starts
-// from a pseudo-peripheral control found from its least-degree one.
 // Breadth-first levels from s over the controls not yet ordered (pos kNone), in q (free memory:
 // the unfilled end of perm), marking the reached with `mark` in stamp: the number of levels;
 // [*last, *end) in q is the last level.
@@ -177,10 +174,41 @@ uint32_t bfs_levels(const G& g, uint32_t s, const uint32_t* pos, uint32_t* q, ui
     return levels;
 }
 
+// A pseudo-peripheral control of s's component (George and Liu): from s, the least-degree control
+// of the last breadth-first level, while that deepens the levels (narrower levels, a smaller
+// envelope: -23% at 10^4 controls on the head split twice, bench_ordering). q: free memory for
+// the levels; *mark: the last stamp used (each search takes the next).
+template <class G>
+uint32_t pseudo_peripheral(const G& g, uint32_t s, const uint32_t* degree, const uint32_t* pos, uint32_t* q,
+                           uint32_t* stamp, uint32_t* mark) {
+    uint32_t last = 0, end = 0;
+    uint32_t depth = bfs_levels(g, s, pos, q, stamp, ++*mark, &last, &end);
+    for (int round = 0; round < 8; ++round) {
+        uint32_t x = kNone;
+        for (uint32_t e = last; e < end; ++e) {
+            const uint32_t y = q[e];
+            if (x == kNone || degree[y] < degree[x] || (degree[y] == degree[x] && y < x)) x = y;
+        }
+        uint32_t l2 = 0, e2 = 0;
+        const uint32_t d2 = bfs_levels(g, x, pos, q, stamp, ++*mark, &l2, &e2);
+        if (d2 <= depth) break;
+        s = x;
+        depth = d2;
+        last = l2;
+        end = e2;
+    }
+    return s;
+}
+
+// Reverse Cuthill-McKee of the graph g into perm and pos, and the envelope's first block column
+// of each block row in the new order (degree, stamp: m each of scratch). Each component starts
+// from a pseudo-peripheral control found from its least-degree one.
 template <class G>
 void rcm_order(const G& g, uint32_t m, uint32_t* degree, uint32_t* perm, uint32_t* pos, uint32_t* first_col,
                uint32_t* stamp) {
     for (uint32_t i = 0; i < m; ++i) degree[i] = g.degree(i);
+    for (uint32_t i = 0; i < m; ++i) stamp[i] = 0;
+    uint32_t mark = 0;
     // Cuthill-McKee into perm (perm doubles as the BFS queue); pos marks the visited.
     for (uint32_t i = 0; i < m; ++i) pos[i] = kNone;
     uint32_t head = 0, tail = 0;
@@ -188,28 +216,7 @@ void rcm_order(const G& g, uint32_t m, uint32_t* degree, uint32_t* perm, uint32_
         uint32_t start = kNone;
         for (uint32_t i = 0; i < m; ++i)
             if (pos[i] == kNone && (start == kNone || degree[i] < degree[start])) start = i;
-        {
-            // A pseudo-peripheral start (George and Liu): the least-degree control of the last
-            // breadth-first level, while that deepens the levels (narrower levels, a smaller
-            // envelope: -23% at 10^4 controls on the head split twice, bench_ordering).
-            uint32_t last = 0, end = 0, mark = 1;
-            for (uint32_t i = 0; i < m; ++i) stamp[i] = 0;
-            uint32_t depth = bfs_levels(g, start, pos, perm + tail, stamp, mark, &last, &end);
-            for (int round = 0; round < 8; ++round) {
-                uint32_t x = kNone;
-                for (uint32_t e = last; e < end; ++e) {
-                    const uint32_t y = perm[tail + e];
-                    if (x == kNone || degree[y] < degree[x] || (degree[y] == degree[x] && y < x)) x = y;
-                }
-                uint32_t l2 = 0, e2 = 0;
-                const uint32_t d2 = bfs_levels(g, x, pos, perm + tail, stamp, ++mark, &l2, &e2);
-                if (d2 <= depth) break;
-                start = x;
-                depth = d2;
-                last = l2;
-                end = e2;
-            }
-        }
+        start = pseudo_peripheral(g, start, degree, pos, perm + tail, stamp, &mark);
         pos[start] = tail;
         perm[tail++] = start;
         while (head < tail) {
