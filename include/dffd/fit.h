@@ -152,9 +152,9 @@ typedef enum dffd_fit_folds {
                                    keep pulling at full strength, only the regulariser grows for
                                    that iteration (the report's lambda and fold_stiffenings) */
     DFFD_FIT_FOLDS_LOCAL = 3    /* (default) as STIFFEN, but first only where the folds are: each
-                                   redo doubles the stiffness of the control triangles that touch
-                                   a control in the Sibson rows of a newly folded triangle's
-                                   corners, up to 6 times, while the rest of the control mesh
+                                   redo doubles the stiffness of the control triangles with two
+                                   or more corners in the Sibson rows of a newly folded
+                                   triangle's corners, up to 6 times, while the rest of the control mesh
                                    keeps its lambda; if folds remain, lambda is then doubled as
                                    STIFFEN does, up to 8 times. The multipliers are 1 again at
                                    every outer iteration */

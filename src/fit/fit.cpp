@@ -25,6 +25,13 @@ constexpr uint32_t kStiffenings = 8;
 // 3, 4 and 5 local rounds each lose a case (worse than the paper's method, or under 1.5x), 8 is
 // slower and no better.
 constexpr uint32_t kLocalStiffenings = 6;
+// A control triangle is stiffened by the local guard when at least this many of its corners are
+// in the Sibson rows of a new fold's corners. One corner (the rule before) marks about half the
+// control mesh on the lion's second level (215 to 245 of its triangles at every redo: the rows
+// are wide), which is nearly the global guard. Two: the same or lower surface distance in all 20
+// of the suite's cases (the lion at 10^5 10.09 -> 8.97, at 10^3 11.40 -> 10.27, the man at 10^5
+// 4.44 -> 4.33), the same times, no fold. Three loses the man at 10^5 (4.89).
+constexpr uint32_t kHotCorners = 2;
 
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
@@ -538,8 +545,9 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         // The stiffening guards: the solve again from the same start while the model it gives
         // folds a triangle that was not folded (f->verts is free here: the next iteration deforms
         // it again). STIFFEN doubles lambda each time; LOCAL first doubles, up to
-        // kLocalStiffenings times, the stiffness of the control triangles touching a control in the rows of a new
-        // fold's corners (the rest of the control mesh keeps its lambda), then, if folds remain,
+        // kLocalStiffenings times, the stiffness of the control triangles with at least kHotCorners
+        // corners in the rows of a new fold's corners (the rest of the control mesh keeps its
+        // lambda), then, if folds remain,
         // goes on as STIFFEN. The multipliers are 1 again for the next iteration.
         if (pr.folds == DFFD_FIT_FOLDS_STIFFEN || pr.folds == DFFD_FIT_FOLDS_LOCAL) {
             const double lambda_it = pr.lambda;
@@ -553,7 +561,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
                     if (new_folds(pr, true) == 0) break;
                     for (uint32_t t = 0; t < n_control_triangles; ++t) {
                         const uint32_t* c = control_triangles + 3 * (size_t)t;
-                        if (f->ctrl_hot[c[0]] | f->ctrl_hot[c[1]] | f->ctrl_hot[c[2]]) f->tri_stiff[t] *= 2.0;
+                        if ((uint32_t)f->ctrl_hot[c[0]] + f->ctrl_hot[c[1]] + f->ctrl_hot[c[2]] >= kHotCorners) f->tri_stiff[t] *= 2.0;
                     }
                     scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, f->tri_stiff);
                     scaled = true;
