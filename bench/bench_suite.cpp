@@ -212,6 +212,7 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
 }
 
 // A method: KERNEL[:LAMBDA|auto][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I1/I2/..][:allow|:guard|:stiff]
+// [:more=N][:drop=X][:motion=X][:mad=C][:floor=F]
 // (the fold guard: none, halved steps, or the default stiffening), or
 // "paper" (exp:1:allow, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
 // the core's kernel, dffd_levels_default's levels and iterations, dffd_fit_lambda_default's
@@ -232,6 +233,7 @@ struct Method {
     double mad = 0, floor = -1;              // :mad=C, :floor=F (the robust kernel's; default: the core's)
     uint32_t more = 0;                       // :more=N, more_iterations (default: 0; 'default': dffd fit's)
     double drop = -1;                        // :drop=X, more_min_drop (default: the core's)
+    double motion = -1;                      // :motion=X, more_min_motion (default: the core's)
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -277,6 +279,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t.rfind("mad=", 0) == 0) m.mad = std::atof(v.c_str());
         else if (t.rfind("more=", 0) == 0) m.more = (uint32_t)std::atoi(v.c_str());
         else if (t.rfind("drop=", 0) == 0) m.drop = std::atof(v.c_str());
+        else if (t.rfind("motion=", 0) == 0) m.motion = std::atof(v.c_str());
         else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
         else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
@@ -309,6 +312,7 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     if (m.floor >= 0) o.robust_floor = m.floor;
     o.more_iterations = m.more;
     if (m.drop >= 0) o.more_min_drop = m.drop;
+    if (m.motion >= 0) o.more_min_motion = m.motion;
 }
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every

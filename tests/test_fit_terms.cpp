@@ -488,9 +488,11 @@ TEST_CASE("more iterations: each one added follows a drop of the median beyond m
     dffd_fit_options_default(&o);
     CHECK(o.more_iterations == 0);  // the core adds none unless asked (dffd fit asks: DFFD_LEVELS_MORE_ITERATIONS)
     CHECK(o.more_min_drop == 0.1);
+    CHECK(o.more_min_motion == 0.004);
     o.iterations = 1;
     o.more_iterations = 5;
     o.more_min_drop = 0.05;
+    o.more_min_motion = 0.0;  // the median's rule alone (the motion's: below)
     std::vector<double> fitted;
     dffd_fit_report rep;
     REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
@@ -549,4 +551,57 @@ TEST_CASE("more iterations: each one added follows a drop of the median beyond m
     bad = o;
     bad.more_iterations = DFFD_FIT_MAX_ITERATIONS + 1;
     CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+    bad = o;
+    bad.more_min_motion = -1e-3;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+    bad.more_min_motion = INFINITY;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+    bad.more_min_motion = NAN;
+    CHECK(run(S, pts, bad, fitted2, rep2) == DFFD_ERR_INVALID_ARGUMENT);
+}
+
+TEST_CASE("more iterations by motion: the report's motion is the model's RMS movement over L, and an iteration is added while it exceeds more_min_motion") {
+    Setup S;
+    make_setup(S, 60, 6000);
+    Rng r{63};
+    const std::vector<double> pts = sample(warped(S.head, S.L, 0.08), S.head.tri, 3000, r);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    o.iterations = 4;
+    std::vector<double> f3, f4;
+    dffd_fit_report r3, r4;
+    // The motion of iteration k against the two outputs (k and k + 1 iterations asked for): the
+    // RMS of the vertices' movement between them over the model's bounding-box diagonal.
+    o.iterations = 3;
+    REQUIRE(run(S, pts, o, f3, r3) == DFFD_OK);
+    o.iterations = 4;
+    REQUIRE(run(S, pts, o, f4, r4) == DFFD_OK);
+    double sum = 0.0;
+    for (size_t i = 0; i < f3.size(); ++i) sum += (f4[i] - f3[i]) * (f4[i] - f3[i]);
+    const double brute = std::sqrt(sum / (double)(f3.size() / 3)) / S.L;
+    MESSAGE("motion of the 4th iteration: reported " << r4.it[3].motion << ", from the outputs " << brute);
+    REQUIRE(brute > 0.0);
+    CHECK(std::fabs(r4.it[3].motion - brute) <= 1e-9 * brute);
+    for (uint32_t k = 0; k < 3; ++k) CHECK(r4.it[k].motion == r3.it[k].motion);  // the same iterations
+    // The motion's rule alone (a drop of the median no iteration reaches): each added iteration
+    // follows one that moved the model by more than the threshold, a stop before the cap one
+    // that did not. The threshold: between the first and the fourth iteration's motion.
+    REQUIRE(r4.it[0].motion > r4.it[3].motion);
+    dffd_fit_options m = o;
+    m.iterations = 1;
+    m.more_iterations = 6;
+    m.more_min_drop = 0.99;
+    m.more_min_motion = 0.5 * (r4.it[0].motion + r4.it[3].motion);
+    std::vector<double> fm;
+    dffd_fit_report rm;
+    REQUIRE(run(S, pts, m, fm, rm) == DFFD_OK);
+    MESSAGE("more_min_motion " << m.more_min_motion << ": " << rm.iterations << " iterations");
+    CHECK(rm.iterations >= 2);
+    CHECK(rm.iterations < 7);
+    for (uint32_t k = 1; k < rm.iterations; ++k) CHECK(rm.it[k - 1].motion > m.more_min_motion);
+    if (rm.iterations < 7) CHECK(!(rm.it[rm.iterations - 1].motion > m.more_min_motion));
+    // 0 turns the rule off: no iteration added (the median's drop is out of reach).
+    m.more_min_motion = 0.0;
+    REQUIRE(run(S, pts, m, fm, rm) == DFFD_OK);
+    CHECK(rm.iterations == 1);
 }

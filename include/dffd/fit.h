@@ -213,10 +213,14 @@ typedef struct dffd_fit_options {
     /* Up to this many outer iterations more than `iterations` (default 0: none), one at a time
      * while the fit is still moving: another iteration runs when the median distance measured at
      * the start of the next one (the pass that gives the final figures) is below (1 -
-     * more_min_drop) times the one before. dffd_levels uses it at its last level only. A
-     * stiffness schedule (lambda_final) stays at lambda_final in the added iterations. */
+     * more_min_drop) times the one before, or when the iteration before moved the model's
+     * vertices by more than more_min_motion (the RMS of their movement over the model's
+     * bounding-box diagonal: the report's `motion`; 0 turns this second rule off). dffd_levels
+     * uses it at its last level only. A stiffness schedule (lambda_final) stays at lambda_final
+     * in the added iterations. */
     uint32_t more_iterations;
     double more_min_drop;     /* default 0.1 */
+    double more_min_motion;   /* default 0.004 */
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -256,6 +260,9 @@ typedef struct dffd_fit_iteration {  /* one outer iteration */
     uint32_t fold_halvings;    /* steps halved by the fold guard in this iteration (HALVE) */
     uint32_t fold_stiffenings; /* solves redone by STIFFEN or LOCAL in this iteration (lambda
                                   doublings, and LOCAL's local doublings first) */
+    double motion;             /* the model's movement in this iteration's solve: the RMS over
+                                  its vertices, over the model's bounding-box diagonal (the
+                                  measure of more_min_motion) */
 } dffd_fit_iteration;
 
 typedef struct dffd_fit_report {

@@ -111,8 +111,8 @@ dffd_status dffd_levels_run(dffd_levels* lv, const double* model, uint32_t n_ver
  * the whole lower triangle of the largest level: 1.2 GB at 4096). Fills controls and iterations (DFFD_LEVELS_MAX each) and *refine, and returns
  * the number of levels. With these iterations, `dffd fit` also lets its last level run up to
  * DFFD_LEVELS_MORE_ITERATIONS more while the fit still moves (dffd_fit_options.more_iterations,
- * more_min_drop 0.1). */
-#define DFFD_LEVELS_MORE_ITERATIONS 3
+ * more_min_drop 0.1, more_min_motion 0.004). */
+#define DFFD_LEVELS_MORE_ITERATIONS 5
 uint32_t dffd_levels_default(uint32_t model_vertices, uint32_t control_vertices, uint32_t* controls,
                              uint32_t* iterations, uint32_t* refine);
 

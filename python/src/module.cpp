@@ -655,6 +655,7 @@ py::dict iteration_dict(const dffd_fit_iteration& it, uint32_t level, uint32_t i
     d["lm_accepted"] = it.lm_accepted;
     d["fold_halvings"] = it.fold_halvings;
     d["fold_stiffenings"] = it.fold_stiffenings;
+    d["motion"] = it.motion;
     d["termination"] = dffd_fit_termination_str(it.termination);
     d["attach_s"] = it.attach_seconds;
     d["assemble_s"] = it.assemble_seconds;
@@ -967,7 +968,7 @@ PYBIND11_MODULE(_dffd, mod) {
             "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
-            "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level (None: 3 then 1, and up to 3 more at the last level while the median distance falls by over 10 percent an iteration); weights: 'robust', "
+            "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level (None: 3 then 1, and up to 5 more at the last level while the median distance falls by over 10 percent an iteration or the model moves by over 0.004 of its size, RMS over its vertices); weights: 'robust', "
             "'exp' (the paper's) or 'none'; folds: 'local' (the stiffness doubled around the folds while a solve would "
             "turn a model triangle over, then as 'stiffen'), 'stiffen' (lambda doubled while a solve would turn a model triangle "
             "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "

@@ -33,6 +33,20 @@ constexpr uint32_t kLocalStiffenings = 6;
 // 4.44 -> 4.33), the same times, no fold. Three loses the man at 10^5 (4.89).
 constexpr uint32_t kHotCorners = 2;
 
+// The RMS over the model's vertices of their movement from state S0 to S (both normalised: the
+// result is over L), for more_min_motion and the report.
+double vertex_motion(const dffd_binding* b, const double* S, const double* S0, uint32_t m) {
+    double sum = 0.0;
+    for (uint32_t k = 0; k < b->n_vertices; ++k) {
+        double p[3] = {0.0, 0.0, 0.0}, p0[3] = {0.0, 0.0, 0.0};
+        dffd::add_row(b, k, S, m, p);
+        dffd::add_row(b, k, S0, m, p0);
+        const double dx = p[0] - p0[0], dy = p[1] - p0[1], dz = p[2] - p0[2];
+        sum += (dx * dx + dy * dy) + dz * dz;
+    }
+    return b->n_vertices ? sqrt(sum / b->n_vertices) : 0.0;
+}
+
 bool limits_valid(const dffd_fit_limits* l) {
     return l && l->max_vertices >= 3 && l->max_triangles >= 1 && l->max_controls >= 4 &&
            l->max_controls <= DFFD_FIT_MAX_CONTROLS && l->max_vertices < (1u << 30) && l->max_triangles < (1u << 30) &&
@@ -153,7 +167,8 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->lambda_final >= 0.0) || !isfinite(o->lambda_final) || (o->lambda_final > 0.0 && !(o->lambda > 0.0)) ||
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
         !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_LOCAL ||
-        o->more_iterations > DFFD_FIT_MAX_ITERATIONS || !(o->more_min_drop >= 0.0) || !(o->more_min_drop < 1.0))
+        o->more_iterations > DFFD_FIT_MAX_ITERATIONS || !(o->more_min_drop >= 0.0) || !(o->more_min_drop < 1.0) ||
+        !(o->more_min_motion >= 0.0) || !isfinite(o->more_min_motion))
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
@@ -435,6 +450,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->fold_guard = DFFD_FIT_FOLDS_LOCAL;
     o->more_iterations = 0;
     o->more_min_drop = 0.1;
+    o->more_min_motion = 0.004;
     o->fold_rest = nullptr;
     o->final_figures = 1;
     o->warm_start = 0;
@@ -479,7 +495,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
     auto tick = [o]() { return o->clock ? o->clock(o->clock_user) : 0.0; };
     // The iterations to run: o->iterations, and more while more_iterations allows (see fit.h).
     uint32_t n_its = o->iterations, more_left = o->more_iterations;
-    double prev_med = 0.0;
+    double prev_med = 0.0, last_motion = 0.0;
     for (uint32_t it = 0; it <= n_its; ++it) {
         const double t_start = tick();
         deform(f, b, S, f->verts);
@@ -493,7 +509,8 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         // Weights from the distances (the median of the same distances the report shows).
         if (n_points) {
             distance_figures(f, n_points, &med, &rms);
-            if (may_extend && med < (1.0 - o->more_min_drop) * prev_med) {
+            const bool moving = o->more_min_motion > 0.0 && last_motion > o->more_min_motion;
+            if (may_extend && (med < (1.0 - o->more_min_drop) * prev_med || moving)) {
                 ++n_its;
                 --more_left;
             }
@@ -580,6 +597,7 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
                 scaled_stiffness(f, b->control_rest, pr.m, control_triangles, n_control_triangles, nullptr);
         }
         rep.solve_seconds = tick() - t_assembled;
+        rep.motion = last_motion = vertex_motion(b, S, f->lin_point, pr.m);
         rep.cost_before = sum.initial_cost;
         rep.cost_after = sum.final_cost;
         rep.lm_steps = sum.iterations;

@@ -211,7 +211,7 @@ def test_fit_same_bits_as_cli(tmp_path, scene, cli, cli_opts, py_opts):
 
 def test_fit_added_iterations_same_bits_as_cli(tmp_path, scene, cli):
     # A large warp still moves after the last level's iteration: both sides add iterations there
-    # (up to 3, DFFD_LEVELS_MORE_ITERATIONS), the same ones.
+    # (up to 5, DFFD_LEVELS_MORE_ITERATIONS), the same ones.
     cli("synth", scene["head"], "-o", tmp_path / "big.xyz", "--truth", tmp_path / "bigt.obj", "--points", 6000,
         "--warp", 0.08, "--no-misalign")
     cli("controls", scene["head"], "-n", 30, "-o", tmp_path / "c30.obj")
@@ -220,7 +220,7 @@ def test_fit_added_iterations_same_bits_as_cli(tmp_path, scene, cli):
     CV, CF = dffd.read_mesh(str(tmp_path / "c30.obj"))
     P = dffd.read_points(str(tmp_path / "big.xyz"))
     X, _, rep = dffd.fit(V, F, CV, CF, P, threads=1)
-    assert 2 <= rep["levels"][1]["iterations"] <= 4, "synth --warp 0.08 --points 6000: the last level adds iterations"
+    assert 2 <= rep["levels"][1]["iterations"] <= 6, "synth --warp 0.08 --points 6000: the last level adds iterations"
     dffd.write_mesh(str(tmp_path / "py.obj"), X, F)
     assert read_bytes(tmp_path / "py.obj") == read_bytes(tmp_path / "cli.obj")
     _, _, rep31 = dffd.fit(V, F, CV, CF, P, iterations=[3, 1], threads=1)

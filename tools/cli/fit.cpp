@@ -44,7 +44,7 @@ const char* kHelp =
     "The defaults are those the accuracy suite chose (README, 'Accuracy'): the robust kernel,\n"
     "lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened locally where a solve would fold the\n"
     "model, and two levels: CONTROL (3 iterations), then CONTROL subdivided (1 iteration, and\n"
-    "up to 3 more while the fit still moves). The paper's method: --levels 1 --weights exp\n"
+    "up to 5 more while the fit still moves). The paper's method: --levels 1 --weights exp\n"
     "--lambda 1 --iterations 3 --folds allow.\n"
     "\n"
     "  --levels K         control meshes, coarse to fine (1..4; default: 2, or 1 when four times\n"
@@ -54,8 +54,9 @@ const char* kHelp =
     "                     (the fitted model simplified to 4x the vertices)\n"
     "  --lambda L         regulariser weight, the paper's lambda (default auto: 0.5 sqrt(n / 10^4))\n"
     "  --iterations I     outer iterations per level, one number or one per level (default 3,1\n"
-    "                     with two levels, 3 with one, and then at the last level up to 3 more,\n"
-    "                     each while the last one lowered the median distance by over 10%)\n"
+    "                     with two levels, 3 with one, and then at the last level up to 5 more,\n"
+    "                     each while the last one lowered the median distance by over 10% or\n"
+    "                     moved the model by over 0.004 of its size, RMS over its vertices)\n"
     "  --weights K        robust (default: exp(-d / s), s from the residuals' spread and the start),\n"
     "                     exp (the paper's: w = exp(-d / median d)) or none\n"
     "  --lambda-final L   lambda goes geometrically from --lambda to L over the iterations\n"
@@ -178,11 +179,11 @@ void json_iteration(std::string& j, const dffd_fit_iteration& it, uint32_t level
                   "%s\n    {\"level\": %u, \"iteration\": %u, \"median_distance\": %.17g, \"rms_distance\": %.17g, "
                   "\"mean_weight\": %.17g, \"landmark_rms\": %.17g, \"inverted\": %u, \"lambda\": %.17g, "
                   "\"cost_before\": %.17g, \"cost_after\": %.17g, \"lm_steps\": %u, \"lm_accepted\": %u, "
-                  "\"fold_halvings\": %u, \"fold_stiffenings\": %u, \"termination\": \"%s\", \"seconds\": %.6f, \"attach_s\": %.6f, "
+                  "\"fold_halvings\": %u, \"fold_stiffenings\": %u, \"motion\": %.17g, \"termination\": \"%s\", \"seconds\": %.6f, \"attach_s\": %.6f, "
                   "\"assemble_s\": %.6f, \"solve_s\": %.6f}",
                   first ? "" : ",", level, i, it.median_distance, it.rms_distance, it.mean_weight, it.landmark_rms,
                   it.inverted, it.lambda, it.cost_before, it.cost_after, it.lm_steps, it.lm_accepted,
-                  it.fold_halvings, it.fold_stiffenings, dffd_fit_termination_str(it.termination), seconds, it.attach_seconds,
+                  it.fold_halvings, it.fold_stiffenings, it.motion, dffd_fit_termination_str(it.termination), seconds, it.attach_seconds,
                   it.assemble_seconds, it.solve_seconds);
     j += buf;
 }
