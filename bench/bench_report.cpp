@@ -578,7 +578,8 @@ int main(int argc, char** argv) {
                   "level, no fold guard (the paper's method); **robust**: the robust kernel at the default lambda "
                   "(0.5 sqrt(n / 10^4)) with the default fold guard (the stiffness doubled around the folds while a "
                   "solve would turn a model triangle over), 3 iterations, one level; **default** (`dffd fit`'s): the same, coarse to "
-                  "fine (the 60-vertex mesh, 3 iterations, then its subdivision, 1 iteration).\n\n";
+                  "fine (the 60-vertex mesh, 3 iterations, then its subdivision, 1 iteration and up to 5 more while "
+                  "the median distance falls by over 10% an iteration or the model moves by over 0.004 L).\n\n";
             md += "| shape | scan | points | start | paper: mean / p95, inv, time | robust | default | paper / default "
                   "|\n|---|---|---|---|---|---|---|---|\n";
             auto cell = [&](const Table& t, const std::vector<size_t>& r) {
