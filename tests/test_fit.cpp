@@ -547,6 +547,62 @@ TEST_CASE("envelope Cholesky: the AVX and the build's kernels give the same bits
     }
 }
 
+TEST_CASE("envelope products: one worker's pass down the rows gives the workers' row-by-row bits (cost, Hd, gradient)") {
+    // cost_at and gradient_3d take H (S - S0) by rows on the workers, or, with one worker, in one
+    // pass down the stored rows (hd_rows_scatter). Both must add the same terms in the same order:
+    // the same bits, on a real linearisation of 240 controls (the envelope) and random states.
+    Setup S;
+    make_setup(S, 240, 8000);
+    Rng r(91);
+    std::vector<double> pts = sample(S.head.xyz, S.head.tri, 6000, r);  // the vertices and 6000 more
+    for (double& v : pts) v += 0.01 * S.L * r.normal();
+    const dffd_fit_data d = fit_data(pts);
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    dffd::fit::FitRun pr;
+    REQUIRE(dffd::fit::attach_at(&S.f, &S.b, &d, nullptr, &o, &pr, nullptr, nullptr) == DFFD_OK);
+    REQUIRE(pr.m >= dffd::fit::kEnvelopeMin);
+    dffd::fit::assemble(pr);
+    const uint32_t n3 = pr.n3;
+    dffd::fit::FitRun one = pr, two = pr;
+    one.workers = dffd::kInline;            // one worker: the pass down the rows
+    two.workers = dffd::Workers{nullptr, 2};  // two (run inline here): row by row
+    std::vector<double> S0(n3, 0.0), S1(n3), g1(n3), g2(n3), h1(n3), h2(n3);
+    for (int trial = 0; trial < 3; ++trial) {
+        CAPTURE(trial);
+        for (uint32_t k = 0; k < n3; ++k) S1[k] = 1e-3 * r.normal();
+        if (trial == 2)
+            for (uint32_t k = 0; k < n3; k += 7) S1[k] = 0.0;  // rows without a step (skipped by rows)
+        const double c1 = dffd::fit::cost_at(one, S0.data(), S1.data());
+        for (uint32_t k = 0; k < n3; ++k) h1[k] = S.f.work->Hd[k];
+        const double c2 = dffd::fit::cost_at(two, S0.data(), S1.data());
+        for (uint32_t k = 0; k < n3; ++k) h2[k] = S.f.work->Hd[k];
+        CHECK(std::memcmp(&c1, &c2, sizeof c1) == 0);
+        uint32_t differ = 0;
+        for (uint32_t k = 0; k < n3; ++k)
+            if (S1[k] != S0[k] && std::memcmp(&h1[k], &h2[k], sizeof(double)) != 0) ++differ;
+        CHECK(differ == 0);
+        dffd::fit::gradient_3d(one, S0.data(), S1.data(), g1.data());
+        dffd::fit::gradient_3d(two, S0.data(), S1.data(), g2.data());
+        CHECK(std::memcmp(g1.data(), g2.data(), sizeof(double) * n3) == 0);
+        // And the product itself: H d against a plain sum over the symmetric matrix (long double).
+        double worst = 0.0, scale = 0.0;
+        const dffd_fit_work* f = S.f.work;
+        for (uint32_t R = 0; R < n3; ++R) {
+            long double s = -(long double)f->rhs[3 * f->perm[R / 3] + R % 3];
+            for (uint32_t C = 0; C < n3; ++C) {
+                const uint32_t hi = R > C ? R : C, lo = R > C ? C : R;
+                if (lo < f->fenv[hi]) continue;
+                s += (long double)f->H[dffd::fit::at(f, hi, lo)] * f->dperm[C];
+            }
+            const double got = g1[3 * f->perm[R / 3] + R % 3];
+            worst = std::max(worst, (double)std::fabs((long double)got - s));
+            scale = std::max(scale, std::fabs(got));
+        }
+        CHECK(worst <= 1e-12 * scale);
+    }
+}
+
 TEST_CASE("envelope storage: the planner's count is the run's, fits exactly, one block less is the capacity status") {
     uint32_t controls = 0;
     SUBCASE("60 controls (the whole lower triangle)") { controls = 60; }

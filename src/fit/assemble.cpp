@@ -338,6 +338,52 @@ void hd_rows_small(const dffd_fit_work* f, uint32_t n3, double* __restrict out) 
     }
 }
 
+// One worker, the envelope (kEnvelopeMin controls and more): out[r] += H_r . d for every row, in
+// one pass down the stored rows (contiguous reads), where h_row reads each row's part right of
+// the diagonal down a column, one cache line a term. In the factorisation's order (acc, the
+// assembly's scratch b_half): row R's value is its start plus its stored part left of the
+// diagonal, then the terms H[C][R] d[C] of the rows C > R that reach column R, added in
+// increasing C -- the same operations in the same order as h_row, so the same bits. A block's
+// three rows share their first column: their row parts run as three chains over it, then their
+// entries go to the rows left of them (each element one product and one sum: vectorised
+// without changing them).
+void hd_rows_scatter(const dffd_fit_work* f, uint32_t n3, double* __restrict out, double* __restrict acc) {
+    const double* __restrict dp = f->dperm;
+    const uint32_t* perm = f->perm;
+    for (uint32_t R = 0; R < n3; ++R) acc[R] = out[3 * perm[R / 3] + R % 3];
+    for (uint32_t R0 = 0; R0 < n3; R0 += 3) {
+        const uint32_t fr = f->fenv[R0];
+        const double* __restrict r0 = f->H + f->row_off[R0];
+        const double* __restrict r1 = f->H + f->row_off[R0 + 1];
+        const double* __restrict r2 = f->H + f->row_off[R0 + 2];
+        double s0 = acc[R0], s1 = acc[R0 + 1], s2 = acc[R0 + 2];
+        for (uint32_t C = fr; C < R0; ++C) {
+            const double d = dp[C];
+            s0 += r0[C - fr] * d;
+            s1 += r1[C - fr] * d;
+            s2 += r2[C - fr] * d;
+        }
+        const uint32_t o = R0 - fr;  // the diagonal block's first column in the rows
+        s0 += r0[o] * dp[R0];
+        s1 += r1[o] * dp[R0];
+        s1 += r1[o + 1] * dp[R0 + 1];
+        s2 += r2[o] * dp[R0];
+        s2 += r2[o + 1] * dp[R0 + 1];
+        s2 += r2[o + 2] * dp[R0 + 2];
+        acc[R0] = s0;
+        acc[R0 + 1] = s1;
+        acc[R0 + 2] = s2;
+        // The rows' entries left of the diagonal, to the rows they stand for, in increasing R.
+        for (uint32_t a = 0; a < 3; ++a) {
+            const uint32_t R = R0 + a;
+            const double* __restrict row = f->H + f->row_off[R];
+            const double dr = dp[R];
+            for (uint32_t C = fr; C < R; ++C) acc[C] += row[C - fr] * dr;
+        }
+    }
+    for (uint32_t R = 0; R < n3; ++R) out[3 * perm[R / 3] + R % 3] = acc[R];
+}
+
 void h_rows(void* ctx, uint32_t t, uint32_t) {
     const RowCtx& rc = *(const RowCtx*)ctx;
     const uint32_t n3 = rc.pr->n3;
@@ -561,6 +607,9 @@ double cost_at(const FitRun& pr, const double* S0, const double* S) {
     if (pr.m < kEnvelopeMin) {
         memset(f->Hd, 0, sizeof(double) * n3);
         hd_rows_small(f, n3, f->Hd);
+    } else if (pr.workers.count <= 1) {
+        memset(f->Hd, 0, sizeof(double) * n3);
+        hd_rows_scatter(f, n3, f->Hd, pr.w->b_half);
     } else
         for_rows(pr, n3, h_rows, &rc);
     double bd = 0.0, dHd = 0.0;
@@ -583,6 +632,9 @@ void gradient_3d(const FitRun& pr, const double* S0, const double* S, double* g)
     if (pr.m < kEnvelopeMin) {
         for (uint32_t r = 0; r < pr.n3; ++r) g[r] = -pr.w->rhs[r];
         hd_rows_small(pr.w, pr.n3, g);
+    } else if (pr.workers.count <= 1) {
+        for (uint32_t r = 0; r < pr.n3; ++r) g[r] = -pr.w->rhs[r];
+        hd_rows_scatter(pr.w, pr.n3, g, pr.w->b_half);
     } else {
         for_rows(pr, pr.n3, grad_rows, &gc);
     }
