@@ -378,8 +378,10 @@ bool run_fit(Fit& f, const dffd_io::Mesh& model, const std::vector<double>& cxyz
     return true;
 }
 
-// A coarse-to-fine fit (dffd_levels): the vertices after each level in trace, the whole run's
-// time (simplifications, freezes and fits).
+// A coarse-to-fine fit (dffd_levels): the vertices after each level in trace, the outer iterations
+// run up to each level in its, the whole run's time (simplifications, freezes and fits). The run
+// with the first n levels stands for level n of the whole run: its last level adds no iteration
+// (dffd_levels adds them at the last level only), except in the whole run itself.
 bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, const std::vector<double>& cxyz,
                 const std::vector<uint32_t>& ctri, const std::vector<double>& scan, const Method& m,
                 std::vector<std::vector<double>>& trace, std::vector<uint32_t>& its, double& seconds, std::string& err) {
@@ -419,10 +421,12 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
         dffd_levels lv;
         const bool given = m.levels[0] == mc;
         dffd_status st = dffd_levels_init(&lv, &a, &l);
+        dffd_fit_options on = o;
+        if (n < m.levels.size()) on.more_iterations = 0;
         if (st == DFFD_OK)
             st = dffd_levels_run(&lv, model.xyz.data(), l.max_vertices, model.tri.data(), l.max_triangles,
                                  given ? cxyz.data() : nullptr, given ? mc : 0, given ? ctri.data() : nullptr,
-                                 given ? (uint32_t)(ctri.size() / 3) : 0, &data, &o, per.data(), nullptr, out.data(),
+                                 given ? (uint32_t)(ctri.size() / 3) : 0, &data, &on, per.data(), nullptr, out.data(),
                                  &rep, nullptr);
         if (st != DFFD_OK) {
             err = std::string("levels (") + m.name + "): " + dffd_status_str(st);
@@ -431,7 +435,7 @@ bool run_levels(std::vector<unsigned char>& mem, const dffd_io::Mesh& model, con
         if (n == m.levels.size()) seconds = bench::now() - t1;  // the whole run alone
         trace.push_back(out);
         uint32_t total = 0;
-        for (size_t k = 0; k < n; ++k) total += per[k];
+        for (size_t k = 0; k < n; ++k) total += rep.level[k].iterations;  // as run (added ones included)
         its.push_back(total);
     }
     (void)t0;
@@ -532,8 +536,9 @@ int main(int argc, char** argv) {
         }
         const double L = diagonal(start.xyz);
         const std::string tag = sc.kind + "_" + std::to_string(sc.n);
-        auto write = [&](const std::string& file, const std::vector<double>& xyz, bool faces) {
+        auto write = [&](std::string file, const std::vector<double>& xyz, bool faces) {
             if (dump.empty()) return;
+            std::replace(file.begin(), file.end(), '/', '-');  // a method's level list
             dffd_io::Mesh m;
             m.xyz = xyz;
             if (faces) m.tri = start.tri;
