@@ -389,15 +389,15 @@ expect 2 'give one of them' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -
 cmp -s "$tmp/fg1.obj" "$tmp/fg2.obj" || fail "--fold-guard and --folds halve differ"
 grep -q '"fold_stiffenings": 0' "$tmp/fg1.json" || fail "the report lacks fold_stiffenings"
 # The added iterations: a scan of a large warp still moves after the last level's iteration, so
-# the defaults run more there (at most 3), each one exactly as asking for it with --iterations;
+# the defaults run more there (at most 5), each one exactly as asking for it with --iterations;
 # given --iterations, exactly those run.
 "$dffd" synth "$head" -o "$tmp/big.xyz" --truth "$tmp/bigt.obj" --points 6000 --warp 0.08 --no-misalign 2>/dev/null ||
     fail "synth of the large warp"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/big.xyz" -o "$tmp/more.obj" --report "$tmp/more.json" 2>/dev/null ||
     fail "fit of the large warp"
 more_its=$(sed -n 's/.*"level": 2, "control_vertices": [0-9]*, "iterations": \([0-9]*\).*/\1/p' "$tmp/more.json")
-[ -n "$more_its" ] && [ "$more_its" -ge 2 ] && [ "$more_its" -le 4 ] ||
-    fail "the large warp's last level ran '$more_its' iterations (expected 2 to 4: 1 and up to 3 more)"
+[ -n "$more_its" ] && [ "$more_its" -ge 2 ] && [ "$more_its" -le 6 ] ||
+    fail "the large warp's last level ran '$more_its' iterations (expected 2 to 6: 1 and up to 5 more)"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/big.xyz" -o "$tmp/more2.obj" --iterations "3,$more_its" 2>/dev/null &&
     cmp -s "$tmp/more.obj" "$tmp/more2.obj" || fail "the added iterations differ from --iterations 3,$more_its"
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/big.xyz" -o "$tmp/more3.obj" --iterations 3,1 --report "$tmp/more3.json" 2>/dev/null ||
