@@ -238,6 +238,10 @@ def test_fit_report_and_binding(scene):
     assert [l["control_vertices"] for l in rep["levels"]] == [60, rep["levels"][1]["control_vertices"]]
     assert len(rep["iterations"]) == 4 and rep["workers"] == 1  # 3 + 1: dffd_levels_default
     assert all(it["fold_stiffenings"] >= 0 for it in rep["iterations"])
+    # Each iteration's motion (the model's RMS movement over its size) is positive, and the last
+    # level added no iteration (4 in all), so its last one moved by at most more_min_motion.
+    assert all(it["motion"] > 0.0 for it in rep["iterations"])
+    assert rep["iterations"][-1]["motion"] <= 0.004
     with pytest.raises(ValueError, match="folds must be 'local', 'stiffen', 'halve' or 'allow'"):
         dffd.fit(V, F, CV, CF, P, folds="never")
     X2, _, _ = dffd.fit(V, F, CV, CF, P, folds="allow", levels=1, iterations=1, threads=1)
