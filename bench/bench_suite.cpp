@@ -500,7 +500,7 @@ int main(int argc, char** argv) {
     std::printf("# method paper: lambda 1, weights exp (the paper's); default: dffd fit's defaults\n");
     std::printf("shape,scan,points,method,iteration,surf_mean_over_L,surf_p95_over_L,vertex_rms_over_L,"
                 "vertex_rms_covered_over_L,inverted,"
-                "median_over_L,seconds\n");
+                "median_over_L,seconds,surf_target_over_L,surf_model_over_L\n");
     std::fflush(stdout);
 
     bench::Surface target;
@@ -565,14 +565,18 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
+        // mean_t, mean_m: each direction's mean alone (target -> model: high where the target has
+        // parts the model lacks, such as the man's ears; model -> target: the model's own excess).
         auto measure = [&](const std::vector<double>& v, double& mean, double& p95, double& vrms, double& vrms_c,
-                           uint32_t& inv) {
+                           uint32_t& inv, double& mean_t, double& mean_m) {
             bench::Surface model;
             std::string e;
             if (!model.build(v, start.tri, e)) return false;
             const bench::SurfaceDistance d = bench::surface_distance(model, target, covered, samples, 5);
             mean = d.mean / L;
             p95 = d.p95 / L;
+            mean_t = d.mean_target / L;
+            mean_m = d.mean_model / L;
             vrms = vrms_c = NAN;
             if (warp) {  // every vertex, and those whose truth lies in the covered region
                 double all = 0, in = 0;
@@ -612,8 +616,8 @@ int main(int argc, char** argv) {
                     return 1;
                 }
                 const bench::SurfaceDistance d = bench::surface_distance(fm, target, covered, samples, 5);
-                std::printf("%s,%s,%u,floor,0,%.6g,%.6g,,,0,,\n", shape.c_str(), sc.kind.c_str(), sc.n, d.mean / L,
-                            d.p95 / L);
+                std::printf("%s,%s,%u,floor,0,%.6g,%.6g,,,0,,,%.6g,%.6g\n", shape.c_str(), sc.kind.c_str(), sc.n,
+                            d.mean / L, d.p95 / L, d.mean_target / L, d.mean_model / L);
                 std::fflush(stdout);
                 continue;
             }
@@ -631,16 +635,16 @@ int main(int argc, char** argv) {
                 m.its.assign(its, its + k);
             }
             auto row = [&](uint32_t it, const std::vector<double>& v, double med, double secs) {
-                double mean, p95, vrms, vrms_c;
+                double mean, p95, vrms, vrms_c, mean_t, mean_m;
                 uint32_t inv;
-                if (!measure(v, mean, p95, vrms, vrms_c, inv)) return false;
+                if (!measure(v, mean, p95, vrms, vrms_c, inv, mean_t, mean_m)) return false;
                 char secs_s[32] = "", vr[32] = "", vc[32] = "", med_s[32] = "";
                 if (secs == secs) std::snprintf(secs_s, sizeof secs_s, "%.5f", secs);
                 if (warp) std::snprintf(vr, sizeof vr, "%.6g", vrms);
                 if (warp) std::snprintf(vc, sizeof vc, "%.6g", vrms_c);
                 if (med == med) std::snprintf(med_s, sizeof med_s, "%.6g", med);
-                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%s,%u,%s,%s\n", shape.c_str(), sc.kind.c_str(), sc.n,
-                            mname.c_str(), it, mean, p95, vr, vc, inv, med_s, secs_s);
+                std::printf("%s,%s,%u,%s,%u,%.6g,%.6g,%s,%s,%u,%s,%s,%.6g,%.6g\n", shape.c_str(), sc.kind.c_str(), sc.n,
+                            mname.c_str(), it, mean, p95, vr, vc, inv, med_s, secs_s, mean_t, mean_m);
                 return true;
             };
             if (!m.levels.empty()) {
