@@ -297,8 +297,8 @@ struct RowCtx {
 // s + (H d)_R for row R of the factorisation's order, d in that order (f->dperm): the row's
 // stored entries (columns fenv[R] .. R), then its entries right of the diagonal, read down
 // column R (the rows C > R whose envelope reaches R, up to cover_end[R]): one running sum in
-// column order. (Below kEnvelopeMin controls the order is the controls' own and every entry is
-// stored: the same sum, term by term, as over a full row.)
+// column order. With one worker, or below kEnvelopeMin controls, hd_rows_scatter adds the same
+// terms in the same order.
 inline double h_row(const dffd_fit_work* f, uint32_t R, double s) {
     const double* dp = f->dperm;
     const double* row = f->H + f->row_off[R];
@@ -322,25 +322,9 @@ void set_dperm(const FitRun& pr, const double* S0, const double* S) {
         for (int a = 0; a < 3; ++a) f->dperm[3 * f->pos[i] + a] = S[3 * i + a] - S0[3 * i + a];
 }
 
-// Below kEnvelopeMin controls (the controls' own order, every entry stored): out += H d in one
-// pass down the stored rows, each out[r] summed term by term in column order as over a full
-// row (row c adds its entries left of the diagonal to the rows they stand for), reading the
-// rows contiguously.
-void hd_rows_small(const dffd_fit_work* f, uint32_t n3, double* __restrict out) {
-    const double* __restrict dp = f->dperm;
-    for (uint32_t c = 0; c < n3; ++c) {
-        const double* __restrict row = f->H + f->row_off[c];
-        double s = out[c];
-        for (uint32_t k = 0; k <= c; ++k) s += row[k] * dp[k];
-        out[c] = s;
-        const double dc = dp[c];
-        for (uint32_t k = 0; k < c; ++k) out[k] += row[k] * dc;
-    }
-}
-
-// One worker, the envelope (kEnvelopeMin controls and more): out[r] += H_r . d for every row, in
-// one pass down the stored rows (contiguous reads), where h_row reads each row's part right of
-// the diagonal down a column, one cache line a term. In the factorisation's order (acc, the
+// Below kEnvelopeMin controls (the controls' own order, every entry stored), and with one worker
+// beyond: out[r] += H_r . d for every row, in one pass down the stored rows (contiguous reads),
+// where h_row reads each row's part right of the diagonal down a column, one cache line a term. In the factorisation's order (acc, the
 // assembly's scratch b_half): row R's value is its start plus its stored part left of the
 // diagonal, then the terms H[C][R] d[C] of the rows C > R that reach column R, added in
 // increasing C -- the same operations in the same order as h_row, so the same bits. A block's
@@ -604,10 +588,7 @@ double cost_at(const FitRun& pr, const double* S0, const double* S) {
     // 3D: 1/2 (E0 - 2 b.d + d^T H d)
     RowCtx rc{&pr, S0, S, f->Hd};
     set_dperm(pr, S0, S);
-    if (pr.m < kEnvelopeMin) {
-        memset(f->Hd, 0, sizeof(double) * n3);
-        hd_rows_small(f, n3, f->Hd);
-    } else if (pr.workers.count <= 1) {
+    if (pr.m < kEnvelopeMin || pr.workers.count <= 1) {
         memset(f->Hd, 0, sizeof(double) * n3);
         hd_rows_scatter(f, n3, f->Hd, pr.w->b_half);
     } else
@@ -629,10 +610,7 @@ double cost_at(const FitRun& pr, const double* S0, const double* S) {
 void gradient_3d(const FitRun& pr, const double* S0, const double* S, double* g) {
     GradCtx gc{&pr, S0, S, g};
     set_dperm(pr, S0, S);
-    if (pr.m < kEnvelopeMin) {
-        for (uint32_t r = 0; r < pr.n3; ++r) g[r] = -pr.w->rhs[r];
-        hd_rows_small(pr.w, pr.n3, g);
-    } else if (pr.workers.count <= 1) {
+    if (pr.m < kEnvelopeMin || pr.workers.count <= 1) {
         for (uint32_t r = 0; r < pr.n3; ++r) g[r] = -pr.w->rhs[r];
         hd_rows_scatter(pr.w, pr.n3, g, pr.w->b_half);
     } else {
