@@ -567,7 +567,6 @@ TEST_CASE("more iterations by motion: the report's motion is the model's RMS mov
     const std::vector<double> pts = sample(warped(S.head, S.L, 0.08), S.head.tri, 3000, r);
     dffd_fit_options o;
     dffd_fit_options_default(&o);
-    o.iterations = 4;
     std::vector<double> f3, f4;
     dffd_fit_report r3, r4;
     // The motion of iteration k against the two outputs (k and k + 1 iterations asked for): the
