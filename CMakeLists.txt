@@ -72,6 +72,7 @@ add_library(dffd_core STATIC
   src/fit/fit.cpp
   src/fit/attach.cpp
   src/fit/assemble.cpp
+  src/fit/isolated.cpp
   src/fit/stiffness.cpp
   src/fit/order.cpp
   src/fit/levels.cpp

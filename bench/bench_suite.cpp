@@ -3,7 +3,14 @@
 // bench/results/accuracy_<shape>.csv; bench_report tabulates them in summary.md).
 //
 //   bench_suite --shape NAME [--sizes 1000,10000,100000] [--methods paper,default] [--quick] [--dump DIR]
+//               [--scans noisy,clean,inliers] [--model-split]
 //
+// --scans: the kinds of scan at each size (default noisy; the warps add a clean one): clean has
+// no noise and no outliers, inliers the noise without outliers (the back is missing in all).
+// What a method reaches when the data are better than the suite's: ceilings for its figures.
+// --model-split fits the generic head with every triangle split into four (the same surface,
+// 4 times the triangles; not with the warps, whose truth is per vertex of the generic head): how
+// much of a shape's error is the model's own resolution.
 // --dump DIR writes, per scan, the target (target.obj), the scan (scan_N.xyz), the start
 // (start_N.obj) and each method's last fit (fit_N_METHOD.obj), to look at.
 //
@@ -39,6 +46,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -159,14 +167,38 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
 }
 
 // A scan of the target: the first n points of a fixed shuffle of synth's samples.
-bool make_scan(const Target& t, uint32_t n, bool clean, std::vector<double>& scan, std::string& err) {
+// The mesh with every triangle split into four at its edges' midpoints (an edge's two triangles
+// share its midpoint): the same surface with four times the triangles, for --model-split.
+dffd_io::Mesh split4(const dffd_io::Mesh& m) {
+    dffd_io::Mesh out;
+    out.xyz = m.xyz;
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
+    auto midpoint = [&](uint32_t a, uint32_t b) {
+        const std::pair<uint32_t, uint32_t> e(std::min(a, b), std::max(a, b));
+        const auto it = mid.find(e);
+        if (it != mid.end()) return it->second;
+        const uint32_t k = (uint32_t)(out.xyz.size() / 3);
+        for (int c = 0; c < 3; ++c) out.xyz.push_back(0.5 * (m.xyz[3 * (size_t)a + c] + m.xyz[3 * (size_t)b + c]));
+        mid.emplace(e, k);
+        return k;
+    };
+    for (size_t f = 0; f < m.tri.size(); f += 3) {
+        const uint32_t a = m.tri[f], b = m.tri[f + 1], c = m.tri[f + 2];
+        const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
+        const uint32_t t[12] = {a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca};
+        out.tri.insert(out.tri.end(), t, t + 12);
+    }
+    return out;
+}
+
+// A scan of kind "noisy" (synth's noise and outliers), "clean" (neither) or "inliers" (the
+// noise, no outliers).
+bool make_scan(const Target& t, uint32_t n, const std::string& kind, std::vector<double>& scan, std::string& err) {
     dffd_synth::SynthOptions o;
     o.warp = 0;
     o.misalign = false;
-    if (clean) {
-        o.noise = 0;
-        o.outliers = 0;
-    }
+    if (kind != "noisy") o.outliers = 0;
+    if (kind == "clean") o.noise = 0;
     o.seed = 11;
     o.points = (uint32_t)std::ceil(n / (0.5 * (1 + o.outliers))) + 1000;
     dffd_synth::SynthResult r;
@@ -212,9 +244,9 @@ bool align_to(const dffd_io::Mesh& generic, const Target& t, dffd_io::Mesh& out,
 }
 
 // A method: KERNEL[:LAMBDA|auto][:lf=LAMBDA_FINAL][:levels=N1/N2/..][:its=I1/I2/..][:allow|:guard|:stiff]
-// [:more=N][:drop=X][:motion=X][:mad=C][:floor=F]
+// [:more=N][:drop=X][:motion=X][:mad=C][:floor=F][:iso=F][:isok=K]
 // (the fold guard: none, halved steps, or the default stiffening), or
-// "paper" (exp:1:allow, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
+// "paper" (exp:1:allow:iso=0, one level, 3 iterations: the paper's method) or "default" (dffd fit's defaults:
 // the core's kernel, dffd_levels_default's levels and iterations, dffd_fit_lambda_default's
 // lambda). "auto" lambda: dffd_fit_lambda_default of the scan's size. With levels, a coarse-to-fine fit
 // (dffd/levels.h): level 0 is the suite's control mesh when N1 is its size, else automatic; each
@@ -234,6 +266,8 @@ struct Method {
     uint32_t more = 0;                       // :more=N, more_iterations (default: 0; 'default': dffd fit's)
     double drop = -1;                        // :drop=X, more_min_drop (default: the core's)
     double motion = -1;                      // :motion=X, more_min_motion (default: the core's)
+    double iso = -1;                         // :iso=F, isolated_factor (default: the core's; 0: off)
+    uint32_t isok = 0;                       // :isok=K, isolated_k (default: the core's)
 };
 
 bool parse_method(const std::string& name, Method& m, std::string& err) {
@@ -252,6 +286,7 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         m.kernel = DFFD_FIT_KERNEL_EXP;
         m.lambda = 1.0;
         m.folds = DFFD_FIT_FOLDS_ALLOW;
+        m.iso = 0.0;  // every attractor attached
     } else if (tok[0] == "default") {  // dffd fit's defaults: the core's kernel, levels and lambda
         m.kernel = d.kernel;
         m.lambda_final = d.lambda_final;
@@ -281,6 +316,8 @@ bool parse_method(const std::string& name, Method& m, std::string& err) {
         else if (t.rfind("drop=", 0) == 0) m.drop = std::atof(v.c_str());
         else if (t.rfind("motion=", 0) == 0) m.motion = std::atof(v.c_str());
         else if (t.rfind("floor=", 0) == 0) m.floor = std::atof(v.c_str());
+        else if (t.rfind("iso=", 0) == 0) m.iso = std::atof(v.c_str());
+        else if (t.rfind("isok=", 0) == 0) m.isok = (uint32_t)std::atoi(v.c_str());
         else if (k == 1 && t == "auto") m.auto_lambda = true;
         else if (k == 1) {
             const std::vector<double> l = bench::parse_doubles(t.c_str());
@@ -313,6 +350,8 @@ void method_options(const Method& m, uint32_t iterations, dffd_fit_options& o) {
     o.more_iterations = m.more;
     if (m.drop >= 0) o.more_min_drop = m.drop;
     if (m.motion >= 0) o.more_min_motion = m.motion;
+    if (m.iso >= 0) o.isolated_factor = m.iso;
+    if (m.isok > 0) o.isolated_k = m.isok;
 }
 
 // One fit: the model, its control mesh, the scan. With a trace, the vertices after every
@@ -451,6 +490,8 @@ int main(int argc, char** argv) {
     uint32_t samples = 20000, iterations = 10;
     std::string dump;
     uint32_t controls = 60;
+    std::vector<std::string> kinds;  // --scans (empty: the suite's)
+    bool model_split = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--shape") && i + 1 < argc) shape = argv[++i];
         else if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = bench::parse_list(argv[++i]);
@@ -466,13 +507,28 @@ int main(int argc, char** argv) {
             controls = (uint32_t)std::atoi(argv[++i]);
         } else if (!std::strcmp(argv[i], "--dump") && i + 1 < argc) {
             dump = argv[++i];
+        } else if (!std::strcmp(argv[i], "--scans") && i + 1 < argc) {
+            const std::string v = argv[++i];
+            for (size_t p = 0; p <= v.size();) {
+                const size_t q = std::min(v.find(',', p), v.size());
+                const std::string k = v.substr(p, q - p);
+                if (k != "noisy" && k != "clean" && k != "inliers") {
+                    std::fprintf(stderr, "bench_suite: unknown scan kind '%s' (noisy, clean, inliers)\n", k.c_str());
+                    return 2;
+                }
+                kinds.push_back(k);
+                p = q + 1;
+            }
+        } else if (!std::strcmp(argv[i], "--model-split")) {
+            model_split = true;
         } else if (!std::strcmp(argv[i], "--quick")) {
             sizes = {2000};
             samples = 4000;
             iterations = 4;
         } else {
             std::fprintf(stderr, "usage: %s --shape warp|bumps|head_man|lion_head|devil|nefertiti"
-                                 " [--sizes n1,n2,...] [--methods paper,default] [--quick]\n", argv[0]);
+                                 " [--sizes n1,n2,...] [--methods paper,default] [--quick] [--dump DIR] [--scans K,..] [--model-split]\n",
+                         argv[0]);
             return 2;
         }
     }
@@ -492,9 +548,14 @@ int main(int argc, char** argv) {
         return 1;
     }
     const bool warp = !t.truth.empty();
+    if (warp && model_split) {
+        std::fprintf(stderr, "bench_suite: --model-split is not for the warps (their truth is per vertex)\n");
+        return 2;
+    }
     std::printf("%s\n", bench::header_line().c_str());
+    if (model_split) std::printf("# --model-split: the model is the generic head with every triangle split into four\n");
     std::printf("# accuracy suite, shape %s: the generic head (1487 vertices, 60 controls) fitted to scans of it"
-                " (noise 0.005 L, 20%% outliers, back missing; 'clean': no noise, no outliers); L = the start's"
+                " (noise 0.005 L, 20%% outliers, back missing; 'clean': no noise, no outliers; 'inliers': no outliers); L = the start's"
                 " bounding-box diagonal; %u surface samples each way\n",
                 shape.c_str(), samples);
     std::printf("# method paper: lambda 1, weights exp (the paper's); default: dffd fit's defaults\n");
@@ -518,12 +579,17 @@ int main(int argc, char** argv) {
         uint32_t n;
     };
     std::vector<Scan> scans;
-    for (uint32_t n : sizes) scans.push_back({"noisy", n});
-    if (warp) scans.push_back({"clean", sizes.size() > 1 ? 10000u : sizes[0]});
+    if (kinds.empty()) {
+        for (uint32_t n : sizes) scans.push_back({"noisy", n});
+        if (warp) scans.push_back({"clean", sizes.size() > 1 ? 10000u : sizes[0]});
+    } else {
+        for (const std::string& k : kinds)
+            for (uint32_t n : sizes) scans.push_back({k, n});
+    }
     Fit fit;
     for (const Scan& sc : scans) {
         std::vector<double> scan;
-        if (!make_scan(t, sc.n, sc.kind == "clean", scan, err)) {
+        if (!make_scan(t, sc.n, sc.kind, scan, err)) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
@@ -534,6 +600,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
+        if (model_split) start = split4(start);
         const double L = diagonal(start.xyz);
         const std::string tag = sc.kind + "_" + std::to_string(sc.n);
         auto write = [&](std::string file, const std::vector<double>& xyz, bool faces) {
@@ -632,7 +699,7 @@ int main(int argc, char** argv) {
                 const uint32_t k = dffd_levels_default((uint32_t)start.vertex_count(), (uint32_t)(cxyz.size() / 3), lv, its,
                                                        &m.refine);
                 m.levels.assign(lv, lv + k);
-                m.its.assign(its, its + k);
+                if (m.its.empty()) m.its.assign(its, its + k);  // default:its=.. keeps its own
             }
             auto row = [&](uint32_t it, const std::vector<double>& v, double med, double secs) {
                 double mean, p95, vrms, vrms_c, mean_t, mean_m;

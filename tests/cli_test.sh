@@ -383,6 +383,17 @@ expect 2 'iterations: 3 numbers for 2 levels' -- "$dffd" fit "$head" "$tmp/fc.ob
 expect 2 'weights must be robust, exp or none' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --weights tukey
 expect 2 'folds must be local, stiffen, halve or allow' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds never
 expect 2 'give one of them' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --folds halve --fold-guard
+expect 2 'isolated must be 0 \(off\) or a number >= 1' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --isolated 0.5
+expect 2 'isolated-k must be a whole number in 1..32' -- "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/bad.obj" --isolated-k 33
+# The isolated attractors: the report and the stats line count them; --isolated 0 keeps them all.
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/iso.obj" --report "$tmp/iso.json" --stats 2>"$tmp/iso.err" ||
+    fail "fit (isolated): $(cat "$tmp/iso.err")"
+n_iso=$(sed -n 's/^  "isolated": \([0-9]*\),$/\1/p' "$tmp/iso.json")
+[ -n "$n_iso" ] && [ "$n_iso" -gt 0 ] || fail "the report's isolated is '$n_iso' (synth's outliers: expected some)"
+grep -q " isolated=$n_iso" "$tmp/iso.err" || fail "the stats line lacks isolated=$n_iso"
+"$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/iso0.obj" --report "$tmp/iso0.json" --isolated 0 2>/dev/null ||
+    fail "fit --isolated 0"
+grep -q '^  "isolated": 0,$' "$tmp/iso0.json" || fail "--isolated 0: the report's isolated is not 0"
 # --fold-guard is --folds halve, byte for byte; the report names each iteration's stiffenings.
 "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fg1.obj" --fold-guard --report "$tmp/fg1.json" 2>/dev/null &&
     "$dffd" fit "$head" "$tmp/fc.obj" "$tmp/fs.xyz" -o "$tmp/fg2.obj" --folds halve 2>/dev/null || fail "fit --fold-guard / --folds halve"

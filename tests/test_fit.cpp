@@ -81,6 +81,7 @@ TEST_CASE("normal equations equal J^T W J from central differences of the residu
         dffd_fit_options o;
         dffd_fit_options_default(&o);
         o.kernel = kernel;
+        o.isolated_factor = 0;  // every attractor attached (the far ones are the point)
         const dffd_fit_data d = fit_data(pts);
         REQUIRE(dffd_fit_linearise(&S.f, &S.b, &d, state.data(), &o) == DFFD_OK);
         const dffd_fit_work& f = *S.f.work;

@@ -72,6 +72,7 @@ TEST_CASE("robust kernel: w = exp(-|r| / max(3 sigma_MAD, median d0)), against a
         dffd_fit_options_default(&o);
         o.kernel = DFFD_FIT_KERNEL_ROBUST;
         o.robust_mad_factor = factor;
+        o.isolated_factor = 0;  // every attractor attached: entry q of the arrays
         REQUIRE(dffd_fit_linearise(&S.f, &S.b, &d, nullptr, &o) == DFFD_OK);
         const dffd_fit_work* w = S.f.work;
         std::vector<double> res(w->hit_r, w->hit_r + n), dist(n);
@@ -127,6 +128,7 @@ TEST_CASE("per-point weights: weight 0 is the same fit as leaving the point out"
     dffd_fit_options o;
     dffd_fit_options_default(&o);
     o.kernel = DFFD_FIT_KERNEL_NONE;  // no kernel: the weighted sum is the whole story
+    o.isolated_factor = 0;            // the same attractors attached in both
     std::vector<double> dP(3 * (size_t)S.b.n_controls), a(3 * 1487), b;
     dffd_fit_data d = fit_data(pts);
     d.point_weights = weights.data();
@@ -176,10 +178,12 @@ TEST_CASE("triangle mask: attractors attach to the closest allowed triangle, exa
                          &rep) == DFFD_OK);
     // The last pass's attachments are to the final model (out): each the brute-force closest
     // allowed triangle, at the same distance.
+    // (The attached ones: the first n - isolated entries.)
     const dffd_fit_work* w = S.f.work;
     uint32_t wrong = 0, on_masked = 0;
     double worst = 0;
-    for (uint32_t q = 0; q < n; ++q) {
+    REQUIRE(rep.isolated < n / 10);
+    for (uint32_t q = 0; q < n - rep.isolated; ++q) {
         const uint32_t t = w->hit_tri[q];
         on_masked += mask[t] == 0;
         uint32_t bt = 0;
@@ -245,6 +249,7 @@ TEST_CASE("attractor normals: an attachment whose facet normal is too far from t
         dffd_fit_options_default(&o);
         o.kernel = DFFD_FIT_KERNEL_NONE;
         o.normal_max_angle = angle;
+        o.isolated_factor = 0;  // every attractor attached: entry q of the arrays
         // Not a run: the rest pose's attachments (the points are on the model: the facet found is
         // the brute-force one up to ties between neighbours, whose normals are close).
         dffd::fit::FitRun pr;
@@ -380,6 +385,7 @@ TEST_CASE("report: inverted triangles, final distance figures and the stiffness 
     o.kernel = DFFD_FIT_KERNEL_ROBUST;
     o.lambda = 2.0;
     o.lambda_final = 0.02;  // low enough that some triangles may fold
+    o.isolated_factor = 0;  // the figures over every attractor (the isolated test: over the kept)
     o.iterations = 5;
     std::vector<double> fitted;
     dffd_fit_report rep;
@@ -421,6 +427,7 @@ TEST_CASE("fold guards: an unweighted fit to outliers folds triangles; halving o
         o.lambda = 0.05;
         o.iterations = 4;
         o.fold_guard = guard;
+        o.isolated_factor = 0;  // the outliers' pull is the point
         std::vector<double> fitted;
         dffd_fit_report rep;
         REQUIRE(run(S, pts, o, fitted, rep) == DFFD_OK);
@@ -603,4 +610,224 @@ TEST_CASE("more iterations by motion: the report's motion is the model's RMS mov
     m.more_min_motion = 0.0;
     REQUIRE(run(S, pts, m, fm, rm) == DFFD_OK);
     CHECK(rm.iterations == 1);
+}
+
+namespace {
+
+// Brute force, as the isolated filter is specified (dffd/fit.h, isolated_factor): the squared
+// distance of each attractor to its k-th nearest other one, the lower median of those over the
+// attractors of index 0 modulo max(1, n / 4096), and the attractors with fewer than k others
+// within factor^2 times that median (squared), flagged.
+std::vector<uint8_t> isolated_brute(const std::vector<double>& p, double factor, uint32_t k) {
+    const uint32_t n = (uint32_t)(p.size() / 3);
+    const uint32_t stride = n > 4096 ? n / 4096 : 1;
+    std::vector<double> kth;
+    std::vector<double> d2(n);
+    for (uint32_t j = 0; j < n; j += stride) {
+        uint32_t c = 0;
+        for (uint32_t i = 0; i < n; ++i) {
+            if (i == j) continue;
+            const double dx = p[3 * i] - p[3 * j], dy = p[3 * i + 1] - p[3 * j + 1], dz = p[3 * i + 2] - p[3 * j + 2];
+            d2[c++] = (dx * dx + dy * dy) + dz * dz;
+        }
+        std::nth_element(d2.begin(), d2.begin() + (k - 1), d2.begin() + c);
+        kth.push_back(d2[k - 1]);
+    }
+    std::vector<double> s = kth;
+    std::nth_element(s.begin(), s.begin() + (s.size() - 1) / 2, s.end());
+    const double med2 = s[(s.size() - 1) / 2];
+    std::vector<uint8_t> out(n, 0);
+    if (!(med2 > 0.0)) return out;
+    const double T2 = (factor * factor) * med2;
+    for (uint32_t j = 0; j < n; ++j) {
+        uint32_t within = 0;
+        for (uint32_t i = 0; i < n && within < k; ++i) {
+            if (i == j) continue;
+            const double dx = p[3 * i] - p[3 * j], dy = p[3 * i + 1] - p[3 * j + 1], dz = p[3 * i + 2] - p[3 * j + 2];
+            within += (dx * dx + dy * dy) + dz * dz <= T2;
+        }
+        out[j] = within < k;
+    }
+    return out;
+}
+
+// The core's filter on pts (f's work arrays, as a run starts): the kept attractors in their order.
+std::vector<uint32_t> isolated_core(dffd_fit& f, const std::vector<double>& pts, double factor, uint32_t k,
+                                    std::vector<uint32_t>* morton = nullptr) {
+    dffd_fit_work* w = f.work;
+    const uint32_t n = (uint32_t)(pts.size() / 3);
+    dffd::fit::start_attachments(w, pts.data(), n);
+    if (morton) morton->assign(w->order, w->order + n);
+    const uint32_t kept = dffd::fit::drop_isolated(w, pts.data(), n, factor, k);
+    return std::vector<uint32_t>(w->order, w->order + kept);
+}
+
+// Points on the head's surface, uniform in area (a scan's sampling; the fixture's sample() takes
+// every triangle alike), and uniform outliers in its box, seeded.
+std::vector<double> head_with_outliers(const Model& head, uint32_t surface, uint32_t outliers, uint64_t seed,
+                                       uint32_t* n_surface) {
+    Rng r{seed};
+    const size_t nt = head.tri.size() / 3;
+    std::vector<double> cum(nt + 1, 0.0);
+    for (size_t t = 0; t < nt; ++t) {
+        const double* a = &head.xyz[3 * (size_t)head.tri[3 * t]];
+        const double* b = &head.xyz[3 * (size_t)head.tri[3 * t + 1]];
+        const double* c = &head.xyz[3 * (size_t)head.tri[3 * t + 2]];
+        const double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        const double x = e1[1] * e2[2] - e1[2] * e2[1], y = e1[2] * e2[0] - e1[0] * e2[2], z = e1[0] * e2[1] - e1[1] * e2[0];
+        cum[t + 1] = cum[t] + std::sqrt(x * x + y * y + z * z);
+    }
+    std::vector<double> p;
+    for (uint32_t j = 0; j < surface; ++j) {
+        const double u0 = r.uniform() * cum[nt];
+        size_t t = (size_t)(std::upper_bound(cum.begin(), cum.end(), u0) - cum.begin());
+        t = t == 0 ? 0 : std::min(t - 1, nt - 1);
+        double u = r.uniform(), v = r.uniform();
+        if (u + v > 1) {
+            u = 1 - u;
+            v = 1 - v;
+        }
+        for (int d = 0; d < 3; ++d) {
+            const double a = head.xyz[3 * (size_t)head.tri[3 * t] + d], b = head.xyz[3 * (size_t)head.tri[3 * t + 1] + d],
+                         c = head.xyz[3 * (size_t)head.tri[3 * t + 2] + d];
+            p.push_back(a + u * (b - a) + v * (c - a));
+        }
+    }
+    *n_surface = (uint32_t)(p.size() / 3);
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = hi[a] = p[a];
+    for (size_t i = 0; i < p.size(); i += 3)
+        for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[i + a]), hi[a] = std::max(hi[a], p[i + a]);
+    for (uint32_t j = 0; j < outliers; ++j)
+        for (int a = 0; a < 3; ++a) p.push_back(lo[a] + (hi[a] - lo[a]) * r.uniform());
+    return p;
+}
+
+}  // namespace
+
+TEST_CASE("isolated attractors: exactly those with fewer than k others within factor x the median k-th distance (brute force)") {
+    Setup S;
+    make_setup(S, 30, 12000);
+    struct Case {
+        uint32_t surface, outliers;
+        double factor;
+        uint32_t k;
+        uint64_t seed;
+    };
+    // The last case has more than 4096 attractors: the median over every second one.
+    const Case cases[] = {{2000, 600, 2.0, 8, 1}, {2000, 600, 1.5, 4, 2}, {2000, 600, 3.0, 16, 3},
+                          {1000, 300, 1.0, 1, 4}, {2000, 600, 2.0, 32, 5}, {7000, 1800, 2.0, 8, 6}};
+    for (const Case& c : cases) {
+        uint32_t ns;
+        const std::vector<double> p = head_with_outliers(S.head, c.surface, c.outliers, c.seed, &ns);
+        const uint32_t n = (uint32_t)(p.size() / 3);
+        CAPTURE(c.seed);
+        CAPTURE(c.factor);
+        CAPTURE(c.k);
+        const std::vector<uint8_t> want = isolated_brute(p, c.factor, c.k);
+        std::vector<uint32_t> morton;
+        const std::vector<uint32_t> kept = isolated_core(S.f, p, c.factor, c.k, &morton);
+        // The same set, and the kept ones in the Morton order of all of them.
+        std::vector<uint8_t> got(n, 1);
+        for (uint32_t j : kept) got[j] = 0;
+        uint32_t differ = 0, dropped = 0, out_caught = 0, in_dropped = 0;
+        for (uint32_t j = 0; j < n; ++j) {
+            differ += got[j] != want[j];
+            dropped += want[j];
+            if (j >= ns) out_caught += want[j];
+            else in_dropped += want[j];
+        }
+        CHECK(differ == 0);
+        size_t q = 0;
+        for (uint32_t j : morton)
+            if (q < kept.size() && kept[q] == j) ++q;
+        CHECK(q == kept.size());
+        CHECK(kept.size() + dropped == n);
+        // What it is for, at the default (factor 2, k 8): hardly any surface point goes, and with
+        // 7000 on the head most outliers do (at 2000 the surface is too sparse to tell them
+        // apart well: about a third).
+        if (c.factor == 2.0 && c.k == 8) {
+            CHECK(in_dropped < 0.01 * ns);
+            CHECK(out_caught > (c.surface >= 7000 ? 0.6 : 0.2) * c.outliers);
+        }
+    }
+}
+
+TEST_CASE("isolated attractors: flat data, duplicates, few attractors, off; the fit leaves them out and counts them") {
+    Setup S;
+    make_setup(S, 30, 6000);
+    Rng r{77};
+    // Flat: every attractor in the plane z = 1 (one axis without extent), a few far off in x.
+    std::vector<double> flat;
+    for (uint32_t j = 0; j < 1500; ++j) {
+        flat.push_back(r.uniform());
+        flat.push_back(r.uniform());
+        flat.push_back(1.0);
+    }
+    for (uint32_t j = 0; j < 20; ++j) {
+        flat.push_back(2.0 + 3.0 * r.uniform());
+        flat.push_back(r.uniform());
+        flat.push_back(1.0);
+    }
+    {
+        const std::vector<uint8_t> want = isolated_brute(flat, 2.0, 8);
+        const std::vector<uint32_t> kept = isolated_core(S.f, flat, 2.0, 8);
+        std::vector<uint8_t> got(flat.size() / 3, 1);
+        for (uint32_t j : kept) got[j] = 0;
+        CHECK(got == want);
+        CHECK(kept.size() < flat.size() / 3);
+    }
+    // Duplicates at the median (every attractor three times): the median is 0, nothing dropped.
+    std::vector<double> dup;
+    for (uint32_t j = 0; j < 400; ++j) {
+        const double q[3] = {r.uniform(), r.uniform(), r.uniform()};
+        for (int t = 0; t < 3; ++t) dup.insert(dup.end(), q, q + 3);
+    }
+    CHECK(isolated_core(S.f, dup, 2.0, 2).size() == 1200);
+    // All at one place; at most 4 k attractors; the filter off.
+    const std::vector<double> same(3 * 500, 0.25);
+    CHECK(isolated_core(S.f, same, 2.0, 8).size() == 500);
+    const std::vector<double> few(flat.begin(), flat.begin() + 3 * 32);
+    CHECK(isolated_core(S.f, few, 2.0, 8).size() == 32);
+    CHECK(isolated_core(S.f, flat, 0.0, 8).size() == flat.size() / 3);
+
+    // Through the fit: the report counts them, and the fit is the one without them (to rounding:
+    // the kept attractors' order differs).
+    uint32_t ns;
+    const std::vector<double> p = head_with_outliers(S.head, 3000, 900, 9, &ns);
+    const std::vector<uint8_t> iso = isolated_brute(p, 2.5, 8);  // the defaults'
+    std::vector<double> kept;
+    uint32_t n_iso = 0;
+    for (size_t j = 0; j < iso.size(); ++j) {
+        if (iso[j]) ++n_iso;
+        else kept.insert(kept.end(), p.begin() + 3 * (long)j, p.begin() + 3 * (long)j + 3);
+    }
+    dffd_fit_options o;
+    dffd_fit_options_default(&o);
+    REQUIRE(o.isolated_factor == 2.5);
+    REQUIRE(o.isolated_k == 8);
+    std::vector<double> a, b;
+    dffd_fit_report ra, rb;
+    REQUIRE(run(S, p, o, a, ra) == DFFD_OK);
+    CHECK(ra.isolated == n_iso);
+    CHECK(n_iso > 0);
+    dffd_fit_options off = o;
+    off.isolated_factor = 0.0;
+    REQUIRE(run(S, kept, off, b, rb) == DFFD_OK);
+    CHECK(rb.isolated == 0);
+    const double diff = rms(a, b) / S.L;
+    CAPTURE(diff);
+    CHECK(diff < 1e-9);
+    CHECK(ra.median_final == doctest::Approx(rb.median_final).epsilon(1e-9));
+    // Bad options are refused.
+    for (double bad : {0.5, -1.0, (double)NAN, (double)INFINITY}) {
+        dffd_fit_options x = o;
+        x.isolated_factor = bad;
+        CHECK(run(S, p, x, a, ra) == DFFD_ERR_INVALID_ARGUMENT);
+    }
+    for (uint32_t bad : {0u, 33u}) {
+        dffd_fit_options x = o;
+        x.isolated_k = bad;
+        CHECK(run(S, p, x, a, ra) == DFFD_ERR_INVALID_ARGUMENT);
+    }
 }

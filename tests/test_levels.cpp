@@ -338,6 +338,7 @@ TEST_CASE("levels: a level before another has no final pass of its own, and its 
     dffd_fit_options o;
     dffd_fit_options_default(&o);
     o.iterations = 2;
+    o.isolated_factor = 0;  // the figures over every attractor
     dffd_fit_data d = fit_data(pts);
     Levels lv;
     make_levels(lv, {30, 120}, n);

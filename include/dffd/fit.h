@@ -55,6 +55,8 @@ extern "C" {
 #endif
 
 #define DFFD_FIT_MAX_ITERATIONS 64
+/* The largest isolated_k of dffd_fit_options. */
+#define DFFD_FIT_ISOLATED_MAX_K 32
 /* The most control points a fit takes (corners included). Beyond a few thousand, size the
  * normal matrices by their envelope (max_envelope_blocks, dffd_fit_envelope_blocks): the whole
  * triangle grows as the square of the controls. */
@@ -184,7 +186,7 @@ typedef struct dffd_fit_options {
      * carry the time of each phase. Read a few times per outer iteration. */
     double (*clock)(void* user);
     void* clock_user;
-    double robust_mad_factor; /* the ROBUST kernel's multiple of sigma; default 2 */
+    double robust_mad_factor; /* the ROBUST kernel's multiple of sigma; default 3 */
     double robust_floor;      /* the ROBUST kernel's multiple of d0 in its floor; default 1 */
     double lambda_final;      /* > 0: lambda goes geometrically from lambda at the first
                                  iteration to this at the last (a stiffness schedule); 0
@@ -221,6 +223,15 @@ typedef struct dffd_fit_options {
     uint32_t more_iterations;
     double more_min_drop;     /* default 0.1 */
     double more_min_motion;   /* default 0.004 */
+    /* Isolated attractors: outliers away from every surface the data sample. An attractor whose
+     * distance to its isolated_k-th nearest other attractor exceeds isolated_factor times the
+     * median of that distance over all the attractors takes no part in the fit: it is not
+     * attached, and the distances, medians and weights (and the report's figures) leave it out;
+     * the report's `isolated` counts them. Decided once, from the attractors alone (exactly: the
+     * same attractors on every machine). 0 turns it off; also off with at most 4 isolated_k
+     * attractors, or when that median is 0 (duplicates). Default 2.5, isolated_k 8 (1 .. 32). */
+    double isolated_factor;
+    uint32_t isolated_k;
 } dffd_fit_options;
 
 void dffd_fit_options_default(dffd_fit_options* o);
@@ -290,6 +301,7 @@ typedef struct dffd_fit_report {
     double p90_start;
     double p95_start;
     double max_start;
+    uint32_t isolated;      /* attractors dropped as isolated (options' isolated_factor) */
 } dffd_fit_report;
 
 /* The fit's working memory (the attachments, the normal matrices, the state: src/fit/fit_internal.h),
@@ -337,7 +349,8 @@ dffd_status dffd_fit_normal_matrix(const dffd_fit* f, double* out);
 
 /* For tests and diagnostics: the linearisation at the state S (normalised displacements, 3 per
  * control-mesh vertex; NULL: the rest pose). Attaches data's 3D attractors (its other kinds are
- * ignored) to the model deformed by S, with their weights, and assembles the 3D normal equations
+ * ignored; the isolated ones left out, as the options say) to the model deformed by S, with
+ * their weights, and assembles the 3D normal equations
  * into H (dffd_fit_normal_matrix) and their right side, scaled as in the cost; the attachments
  * and the right side are in the working memory (src/fit/fit_internal.h). */
 dffd_status dffd_fit_linearise(dffd_fit* f, const dffd_binding* b, const dffd_fit_data* data,

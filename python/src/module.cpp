@@ -668,7 +668,7 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
               const std::string& refine, py::handle observations2d, py::handle cameras, double weight2d,
               py::handle landmarks, double landmark_weight, py::handle point_weights, py::handle point_normals,
               double lambda_final, const std::string& folds, const py::object& threads, bool with_binding, py::handle mask,
-              py::handle binding) {
+              py::handle binding, double isolated, long long isolated_k) {
     Doubles v = as_doubles(V, "V", 3);
     Indices f = as_indices(F, "F", 3, v.n);
     Doubles c = as_doubles(CV, "CV", 3);
@@ -719,6 +719,11 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
     else if (folds == "halve") so.fit.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") so.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
     else throw py::value_error("folds must be 'local', 'stiffen', 'halve' or 'allow', not '" + folds + "'");
+    if (!(isolated == 0 || (isolated >= 1 && std::isfinite(isolated))))
+        throw py::value_error("isolated must be 0 (off) or a number >= 1");
+    if (isolated_k < 1 || isolated_k > DFFD_FIT_ISOLATED_MAX_K) throw py::value_error("isolated_k must be an integer in 1..32");
+    so.fit.isolated_factor = isolated;
+    so.fit.isolated_k = (uint32_t)isolated_k;
     so.threads = threads_arg(threads);
     if (observations2d.is_none() != cameras.is_none())
         throw py::value_error("observations2d and cameras go together");
@@ -812,6 +817,7 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
     r["vertices"] = nv;
     r["controls"] = nc;
     r["observations"] = data.n_points;
+    r["isolated"] = rep.level[0].isolated;
     r["observations2d"] = data.n_obs2d;
     r["landmarks"] = data.n_landmarks;
     r["lambda"] = info.lambda;
@@ -961,11 +967,12 @@ PYBIND11_MODULE(_dffd, mod) {
             py::arg("landmark_weight") = 1.0, py::arg("point_weights") = py::none(),
             py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("folds") = "local",
             py::arg("threads") = py::none(), py::arg("with_binding") = false, py::arg("mask") = py::none(),
-            py::arg("binding") = py::none(),
+            py::arg("binding") = py::none(), py::arg("isolated") = 2.5, py::arg("isolated_k") = 8,
             "fit(V, F, CV, CF, points, *, lam=None, iterations=None, weights='robust', levels=None, "
             "refine='subdivide', observations2d=None, cameras=None, weight2d=1.0, landmarks=None, "
             "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, folds='local', "
-            "threads=None, with_binding=False, mask=None, binding=None) -> (vertices, displacements, report)\n\n"
+            "threads=None, with_binding=False, mask=None, binding=None, isolated=2.5, isolated_k=8) -> "
+            "(vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
             "lam: the stiffness (None: auto, 0.5 sqrt(k / 10^4)); iterations: one number or one per level (None: 3 then 1, and up to 5 more at the last level while the median distance falls by over 10 percent an iteration or the model moves by over 0.004 of its size, RMS over its vertices); weights: 'robust', "
@@ -974,7 +981,9 @@ PYBIND11_MODULE(_dffd, mod) {
             "over), 'halve' (the steps halved) or 'allow' (the paper's); levels: 1..4 (None: the default, two when the control mesh is coarse); "
             "observations2d (j, 4) rows 'vertex camera u v' with cameras (c, 3, 4); landmarks (l, 4) rows 'vertex x y "
             "z'; point_weights (k,), point_normals (k, 3); mask: indices of model triangles that may not attract "
-            "points (as 'dffd fit --mask'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "
+            "points (as 'dffd fit --mask'); isolated, isolated_k: the points whose isolated_k-th nearest other point is "
+            "further than isolated times the median of that distance are left out (outliers away from the surfaces; "
+            "0: none; report['isolated'] counts them; as 'dffd fit --isolated'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "
             "(one level, as 'dffd fit --binding'); threads: workers (None: one per CPU; the same bits with "
             "any number). Returns the fitted vertices (n, 3), the control displacements (one row per control point of "
             "the fit's binding, levels merged) and the report as a dict (the fields of 'dffd fit --report'; "

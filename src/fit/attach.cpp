@@ -101,7 +101,10 @@ dffd_status attach(FitRun& pr, bool refit) {
                                 pr.n_points, kPassBatch};
     st = run_pass(pr.workers, pass, attach_task);
     if (st == DFFD_OK) {
-        f->warm_points = pr.n_points;
+        f->warm_points = pr.n_given;
+        f->warm_kept = pr.n_points;
+        f->warm_isolated_factor = pr.isolated_factor;
+        f->warm_isolated_k = pr.isolated_k;
         f->warm_facets = pr.n_attach_tri;
         f->warm_vertices = b->n_vertices;
     }
@@ -110,7 +113,8 @@ dffd_status attach(FitRun& pr, bool refit) {
 
 bool warm_usable(const FitRun& pr) {
     const dffd_fit_work* f = pr.w;
-    return f->warm_facets && f->warm_facets == pr.n_attach_tri && f->warm_points == pr.n_points &&
+    return f->warm_facets && f->warm_facets == pr.n_attach_tri && f->warm_points == pr.n_given &&
+           f->warm_isolated_factor == pr.isolated_factor && f->warm_isolated_k == pr.isolated_k &&
            f->warm_vertices == pr.b->n_vertices;
 }
 

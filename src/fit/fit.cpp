@@ -168,7 +168,9 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
         !(o->landmark_weight >= 0.0) || !isfinite(o->landmark_weight) || !(o->normal_max_angle >= 0.0) ||
         !(o->normal_max_angle <= 180.0) || o->fold_guard < DFFD_FIT_FOLDS_ALLOW || o->fold_guard > DFFD_FIT_FOLDS_LOCAL ||
         o->more_iterations > DFFD_FIT_MAX_ITERATIONS || !(o->more_min_drop >= 0.0) || !(o->more_min_drop < 1.0) ||
-        !(o->more_min_motion >= 0.0) || !isfinite(o->more_min_motion))
+        !(o->more_min_motion >= 0.0) || !isfinite(o->more_min_motion) ||
+        !(o->isolated_factor == 0.0 || (o->isolated_factor >= 1.0 && isfinite(o->isolated_factor))) ||
+        (o->isolated_factor > 0.0 && (o->isolated_k == 0 || o->isolated_k > DFFD_FIT_ISOLATED_MAX_K)))
         return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_vertices == 0 || b->n_triangles == 0 || b->n_mesh_controls == 0) return DFFD_ERR_INVALID_ARGUMENT;
     if (b->n_levels > 1) return DFFD_ERR_INVALID_ARGUMENT;  // a merged coarse-to-fine binding does not fit
@@ -219,7 +221,10 @@ dffd_status setup(FitRun& pr, dffd_fit* fit, const dffd_binding* b, const uint32
     pr.m = b->n_mesh_controls;
     pr.n3 = 3 * pr.m;
     pr.points = points;
-    pr.n_points = n_points;
+    pr.n_points = n_points;  // until drop_isolated
+    pr.n_given = n_points;
+    pr.isolated_factor = o->isolated_factor;
+    pr.isolated_k = o->isolated_k;
     pr.obs2d = obs2d;
     pr.n_obs2d = n_obs2d;
     pr.lambda = o->lambda;
@@ -442,7 +447,7 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->progress_user = nullptr;
     o->clock = nullptr;
     o->clock_user = nullptr;
-    o->robust_mad_factor = 2.0;
+    o->robust_mad_factor = 3.0;
     o->robust_floor = 1.0;
     o->lambda_final = 0.0;
     o->landmark_weight = 1.0;
@@ -454,6 +459,8 @@ void dffd_fit_options_default(dffd_fit_options* o) {
     o->fold_rest = nullptr;
     o->final_figures = 1;
     o->warm_start = 0;
+    o->isolated_factor = 2.5;
+    o->isolated_k = 8;
 }
 
 size_t dffd_fit_size(const dffd_fit_limits* limits) { return dffd::measure<dffd_fit>(limits, fit_layout); }
@@ -486,9 +493,16 @@ dffd_status dffd_fit_run(dffd_fit* fit, const dffd_binding* b, const uint32_t* c
         const dffd_status st = order_controls(pr, control_triangles, n_control_triangles);
         if (st != DFFD_OK) return st;
     }
+    // The attractors in Morton order, the isolated ones dropped (or as the last pass left them).
+    const bool warm = o->warm_start && pr.n_given && warm_usable(pr);
+    if (warm) {
+        pr.n_points = f->warm_kept;
+    } else {
+        start_attachments(f, pr.points, pr.n_given);
+        pr.n_points = drop_isolated(f, pr.points, pr.n_given, pr.isolated_factor, pr.isolated_k);
+    }
+    report->isolated = pr.n_given - pr.n_points;
     const uint32_t n_points = pr.n_points, n_obs2d = pr.n_obs2d;
-    const bool warm = o->warm_start && n_points && warm_usable(pr);
-    if (!warm) start_attachments(f, pr.points, n_points);
     const uint32_t n3 = pr.n3;
 
     // The options' clock, if any (0 without one).
@@ -668,7 +682,8 @@ dffd_status dffd::fit::attach_at(dffd_fit* fit, const dffd_binding* b, const dff
     st = order_controls(pr, nullptr, 0);
     if (st != DFFD_OK) return st;
     deform(f, b, f->state, f->verts);
-    start_attachments(f, pr.points, pr.n_points);
+    start_attachments(f, pr.points, pr.n_given);
+    pr.n_points = drop_isolated(f, pr.points, pr.n_given, pr.isolated_factor, pr.isolated_k);
     st = attach(pr, false);
     if (st != DFFD_OK) return st;
     double med = 0.0, r = 0.0;

@@ -30,6 +30,9 @@ struct dffd_fit_work {
     // vertices and its attractors (0 when none is usable); the attractors' order and last
     // triangles (order, hit_tri) stay from it.
     uint32_t warm_points, warm_facets, warm_vertices;
+    uint32_t warm_kept;              // of warm_points, those attached (the others isolated)
+    double warm_isolated_factor;     // the isolated filter's options at that pass
+    uint32_t warm_isolated_k;
     uint32_t max_controls;  // the limits': the stride of the per-worker scratch below
     uint32_t workers;       // per-worker scratch copies (the limits' max_workers, at least 1)
     uint64_t cap_blocks;    // 3 x 3 blocks the normal matrices can hold (the limits')
@@ -138,7 +141,10 @@ struct FitRun {
     uint32_t m;  // control-mesh vertices (state: 3 m)
     uint32_t n3;
     const double* points;
-    uint32_t n_points;
+    uint32_t n_points;  // the attractors attached: f->order's first n_points (isolated ones dropped)
+    uint32_t n_given;   // the attractors given
+    double isolated_factor;  // the options' (drop_isolated)
+    uint32_t isolated_k;
     const dffd_obs2d* obs2d;
     uint32_t n_obs2d;
     double c2;      // weight of the 2D term (the options' weight2d)
@@ -164,6 +170,13 @@ struct FitRun {
     Workers workers;  // the caller's, at most w->workers
     uint32_t n_edge_hits;  // assembly: attractors on an edge or a vertex (in w->edge_hits)
 };
+
+// isolated.cpp. Drops the isolated attractors from the first n entries of f->order, keeping
+// their order: those whose k-th nearest other attractor is further than factor times the median
+// of that distance over all n (the options' isolated_factor and isolated_k). Returns how many are
+// kept: n when factor is 0, k is 0 or above 32, n <= 4 k, or the median is 0 (duplicates). Uses
+// sort_tmp, hit_tri, hit_face, hit_r and dist as scratch, and leaves hit_tri kNone (no hints).
+uint32_t drop_isolated(dffd_fit_work* f, const double* points, uint32_t n, double factor, uint32_t k);
 
 // Entry (R, C), fenv[R] <= C <= R, of a matrix stored as H and factor are.
 inline size_t at(const dffd_fit_work* f, uint32_t R, uint32_t C) {

@@ -193,6 +193,8 @@ def _disp_file(path):
     (["--levels", "1", "--weights", "exp", "--lambda", "1", "--iterations", "3", "--threads", "1"],
      {"levels": 1, "weights": "exp", "lam": 1.0, "iterations": 3, "threads": 1}),
     (["--iterations", "1,2", "--lambda", "0.3", "--threads", "2"], {"iterations": [1, 2], "lam": 0.3, "threads": 2}),
+    (["--isolated", "0"], {"isolated": 0}),
+    (["--isolated", "3", "--isolated-k", "4"], {"isolated": 3.0, "isolated_k": 4}),
 ])
 def test_fit_same_bits_as_cli(tmp_path, scene, cli, cli_opts, py_opts):
     cli("fit", scene["head"], scene["control"], scene["scan"], "-o", tmp_path / "cli.obj",
@@ -242,6 +244,13 @@ def test_fit_report_and_binding(scene):
     # level added no iteration (4 in all), so its last one moved by at most more_min_motion.
     assert all(it["motion"] > 0.0 for it in rep["iterations"])
     assert rep["iterations"][-1]["motion"] <= 0.004
+    # synth's outliers (20%, in the box): many are isolated and left out; none with isolated=0.
+    assert 0.05 * len(P) < rep["isolated"] < 0.2 * len(P)
+    assert dffd.fit(V, F, CV, CF, P, isolated=0, levels=1, iterations=1, threads=1)[2]["isolated"] == 0
+    with pytest.raises(ValueError, match="isolated must be 0"):
+        dffd.fit(V, F, CV, CF, P, isolated=0.5)
+    with pytest.raises(ValueError, match="isolated_k must be an integer in 1..32"):
+        dffd.fit(V, F, CV, CF, P, isolated_k=0)
     with pytest.raises(ValueError, match="folds must be 'local', 'stiffen', 'halve' or 'allow'"):
         dffd.fit(V, F, CV, CF, P, folds="never")
     X2, _, _ = dffd.fit(V, F, CV, CF, P, folds="allow", levels=1, iterations=1, threads=1)

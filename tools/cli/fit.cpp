@@ -31,7 +31,7 @@ const char* kHelp =
     "                [--lambda-final L] [--folds local|stiffen|halve|allow] [--binding B]\n"
     "                [--landmarks F] [--pp-model A.pp --pp-target B.pp] [--landmark-weight W]\n"
     "                [--columns SPEC] [--point-weights F] [--normal-angle DEG] [--mask F]\n"
-    "                [--observations2d F --cameras F [--weight2d W]]\n"
+    "                [--isolated F] [--isolated-k K] [--observations2d F --cameras F [--weight2d W]]\n"
     "                [--report REPORT.json] [--truth TRUTH] [--threads N] [--stats] [--verbose]\n"
     "                [--save-binding B] [--displacements D]\n"
     "                [--ply-format ascii|binary] [--ply-precision float|double]\n"
@@ -41,11 +41,11 @@ const char* kHelp =
     "PLY). OUT (OBJ or PLY) has exactly MODEL's vertices, in order, and its faces, moved; an OUT\n"
     "of MODEL's format keeps everything else MODEL has (OBJ vt/vn and the faces' corner\n"
     "indices, materials, groups, comments; every PLY property), with the normals recomputed.\n"
-    "The defaults are those the accuracy suite chose (README, 'Accuracy'): the robust kernel,\n"
-    "lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened locally where a solve would fold the\n"
-    "model, and two levels: CONTROL (3 iterations), then CONTROL subdivided (1 iteration, and\n"
-    "up to 5 more while the fit still moves). The paper's method: --levels 1 --weights exp\n"
-    "--lambda 1 --iterations 3 --folds allow.\n"
+    "The defaults are those the accuracy suite chose (README, 'Accuracy'): isolated attractors\n"
+    "left out, the robust kernel, lambda 0.5 sqrt(n / 10^4) for n attractors, stiffened locally\n"
+    "where a solve would fold the model, and two levels: CONTROL (3 iterations), then CONTROL\n"
+    "subdivided (1 iteration, and up to 5 more while the fit still moves). The paper's method:\n"
+    "--levels 1 --weights exp --lambda 1 --iterations 3 --folds allow --isolated 0.\n"
     "\n"
     "  --levels K         control meshes, coarse to fine (1..4; default: 2, or 1 when four times\n"
     "                     CONTROL's vertices would exceed a sixth of MODEL's): CONTROL, then each\n"
@@ -78,6 +78,12 @@ const char* kHelp =
     "                     0 (default 60; needs normals in --columns)\n"
     "  --mask F           MODEL's triangles that may not attract data, one 0-based index per line\n"
     "                     (the eyes', the mouth's inside, ...)\n"
+    "  --isolated F       leave out the attractors whose K-th nearest other attractor is further\n"
+    "                     than F times the median of that distance: outliers away from the\n"
+    "                     surfaces (default 2.5; 0 keeps every attractor; the report's\n"
+    "                     'isolated' counts them). Regions of a scan sampled below 1 / F^2 of its\n"
+    "                     typical density go too: raise F for very uneven sampling\n"
+    "  --isolated-k K     the neighbour of --isolated (1..32, default 8)\n"
     "  --observations2d F model vertex k seen at pixel (u, v) in camera c: lines 'k c u v'\n"
     "  --cameras F        one 3x4 projection matrix per line (12 numbers, row-major)\n"
     "  --weight2d W       weight of the 2D term relative to the 3D term (default 1)\n"
@@ -209,7 +215,8 @@ int cmd_fit(int argc, char** argv) {
                                       "--lambda-final", "--landmarks", "--pp-model", "--pp-target", "--landmark-weight",
                                       "--columns", "--point-weights", "--normal-angle", "--mask", "--observations2d",
                                       "--cameras", "--weight2d", "--report", "--truth", "--threads", "--save-binding",
-                                      "--displacements", "--ply-format", "--ply-precision", "--folds"},
+                                      "--displacements", "--ply-format", "--ply-precision", "--folds", "--isolated",
+                                      "--isolated-k"},
                                      {"--stats", "--verbose", "--fold-guard", "--json"}, args);
         rc != kGoOn)
         return rc;
@@ -243,6 +250,16 @@ int cmd_fit(int argc, char** argv) {
     else if (folds == "halve") opt.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") opt.fold_guard = DFFD_FIT_FOLDS_ALLOW;
     else return fail(cmd, kExitUsage, "--folds must be local, stiffen, halve or allow");
+    if (args.has("--isolated") &&
+        (!parse_double(args.get("--isolated"), opt.isolated_factor) ||
+         !(opt.isolated_factor == 0 || (opt.isolated_factor >= 1 && std::isfinite(opt.isolated_factor)))))
+        return fail(cmd, kExitUsage, "--isolated must be 0 (off) or a number >= 1");
+    if (args.has("--isolated-k")) {
+        double k = 0;
+        if (!parse_double(args.get("--isolated-k"), k) || !(k >= 1 && k <= DFFD_FIT_ISOLATED_MAX_K) || k != std::floor(k))
+            return fail(cmd, kExitUsage, "--isolated-k must be a whole number in 1..32");
+        opt.isolated_k = (uint32_t)k;
+    }
     // The final closest-point pass only gives the report's and the stats line's figures.
     opt.final_figures = args.has("--report") || args.has("--stats") || args.has("--json") ? 1 : 0;
     if (args.has("--weight2d") && (!parse_double(args.get("--weight2d"), opt.weight2d) || opt.weight2d < 0))
@@ -618,11 +635,13 @@ int cmd_fit(int argc, char** argv) {
         j += "  \"model\": \"" + json_escape(model_path) + "\",\n  \"control\": \"" + json_escape(control_path) +
              "\",\n  \"points\": \"" + json_escape(points_path) + "\",\n";
         std::snprintf(buf, sizeof buf,
-                      "  \"vertices\": %u,\n  \"controls\": %u,\n  \"observations\": %u,\n  \"observations2d\": %zu,\n"
+                      "  \"vertices\": %u,\n  \"controls\": %u,\n  \"observations\": %u,\n  \"isolated\": %u,\n"
+                      "  \"observations2d\": %zu,\n"
                       "  \"landmarks\": %zu,\n  \"lambda\": %.17g,\n  \"weights\": \"%s\",\n  \"weight2d\": %.17g,\n"
                       "  \"scale\": %.17g,\n  \"freeze_s\": %.6f,\n  \"fit_s\": %.6f,\n"
                       "  \"degenerate_control_facets\": %u,\n",
-                      n, out_binding->n_controls, np, obs.size(), landmarks.size(), opt.lambda, weights.c_str(),
+                      n, out_binding->n_controls, np, rep.level[0].isolated, obs.size(), landmarks.size(), opt.lambda,
+                      weights.c_str(),
                       opt.weight2d, rep.level[0].scale, freeze_s, fit_s, rep.level[0].degenerate_control_facets);
         j += buf;
         j += "  \"levels\": [";
@@ -709,8 +728,8 @@ int cmd_fit(int argc, char** argv) {
                      arena_bytes, info.workers);
         line_out.printf(" attach_s=%.6f assemble_s=%.6f solve_s=%.6f heap_allocs_after_init=%llu", attach_s,
                      assemble_s, solve_s, (unsigned long long)heap_after_init);
-        line_out.printf(" levels=%s weights=%s mean_final=%.6g p95_final=%.6g inverted=%u", lv.c_str(),
-                     weights.c_str(), last.mean_final, last.p95_final, last.inverted_final);
+        line_out.printf(" levels=%s weights=%s mean_final=%.6g p95_final=%.6g inverted=%u isolated=%u", lv.c_str(),
+                     weights.c_str(), last.mean_final, last.p95_final, last.inverted_final, rep.level[0].isolated);
         if (!landmarks.empty()) line_out.printf(" landmarks=%zu landmark_rms=%.6g", landmarks.size(), last.landmark_rms_final);
         if (truth_before >= 0) line_out.printf(" truth_rms_before=%.6g truth_rms_after=%.6g", truth_before, truth_after);
         line_out.end();
