@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
             dffd_fit_options_default(&o);
             o.kernel = DFFD_FIT_KERNEL_EXP;  // the paper's weights (what Ceres is given; the core's default is the robust kernel)
             o.fold_guard = DFFD_FIT_FOLDS_ALLOW;  // and its unguarded steps
+            o.isolated_factor = 0;                // and every attractor attached
             o.lambda = lambda;
             o.iterations = iterations;
             o.progress = on_iteration;

@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
     dffd_fit_options_default(&o);
     o.kernel = DFFD_FIT_KERNEL_EXP;
     o.fold_guard = DFFD_FIT_FOLDS_ALLOW;
+    o.isolated_factor = 0;
     o.lambda = 1.0;
     o.iterations = iterations;
     dffd_fit f;

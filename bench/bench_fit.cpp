@@ -56,6 +56,7 @@ bool run_ours(const bench::FitScenario& s, uint64_t blocks, const double* pts, u
     dffd_fit_options_default(&o);
     o.kernel = DFFD_FIT_KERNEL_EXP;  // the paper's weights (what Ceres is given; the core's default is the robust kernel)
     o.fold_guard = DFFD_FIT_FOLDS_ALLOW;  // and its unguarded steps
+    o.isolated_factor = 0;                // and every attractor attached
     o.lambda = lambda;
     o.iterations = iterations;
     o.final_figures = g_final_figures;

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
         o.n_levels = 1;
         o.fit.kernel = DFFD_FIT_KERNEL_EXP;
         o.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
+        o.fit.isolated_factor = 0;
         o.lambda_auto = 0;
         o.fit.lambda = 1.0;
         o.n_iterations = 1;

@@ -133,6 +133,7 @@ bool Attacher::attach(const FitScenario& s, const double* S, const double* point
     dffd_fit_options o;
     dffd_fit_options_default(&o);
     o.kernel = exp_weights ? DFFD_FIT_KERNEL_EXP : DFFD_FIT_KERNEL_NONE;
+    o.isolated_factor = 0;  // every attractor attached (the peers' attachments)
     dffd_fit_data data;
     dffd_fit_data_default(&data);
     data.points = points;

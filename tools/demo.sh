@@ -42,7 +42,7 @@ echo "   wrote out/head_fitted.obj and out/report.json"
 
 echo "== 5. The paper's method on the same inputs: one level, exp weights, lambda 1, 3 iterations"
 "$dffd" fit "$out/head_aligned.obj" "$out/control60.obj" "$out/scan.xyz" -o "$out/head_fitted_paper.obj" \
-    --levels 1 --weights exp --lambda 1 --iterations 3 --folds allow --report "$out/report_paper.json" --stats 2>&1 |
+    --levels 1 --weights exp --lambda 1 --iterations 3 --folds allow --isolated 0 --report "$out/report_paper.json" --stats 2>&1 |
     sed 's/^/   /'
 echo "   wrote out/head_fitted_paper.obj and out/report_paper.json"
 
