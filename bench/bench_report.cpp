@@ -575,7 +575,9 @@ int main(int argc, char** argv) {
                   "Mean and 95th percentile of the symmetric surface distance over the region the data cover, in "
                   "thousandths of L (the start's bounding-box diagonal); inv: inverted model triangles; time: the "
                   "whole fit, freeze(s) included, one thread. **paper**: lambda 1, weights exp, 3 iterations, one "
-                  "level, no fold guard (the paper's method); **robust**: the robust kernel at the default lambda "
+                  "level, no fold guard, every point attached (the paper's method); **robust**: the isolated points "
+                  "left out (fewer than 8 others within 2.5 times the median distance to the 8th nearest), the "
+                  "robust kernel (3 MAD) at the default lambda "
                   "(0.5 sqrt(n / 10^4)) with the default fold guard (the stiffness doubled around the folds while a "
                   "solve would turn a model triangle over), 3 iterations, one level; **default** (`dffd fit`'s): the same, coarse to "
                   "fine (the 60-vertex mesh, 3 iterations, then its subdivision, 1 iteration and up to 5 more while "
@@ -617,6 +619,56 @@ int main(int argc, char** argv) {
                     md += "| " + t.str(0, "shape") + " | " + c.first + " | " + c.second + " | " +
                           (s0.empty() ? "-" : fmt("%.2f", 1000 * t.num(s0[0], "surf_mean_over_L"))) + " | " +
                           cell(t, p) + " | " + cell(t, rb) + " | " + cell(t, d) + " | " + ratio + " |\n";
+                }
+            }
+            md += "\n";
+        }
+    }
+
+    // ---- the man's ceilings (bench_suite --scans clean,inliers: accuracy_ceiling*.csv) ---------
+    {
+        const Table noisy = load(rep.dir, "accuracy_head_man");
+        std::vector<Table> tabs;
+        for (const char* name : {"accuracy_ceiling", "accuracy_ceiling_split"}) {
+            Table t = load(rep.dir, name);
+            if (t.loaded) tabs.push_back(t);
+        }
+        if (!tabs.empty()) {
+            md += "## What bounds the man's fit\n\n"
+                  "The man's head (`head_man`) fitted on better data than the suite's: 'clean' (no noise, no outliers) "
+                  "and 'inliers' (the noise, no outliers), the back missing as in the suite, with the coarse-to-fine "
+                  "fit taken to a third level of 960 controls and 8 iterations there (`levels=60/240/960`, no "
+                  "weights), with and without the fold guard (`:allow`: the paper's unguarded steps). "
+                  "accuracy_ceiling_split: the model with every triangle split into four (4 times the vertices). "
+                  "Means in thousandths of L; target -> model and model -> target: each direction's mean alone; "
+                  "the last column: the paper's method on the suite's noisy scan of the same size over this mean "
+                  "(issue 12's target: 2x).\n\n"
+                  "| file | scan | points | method | mean | target -> model | model -> target | inv | time | "
+                  "paper (noisy) / this |\n|---|---|---|---|---|---|---|---|---|---|\n";
+            for (const Table& t : tabs) {
+                std::vector<std::vector<std::string>> keys;  // (scan, points, method), in order
+                for (size_t r = 0; r < t.rows.size(); ++r) {
+                    const std::vector<std::string> k{t.str(r, "scan"), t.str(r, "points"), t.str(r, "method")};
+                    if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+                }
+                for (const auto& k : keys) {
+                    const std::vector<size_t> of_k = select(t, {{"scan", k[0]}, {"points", k[1]}, {"method", k[2]}});
+                    std::vector<size_t> timed;  // the paper's at 3 iterations; the others' last (timed) row
+                    for (size_t q : of_k)
+                        if (!t.str(q, "seconds").empty() && (k[2] != "paper" || t.str(q, "iteration") == "3"))
+                            timed.push_back(q);
+                    if (timed.empty()) continue;
+                    const size_t i = timed.back();
+                    const std::vector<size_t> p =
+                        select(noisy, {{"scan", "noisy"}, {"points", k[1]}, {"method", "paper"}, {"iteration", "3"}});
+                    md += "| " + t.name + " | " + k[0] + " | " + k[1] + " | `" + k[2] + "` | " +
+                          fmt("%.2f", 1000 * t.num(i, "surf_mean_over_L")) + " | " +
+                          fmt("%.2f", 1000 * t.num(i, "surf_target_over_L")) + " | " +
+                          fmt("%.2f", 1000 * t.num(i, "surf_model_over_L")) + " | " + t.str(i, "inverted") + " | " +
+                          fmt("%.3f s", t.num(i, "seconds")) + " | " +
+                          (p.empty() ? std::string("-")
+                                     : fmt("%.2fx", noisy.num(p.back(), "surf_mean_over_L") / t.num(i, "surf_mean_over_L"))) +
+                          " |\n";
                 }
             }
             md += "\n";

@@ -118,6 +118,12 @@ main() {
         for shape in warp bumps head_man lion_head devil nefertiti; do
             run "accuracy_$shape" "$bin/bench_suite" --shape "$shape" --methods paper,robust:auto,default
         done
+        # What bounds the man's fit: better data, a third level, the fold guard off, a finer model.
+        c3=none:auto:levels=60/240/960:its=3/3/8:sub
+        run accuracy_ceiling "$bin/bench_suite" --shape head_man --sizes 10000,100000 --scans clean,inliers \
+            --methods "paper,default,$c3,$c3:allow"
+        run accuracy_ceiling_split "$bin/bench_suite" --shape head_man --sizes 100000 --scans clean --model-split \
+            --methods "default,$c3"
     fi
     # Components: Sibson queries against CGAL's, closest-point queries against brute force and nanoflann.
     run sibson "$sibson" "${quick[@]}"
