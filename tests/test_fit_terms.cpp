@@ -616,11 +616,11 @@ namespace {
 
 // Brute force, as the isolated filter is specified (dffd/fit.h, isolated_factor): the squared
 // distance of each attractor to its k-th nearest other one, the lower median of those over the
-// attractors of index 0 modulo max(1, n / 4096), and the attractors with fewer than k others
+// attractors of index 0 modulo max(1, n / 1024), and the attractors with fewer than k others
 // within factor^2 times that median (squared), flagged.
 std::vector<uint8_t> isolated_brute(const std::vector<double>& p, double factor, uint32_t k) {
     const uint32_t n = (uint32_t)(p.size() / 3);
-    const uint32_t stride = n > 4096 ? n / 4096 : 1;
+    const uint32_t stride = n > 1024 ? n / 1024 : 1;
     std::vector<double> kth;
     std::vector<double> d2(n);
     for (uint32_t j = 0; j < n; j += stride) {
@@ -714,7 +714,8 @@ TEST_CASE("isolated attractors: exactly those with fewer than k others within fa
         uint32_t k;
         uint64_t seed;
     };
-    // The last case has more than 4096 attractors: the median over every second one.
+    // From 2048 attractors on, the median is over every (n / 1024)-th: every second one here
+    // (2600 attractors), every eighth in the last case (8800); all of them in the fourth (1300).
     const Case cases[] = {{2000, 600, 2.0, 8, 1}, {2000, 600, 1.5, 4, 2}, {2000, 600, 3.0, 16, 3},
                           {1000, 300, 1.0, 1, 4}, {2000, 600, 2.0, 32, 5}, {7000, 1800, 2.0, 8, 6}};
     for (const Case& c : cases) {

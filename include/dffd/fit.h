@@ -225,8 +225,8 @@ typedef struct dffd_fit_options {
     double more_min_motion;   /* default 0.004 */
     /* Isolated attractors: outliers away from every surface the data sample. An attractor whose
      * distance to its isolated_k-th nearest other attractor exceeds isolated_factor times the
-     * median of that distance (over the attractors of index 0 modulo n / 4096, rounded down:
-     * all of them below 8192; distances compared squared) takes no part in the fit: it is not
+     * median of that distance (over the attractors of index 0 modulo n / 1024, rounded down:
+     * all of them below 2048; distances compared squared) takes no part in the fit: it is not
      * attached, and the distances, medians and weights (and the report's figures) leave it out;
      * the report's `isolated` counts them. Decided once, from the attractors alone (exactly: the
      * same attractors on every machine). 0 turns it off; also off with at most 4 isolated_k

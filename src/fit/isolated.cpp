@@ -12,7 +12,8 @@
 //   2. The test: attractor j is isolated when fewer than k others are within T2 = factor^2 m2.
 //
 // The searches: a grid of cubic cells of side h over the attractors' bounding box, hashed into a
-// power of two of buckets below 2 n and counting-sorted by bucket into the work arrays (no memory
+// power of two of buckets below 2 n by the low bits of the cells' Morton codes (neighbouring
+// cells in nearby buckets) and counting-sorted by bucket into the work arrays (no memory
 // of its own); each entry keeps its attractor, position and cell side by side, the cell telling
 // the cells of a bucket apart. Around an attractor's cell the cells go in cubic shells: the
 // shells 0 .. S hold every attractor nearer than (S - 2 kMargin) h (the margin covers the
@@ -36,7 +37,7 @@ namespace {
 
 constexpr uint32_t kMaxK = DFFD_FIT_ISOLATED_MAX_K;
 // The median is taken over the attractors of index 0 modulo n / kSample (all below 2 kSample).
-constexpr uint32_t kSample = 4096;
+constexpr uint32_t kSample = 1024;
 
 // The rounding margin, in cells: an attractor lies within this of its cell's box (the cell is
 // computed as floor((x - lo) / h), whose rounding moves it across a face only for a point within
@@ -64,10 +65,19 @@ struct Grid {
             c[a] = t > 0.0 ? (t < (double)(dim[a] - 1) ? (uint64_t)t : dim[a] - 1) : 0u;
         }
     }
+    // The cell's Morton code (21 bits an axis), its low bits: neighbouring cells fall in nearby
+    // buckets, and the attractors sorted by bucket are nearly in space order.
+    static uint64_t spread(uint64_t v) {
+        v &= 0x1FFFFF;
+        v = (v | v << 32) & 0x1F00000000FFFFull;
+        v = (v | v << 16) & 0x1F0000FF0000FFull;
+        v = (v | v << 8) & 0x100F00F00F00F00Full;
+        v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+        v = (v | v << 2) & 0x1249249249249249ull;
+        return v;
+    }
     uint32_t bucket(uint64_t x, uint64_t y, uint64_t z) const {
-        uint64_t k = x * 0x9E3779B97F4A7C15ull ^ y * 0xC2B2AE3D27D4EB4Full ^ z * 0x165667B19E3779F9ull;
-        k ^= k >> 29;
-        return (uint32_t)k & mask;
+        return (uint32_t)(spread(x) | spread(y) << 1 | spread(z) << 2) & mask;
     }
 };
 
