@@ -6,10 +6,10 @@ and a render of the fit by `dffd render`.
 
     PYTHONPATH=build/python python3 examples/fit_demo.py --dffd build/dffd --out out/python
 
-Exits 1 when the fit does not cut the vertex error to the truth by at least 10% (it cuts it by 11%
-now: 0.338 to 0.298; the error is over the whole head, and the scan does not see the back, which
-the defaults let move: the README's Accuracy. The paper's method gives 0.252 here, the defaults
-before the fold guard and the softer lambda 0.275).
+Exits 1 when the fit does not cut the vertex error to the truth by at least 10% (it cuts it by 40%
+now: 0.338 to 0.203, over the whole head, whose back the scan does not see. The paper's method
+gives 0.252 here; the defaults before the isolated points were left out 0.298: the outliers
+around the back pulled it).
 """
 import argparse
 import pathlib

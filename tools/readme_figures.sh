@@ -43,7 +43,7 @@ for input in att raw; do
     fi
     "$dffd" fit "$model" "$tmp/c60.obj" "$tmp/$input.xyz" -o "$tmp/fit_$input.obj" "${cols[@]}" \
         --truth "$tmp/truth.obj" --stats --threads 1 2>&1 | tr ' ' '\n' |
-        grep -E "^(observations|fit_s|truth_rms_after)=" | tr '\n' ' '
+        grep -E "^(observations|isolated|fit_s|truth_rms_after)=" | tr '\n' ' '
     echo
     "$dffd" compare "$tmp/fit_$input.obj" "$tmp/truth.obj"
 done
@@ -65,7 +65,7 @@ scan="$root/data/head_man.obj"
 "$dffd" align "$tmp/own_start.obj" --points "$scan" -o "$tmp/own_aligned.obj" --stats 2>&1
 "$dffd" controls "$tmp/own_aligned.obj" -n 60 -o "$tmp/own_control.obj"
 "$dffd" fit "$tmp/own_aligned.obj" "$tmp/own_control.obj" "$scan" -o "$tmp/own_fitted.obj" --threads 1 --stats 2>&1 |
-    tr ' ' '\n' | grep -E '^(observations|fit_s|freeze_s|median_initial|median_final)=' | tr '\n' ' '
+    tr ' ' '\n' | grep -E '^(observations|isolated|fit_s|freeze_s|median_initial|median_final)=' | tr '\n' ' '
 echo
 "$dffd" compare "$tmp/own_fitted.obj" "$scan" --colors "$tmp/own_heatmap.ply"
 
