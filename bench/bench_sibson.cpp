@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "spatial_sort.h"
 #include "dffd/sibson.h"
 
 #ifdef DFFD_WITH_CGAL
@@ -43,17 +44,6 @@ std::vector<double> controls(uint32_t n) {
     return c;
 }
 
-// Spreads the low 21 bits of v to every third bit.
-uint64_t spread3(uint64_t v) {
-    v &= 0x1fffff;
-    v = (v | v << 32) & 0x1f00000000ffffull;
-    v = (v | v << 16) & 0x1f0000ff0000ffull;
-    v = (v | v << 8) & 0x100f00f00f00f00full;
-    v = (v | v << 4) & 0x10c30c30c30c30c3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-}
-
 // The same points sorted along a Morton (Z-order) curve on a 2^21 grid over [0,1)^3: the
 // "coherent" order, where consecutive queries are close (as the vertices of a mesh are).
 std::vector<double> morton_sorted(const std::vector<double>& q) {
@@ -63,7 +53,7 @@ std::vector<double> morton_sorted(const std::vector<double>& q) {
         uint64_t k = 0;
         for (int a = 0; a < 3; ++a) {
             const double x = std::min(std::max(q[3 * i + a], 0.0), 1.0);
-            k |= spread3((uint64_t)(x * 2097151.0)) << a;
+            k |= dffd::morton_spread_21((uint64_t)(x * 2097151.0)) << a;
         }
         key[i] = {k, i};
     }

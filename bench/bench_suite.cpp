@@ -46,7 +46,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -167,30 +166,6 @@ bool make_target(const std::string& name, const dffd_io::Mesh& generic, Target& 
 }
 
 // A scan of the target: the first n points of a fixed shuffle of synth's samples.
-// The mesh with every triangle split into four at its edges' midpoints (an edge's two triangles
-// share its midpoint): the same surface with four times the triangles, for --model-split.
-dffd_io::Mesh split4(const dffd_io::Mesh& m) {
-    dffd_io::Mesh out;
-    out.xyz = m.xyz;
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto midpoint = [&](uint32_t a, uint32_t b) {
-        const std::pair<uint32_t, uint32_t> e(std::min(a, b), std::max(a, b));
-        const auto it = mid.find(e);
-        if (it != mid.end()) return it->second;
-        const uint32_t k = (uint32_t)(out.xyz.size() / 3);
-        for (int c = 0; c < 3; ++c) out.xyz.push_back(0.5 * (m.xyz[3 * (size_t)a + c] + m.xyz[3 * (size_t)b + c]));
-        mid.emplace(e, k);
-        return k;
-    };
-    for (size_t f = 0; f < m.tri.size(); f += 3) {
-        const uint32_t a = m.tri[f], b = m.tri[f + 1], c = m.tri[f + 2];
-        const uint32_t ab = midpoint(a, b), bc = midpoint(b, c), ca = midpoint(c, a);
-        const uint32_t t[12] = {a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca};
-        out.tri.insert(out.tri.end(), t, t + 12);
-    }
-    return out;
-}
-
 // A scan of kind "noisy" (synth's noise and outliers), "clean" (neither) or "inliers" (the
 // noise, no outliers).
 bool make_scan(const Target& t, uint32_t n, const std::string& kind, std::vector<double>& scan, std::string& err) {
@@ -600,7 +575,7 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench_suite: %s\n", err.c_str());
             return 1;
         }
-        if (model_split) start = split4(start);
+        if (model_split) start = bench::subdivide(start);  // every triangle split into four
         const double L = diagonal(start.xyz);
         const std::string tag = sc.kind + "_" + std::to_string(sc.n);
         auto write = [&](std::string file, const std::vector<double>& xyz, bool faces) {

@@ -13,6 +13,18 @@
 
 namespace dffd {
 
+// The low 21 bits of v spread to every third bit (bit i to bit 3 i): a Morton code's part for one
+// axis, x | y << 1 | z << 2.
+inline uint64_t morton_spread_21(uint64_t v) {
+    v &= 0x1FFFFF;
+    v = (v | v << 32) & 0x1F00000000FFFFull;
+    v = (v | v << 16) & 0x1F0000FF0000FFull;
+    v = (v | v << 8) & 0x100F00F00F00F00Full;
+    v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+    v = (v | v << 2) & 0x1249249249249249ull;
+    return v;
+}
+
 // Hilbert index of a point of the grid [0, 2^bits)^3, bits <= 10.
 uint32_t hilbert_index_3d(uint32_t x, uint32_t y, uint32_t z, unsigned bits);
 

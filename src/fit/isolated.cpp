@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "sort_internal.h"
+#include "spatial_sort.h"
 
 namespace dffd {
 namespace fit {
@@ -65,19 +66,10 @@ struct Grid {
             c[a] = t > 0.0 ? (t < (double)(dim[a] - 1) ? (uint64_t)t : dim[a] - 1) : 0u;
         }
     }
-    // The cell's Morton code (21 bits an axis), its low bits: neighbouring cells fall in nearby
-    // buckets, and the attractors sorted by bucket are nearly in space order.
-    static uint64_t spread(uint64_t v) {
-        v &= 0x1FFFFF;
-        v = (v | v << 32) & 0x1F00000000FFFFull;
-        v = (v | v << 16) & 0x1F0000FF0000FFull;
-        v = (v | v << 8) & 0x100F00F00F00F00Full;
-        v = (v | v << 4) & 0x10C30C30C30C30C3ull;
-        v = (v | v << 2) & 0x1249249249249249ull;
-        return v;
-    }
+    // The low bits of the cell's Morton code (21 bits an axis): neighbouring cells fall in
+    // nearby buckets, and the attractors sorted by bucket are nearly in space order.
     uint32_t bucket(uint64_t x, uint64_t y, uint64_t z) const {
-        return (uint32_t)(spread(x) | spread(y) << 1 | spread(z) << 2) & mask;
+        return (uint32_t)(morton_spread_21(x) | morton_spread_21(y) << 1 | morton_spread_21(z) << 2) & mask;
     }
 };
 
@@ -111,11 +103,10 @@ inline double box_d2(const Grid& g, const double* q, const uint64_t c[3]) {
     return s;
 }
 
-// The attractors of cell c (but entry self) into best; the cell is skipped when its box is
-// further than `prune` (squared) or than the k-th best.
-inline void visit_cell(const Grid& g, uint32_t self, const double* q, const uint64_t c[3], double prune, Best& best) {
-    const double bd = box_d2(g, q, c);
-    if (bd > prune || (best.full() && bd > best.d2[best.k - 1])) return;
+// Each attractor of cell c but entry self: take(squared distance to q), until it returns true
+// (then true).
+template <class Take>
+inline bool scan_cell(const Grid& g, uint32_t self, const double* q, const uint64_t c[3], Take take) {
     const uint32_t b = g.bucket(c[0], c[1], c[2]);
     const double cx = (double)c[0], cy = (double)c[1], cz = (double)c[2];
     for (uint32_t e = g.start[b]; e < g.start[b + 1]; ++e) {
@@ -123,9 +114,20 @@ inline void visit_cell(const Grid& g, uint32_t self, const double* q, const uint
         if (e == self || ci[0] != cx || ci[1] != cy || ci[2] != cz) continue;
         const double* r = g.xyz + 3 * (size_t)e;
         const double dx = r[0] - q[0], dy = r[1] - q[1], dz = r[2] - q[2];
-        best.add((dx * dx + dy * dy) + dz * dz);
-        if (best.full() && best.d2[best.k - 1] == 0.0) return;  // k duplicates: nothing nearer
+        if (take((dx * dx + dy * dy) + dz * dz)) return true;
     }
+    return false;
+}
+
+// The attractors of cell c (but entry self) into best; the cell is skipped when its box is
+// further than `prune` (squared) or than the k-th best.
+inline void visit_cell(const Grid& g, uint32_t self, const double* q, const uint64_t c[3], double prune, Best& best) {
+    const double bd = box_d2(g, q, c);
+    if (bd > prune || (best.full() && bd > best.d2[best.k - 1])) return;
+    scan_cell(g, self, q, c, [&](double d2) {
+        best.add(d2);
+        return best.full() && best.d2[best.k - 1] == 0.0;  // k duplicates: nothing nearer
+    });
 }
 
 // Shell 0 (entry e's cell), then shells 1, 2, ... until done(s) (called after shell s) says so
@@ -186,15 +188,7 @@ bool k_within(const Grid& g, uint32_t self, double T2, double prune, uint32_t k)
                         v[a] = c[a] + (uint64_t)(int64_t)d[a];
                     }
                     if (!inside || box_d2(g, q, v) > prune) continue;
-                    const uint32_t b = g.bucket(v[0], v[1], v[2]);
-                    const double cx = (double)v[0], cy = (double)v[1], cz = (double)v[2];
-                    for (uint32_t e = g.start[b]; e < g.start[b + 1]; ++e) {
-                        const double* ci = g.cell + 3 * (size_t)e;
-                        if (e == self || ci[0] != cx || ci[1] != cy || ci[2] != cz) continue;
-                        const double* r = g.xyz + 3 * (size_t)e;
-                        const double ex = r[0] - q[0], ey = r[1] - q[1], ez = r[2] - q[2];
-                        if ((ex * ex + ey * ey) + ez * ez <= T2 && ++count >= k) return true;
-                    }
+                    if (scan_cell(g, self, q, v, [&](double d2) { return d2 <= T2 && ++count >= k; })) return true;
                 }
     return false;
 }
