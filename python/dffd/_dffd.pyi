@@ -71,8 +71,8 @@ def fit(
     with_binding: bool = False,
     mask: Optional[Ints] = None,
     binding: Optional[Binding] = None,
-    isolated: float = 2.5,
-    isolated_k: int = 8,
+    isolated: Optional[float] = None,
+    isolated_k: Optional[int] = None,
 ) -> Tuple[Floats, Floats, dict]: ...
 def read_mesh(path: str) -> Tuple[Floats, npt.NDArray[np.uint32]]: ...
 def read_points(path: str) -> Floats: ...

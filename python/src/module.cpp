@@ -668,7 +668,7 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
               const std::string& refine, py::handle observations2d, py::handle cameras, double weight2d,
               py::handle landmarks, double landmark_weight, py::handle point_weights, py::handle point_normals,
               double lambda_final, const std::string& folds, const py::object& threads, bool with_binding, py::handle mask,
-              py::handle binding, double isolated, long long isolated_k) {
+              py::handle binding, const py::object& isolated, const py::object& isolated_k) {
     Doubles v = as_doubles(V, "V", 3);
     Indices f = as_indices(F, "F", 3, v.n);
     Doubles c = as_doubles(CV, "CV", 3);
@@ -719,11 +719,16 @@ py::tuple fit(py::handle V, py::handle F, py::handle CV, py::handle CF, py::hand
     else if (folds == "halve") so.fit.fold_guard = DFFD_FIT_FOLDS_HALVE;
     else if (folds == "allow") so.fit.fold_guard = DFFD_FIT_FOLDS_ALLOW;
     else throw py::value_error("folds must be 'local', 'stiffen', 'halve' or 'allow', not '" + folds + "'");
-    if (!(isolated == 0 || (isolated >= 1 && std::isfinite(isolated))))
-        throw py::value_error("isolated must be 0 (off) or a number >= 1");
-    if (isolated_k < 1 || isolated_k > DFFD_FIT_ISOLATED_MAX_K) throw py::value_error("isolated_k must be an integer in 1..32");
-    so.fit.isolated_factor = isolated;
-    so.fit.isolated_k = (uint32_t)isolated_k;
+    if (!isolated.is_none()) {  // None: the core's default
+        const double iso = isolated.cast<double>();
+        if (!(iso == 0 || (iso >= 1 && std::isfinite(iso)))) throw py::value_error("isolated must be 0 (off) or a number >= 1");
+        so.fit.isolated_factor = iso;
+    }
+    if (!isolated_k.is_none()) {
+        const long long ik = isolated_k.cast<long long>();
+        if (ik < 1 || ik > DFFD_FIT_ISOLATED_MAX_K) throw py::value_error("isolated_k must be an integer in 1..32");
+        so.fit.isolated_k = (uint32_t)ik;
+    }
     so.threads = threads_arg(threads);
     if (observations2d.is_none() != cameras.is_none())
         throw py::value_error("observations2d and cameras go together");
@@ -967,11 +972,11 @@ PYBIND11_MODULE(_dffd, mod) {
             py::arg("landmark_weight") = 1.0, py::arg("point_weights") = py::none(),
             py::arg("point_normals") = py::none(), py::arg("lambda_final") = 0.0, py::arg("folds") = "local",
             py::arg("threads") = py::none(), py::arg("with_binding") = false, py::arg("mask") = py::none(),
-            py::arg("binding") = py::none(), py::arg("isolated") = 2.5, py::arg("isolated_k") = 8,
+            py::arg("binding") = py::none(), py::arg("isolated") = py::none(), py::arg("isolated_k") = py::none(),
             "fit(V, F, CV, CF, points, *, lam=None, iterations=None, weights='robust', levels=None, "
             "refine='subdivide', observations2d=None, cameras=None, weight2d=1.0, landmarks=None, "
             "landmark_weight=1.0, point_weights=None, point_normals=None, lambda_final=0.0, folds='local', "
-            "threads=None, with_binding=False, mask=None, binding=None, isolated=2.5, isolated_k=8) -> "
+            "threads=None, with_binding=False, mask=None, binding=None, isolated=None, isolated_k=None) -> "
             "(vertices, displacements, report)\n\n"
             "The DFFD fit of the model (V (n, 3), F (t, 3)) to 3D points (k, 3), moving the control mesh (CV, CF; CF "
             "may be None: no regulariser, one level): exactly 'dffd fit' with the same options, the same bits. "
@@ -983,7 +988,7 @@ PYBIND11_MODULE(_dffd, mod) {
             "z'; point_weights (k,), point_normals (k, 3); mask: indices of model triangles that may not attract "
             "points (as 'dffd fit --mask'); isolated, isolated_k: the points whose isolated_k-th nearest other point is "
             "further than isolated times the median of that distance are left out (outliers away from the surfaces; "
-            "0: none; report['isolated'] counts them; as 'dffd fit --isolated'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "
+            "None: the defaults, 2.5 and 8; 0: none; report['isolated'] counts them; as 'dffd fit --isolated'); binding: a Binding frozen for V and CV (dffd.freeze(V, F, CV)) to reuse "
             "(one level, as 'dffd fit --binding'); threads: workers (None: one per CPU; the same bits with "
             "any number). Returns the fitted vertices (n, 3), the control displacements (one row per control point of "
             "the fit's binding, levels merged) and the report as a dict (the fields of 'dffd fit --report'; "

@@ -324,7 +324,8 @@ void set_dperm(const FitRun& pr, const double* S0, const double* S) {
 
 // Below kEnvelopeMin controls (the controls' own order, every entry stored), and with one worker
 // beyond: out[r] += H_r . d for every row, in one pass down the stored rows (contiguous reads),
-// where h_row reads each row's part right of the diagonal down a column, one cache line a term. In the factorisation's order (acc, the
+// where h_row reads each row's part right of the diagonal down a column, one cache line a term.
+// In the factorisation's order (acc, the
 // assembly's scratch b_half): row R's value is its start plus its stored part left of the
 // diagonal, then the terms H[C][R] d[C] of the rows C > R that reach column R, added in
 // increasing C -- the same operations in the same order as h_row, so the same bits. A block's

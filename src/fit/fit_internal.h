@@ -172,8 +172,8 @@ struct FitRun {
 };
 
 // isolated.cpp. Drops the isolated attractors from the first n entries of f->order, keeping
-// their order: those whose k-th nearest other attractor is further than factor times the median
-// of that distance over all n (the options' isolated_factor and isolated_k). Returns how many are
+// their order: those with fewer than k others within factor times the median distance to the
+// k-th nearest (over a sample; see dffd_fit_options.isolated_factor). Returns how many are
 // kept: n when factor is 0, k is 0 or above 32, n <= 4 k, or the median is 0 (duplicates). Uses
 // sort_tmp, hit_tri, hit_face, hit_r and dist as scratch, and leaves hit_tri kNone (no hints).
 uint32_t drop_isolated(dffd_fit_work* f, const double* points, uint32_t n, double factor, uint32_t k);

@@ -42,10 +42,12 @@ constexpr uint32_t kSample = 1024;
 
 // The rounding margin, in cells: an attractor lies within this of its cell's box (the cell is
 // computed as floor((x - lo) / h), whose rounding moves it across a face only for a point within
-// about 2^-52 (x - lo) of it, and x - lo < 2^40 h), so every distance bound below gives it away.
+// a few 2^-52 (x - lo) of it, and the box's corner lo + c h is as close; with x - lo below
+// kMaxIndex h, that is under 2^-20 of a cell), so every distance bound below gives it away.
 constexpr double kMargin = 1e-5;
-// The largest cell index per axis (the grid is hashed: only the index range matters).
-constexpr double kMaxIndex = 1099511627776.0;  // 2^40
+// The most cells per axis: a grid finer than this over the box is not built (the data are then
+// near-duplicates at the scale sought, and nothing is dropped).
+constexpr double kMaxIndex = 1073741824.0;  // 2^30
 
 struct Grid {
     const double* p;  // the attractors, 3 each
@@ -250,6 +252,7 @@ uint32_t drop_isolated(dffd_fit_work* f, const double* points, uint32_t n, doubl
     double h = emax;
     while (cells_at(0.5 * h) <= (double)n) h *= 0.5;
     while (cells_at(0.9 * h) <= (double)n) h *= 0.9;
+    if (!(emax / h < kMaxIndex)) return n;  // over 2^30 attractors along one axis
     // The buckets: the largest power of two below 2 n (their starts in sort_tmp, 2 n).
     uint32_t buckets = 1;
     while (buckets <= n - 1) buckets *= 2;
@@ -273,6 +276,7 @@ uint32_t drop_isolated(dffd_fit_work* f, const double* points, uint32_t n, doubl
         if (occupancy <= 2.0 * target) break;
         double s = sqrt(target / occupancy);
         s = s > 1.0 / 16 ? s : 1.0 / 16;
+        if (!(emax / (g.h * s) < kMaxIndex)) break;
         build(g, g.h * s, ext, n);
     }
     h = g.h;
@@ -300,18 +304,14 @@ uint32_t drop_isolated(dffd_fit_work* f, const double* points, uint32_t n, doubl
         kth2[m++] = exact ? best.d2[k - 1] : INFINITY;
     }
     const double med2 = median_lower(kth2, m);
+    // Pass 2, every attractor: isolated unless k others are within T2 (squared), in cells a
+    // little larger than T (shells 0 and 1 hold every attractor within it). Nothing is dropped
+    // when more than half of the sample is unresolved (the data much sparser than the grid), or
+    // with duplicates at the median, or a T below 2^-30 of the box (near-duplicates).
+    const double T2 = (factor * factor) * med2;
+    const double hT = sqrt(T2) * 1.001;
     uint32_t kept = n;
-    // More than half unresolved (the data much sparser than the grid), or duplicates at the
-    // median: nothing is dropped.
-    if (med2 > 0.0 && isfinite(med2)) {
-        // Pass 2, every attractor: isolated unless k others are within T2 (squared). The cells
-        // a little larger than T: shells 0 and 1 hold every attractor within it.
-        const double T2 = (factor * factor) * med2;
-        const double hT = sqrt(T2) * 1.001;
-        if (!(emax / hT < kMaxIndex)) {  // T below 2^-40 of the box: near-duplicates, nothing dropped
-            for (uint32_t j = 0; j < n; ++j) f->hit_tri[j] = kNone;
-            return n;
-        }
+    if (med2 > 0.0 && isfinite(med2) && emax / hT < kMaxIndex) {
         build(g, hT, ext, n);
         const double prune = T2 * (1.0 + 1e-9);
         uint8_t* isolated = f->hit_face;  // by attractor
