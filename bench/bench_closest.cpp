@@ -197,34 +197,56 @@ void fit_scenario(dffd_closest* c, const dffd_io::Mesh& head, uint32_t n, int re
     for (int it = 0; it < 4; ++it)
         for (size_t i = 0; i < head.xyz.size(); ++i)
             models[it][i] = head.xyz[i] + ts[it] * (r.truth.xyz[i] - head.xyz[i]);
-    std::vector<double> best_pass(4, INFINITY), med_pass(4, 0);
-    std::vector<dffd_closest_stats> stp(4);
-    std::vector<std::vector<double>> times(4);
+    // Each pass twice: with the fit's hints (none, then the previous pass's answers), and with its
+    // own answers as hints (the floor of this search: only the proof that nothing is closer is
+    // left, the nodes and triangles within the answer's distance), the same build or refit first.
+    std::vector<dffd_closest_stats> stp(4), ste(4);
+    std::vector<std::vector<double>> times(4), times_exact(4);
     for (int rep = 0; rep < repeats; ++rep) {
         std::vector<uint32_t> tri(n, DFFD_CLOSEST_NONE);
         for (int it = 0; it < 4; ++it) {
             dffd_closest_stats st{};
-            const double t0 = bench::now();
+            double t0 = bench::now();
             fit_pass(c, models[it], head, r.scan, order, tri, it > 0, &st);
             times[it].push_back(bench::now() - t0);
             stp[it] = st;
+            std::vector<uint32_t> answers = tri;
+            dffd_closest_stats se{};
+            t0 = bench::now();
+            fit_pass(c, models[it], head, r.scan, order, answers, it > 0, &se);
+            times_exact[it].push_back(bench::now() - t0);
+            ste[it] = se;
+            if (answers != tri) {
+                std::fprintf(stderr, "fit_pass: the exact hints changed an answer (pass %d)\n", it);
+                std::exit(1);
+            }
         }
     }
-    double sum_med = 0, sum_min = 0;
+    double sum_med = 0, sum_min = 0, all_med = 0, all_exact = 0;
     for (int it = 0; it < 4; ++it) {
         const bench::Stats s = bench::summarize(times[it]);
+        const bench::Stats e = bench::summarize(times_exact[it]);
         if (it > 0) {
             sum_med += s.median;
             sum_min += s.min;
         }
+        all_med += s.median;
+        all_exact += e.median;
         std::printf("fit_pass,%u,%s,%d,,,%.1f,%.1f,%.2f,%.2f,,\n", n, it == 0 ? "none" : "previous", repeats,
                     1e9 * s.median / n, 1e9 * s.min / n, (double)stp[it].nodes_visited / n,
                     (double)stp[it].triangles_tested / n);
+        std::printf("fit_pass,%u,exact,%d,,,%.1f,%.1f,%.2f,%.2f,,\n", n, repeats, 1e9 * e.median / n,
+                    1e9 * e.min / n, (double)ste[it].nodes_visited / n, (double)ste[it].triangles_tested / n);
     }
     std::printf("# fit scene (warp 0.03 L, noise 0.005 L, 20%% outliers, Morton order, batches of 64), %u points:"
                 " refit + hinted queries, mean of passes 2-4: %.3f ms from the medians, %.3f ms from the minima"
                 " (ns_per_query includes the build or refit)\n",
                 n, 1e3 * sum_med / 3, 1e3 * sum_min / 3);
+    std::printf("# fit_floor,%u,passes=4,hinted_ms=%.3f,exact_hints_ms=%.3f,passes3_exact_hints_ms=%.3f"
+                " (the 4 passes from the medians with the fit's hints and with each pass's own answers as"
+                " hints; passes3: the first 3, a fit without final figures)\n",
+                n, 1e3 * all_med, 1e3 * all_exact,
+                1e3 * (all_exact - bench::summarize(times_exact[3]).median));
 }
 
 double median(std::vector<double> v) { return bench::summarize(std::move(v)).median; }

@@ -52,6 +52,31 @@ std::vector<std::string> split_csv(const std::string& line) {
     return out;
 }
 
+// The first k functions of one case of profile.txt (bench/profile.sh: '## case', then
+// 'share,function' and one 'NN.NN%,name' line each): "name NN.NN%, ...", empty when missing.
+std::string profile_top(const std::string& dir, const std::string& which, int k) {
+    FILE* f = std::fopen((dir + "/profile.txt").c_str(), "r");
+    if (!f) return std::string();
+    std::string out;
+    bool in = false;
+    int got = 0;
+    char buf[1024];
+    while (std::fgets(buf, sizeof buf, f)) {
+        std::string line(buf);
+        while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
+        if (line.rfind("## ", 0) == 0) {
+            in = line.substr(3) == which;
+            continue;
+        }
+        const size_t comma = line.find(',');
+        if (!in || comma == std::string::npos || comma == 0 || line[comma - 1] != '%' || got >= k) continue;
+        out += (got ? ", " : "") + line.substr(comma + 1) + " " + line.substr(0, comma);
+        ++got;
+    }
+    std::fclose(f);
+    return out;
+}
+
 Table load(const std::string& dir, const std::string& name) {
     Table t;
     t.name = name;
@@ -276,11 +301,27 @@ int main(int argc, char** argv) {
     };
     std::vector<EmbreeRow> embree;
     bool closest_loaded = false;
+    // The fit scene's closest-point passes (bench_closest's '# fit_floor' line): with the fit's
+    // hints, with each pass's own answers as hints (all 4 passes, and the first 3).
+    double floor_hinted_ms = std::nan(""), floor_exact_ms = std::nan(""), floor_exact3_ms = std::nan("");
     if (FILE* f = std::fopen((rep.dir + "/closest.csv").c_str(), "r")) {
         closest_loaded = true;
         char buf[1024];
         while (std::fgets(buf, sizeof buf, f)) {
             const std::string line(buf);
+            if (line.rfind("# fit_floor,", 0) == 0) {
+                // '# fit_floor,N,passes=4,hinted_ms=..,exact_hints_ms=..,passes3_exact_hints_ms=.. (...)'
+                for (const std::string& part : split_csv(line.substr(2))) {
+                    const size_t eq = part.find('=');
+                    if (eq == std::string::npos) continue;
+                    const std::string k = part.substr(0, eq);
+                    const double v = std::atof(part.c_str() + eq + 1);
+                    if (k == "hinted_ms") floor_hinted_ms = v;
+                    else if (k == "exact_hints_ms") floor_exact_ms = v;
+                    else if (k == "passes3_exact_hints_ms") floor_exact3_ms = v;
+                }
+                continue;
+            }
             if (line.rfind("# embree_vs_dffd,", 0) != 0) continue;
             const std::vector<std::string> parts = split_csv(line.substr(2));
             EmbreeRow e;
@@ -380,6 +421,70 @@ int main(int argc, char** argv) {
                       yes(std::isfinite(arena) && arena < whole) + " |\n";
             }
         md += "\n";
+    }
+
+    // ---- what bounds the goals not met ----------------------------------------------------
+    {
+        const Table closest = load(rep.dir, "closest");
+        md += "## What bounds the goals not met\n\n"
+              "The floors below are measured, not estimated: the same searches given the answer (each query's "
+              "own closest triangle as its hint) do only the proof that nothing is closer, the least work of "
+              "this exact search on this hierarchy. Where each one's time goes, by function: `profile.txt` "
+              "(`tools/run.sh profile`).\n\n| goal | floor or cause | what it shows |\n|---|---|---|\n";
+        for (const char* threads : {"1", "2"}) {
+            const std::vector<size_t> r =
+                select(fig6b, {{"impl", "dffd"}, {"threads", threads}, {"observations", "10000"}});
+            if (r.empty() || !std::isfinite(floor_exact_ms)) continue;
+            const bool one = threads[0] == '1';
+            const double goal = one ? 12.0 : 8.0, div = one ? 1.0 : 2.0;
+            const double rest = fig6b.num(r[0], "assemble_ms") + fig6b.num(r[0], "lm_ms");
+            const double with_final = floor_exact_ms / div + rest, without = floor_exact3_ms / div + rest;
+            md += "| fit, 10^4 observations, " + std::string(threads) + (one ? " thread" : " threads") + ": <= " +
+                  fmt("%.0f", goal) + " ms | the 4 closest-point passes of the fit's scene with exact hints: " +
+                  fmt("%.1f", floor_exact_ms) + " ms on 1 thread (with the fit's hints " + fmt("%.1f", floor_hinted_ms) +
+                  "; the first 3 alone " + fmt("%.1f", floor_exact3_ms) + ")" +
+                  (one ? std::string() : std::string(", halved for 2 cores (at best)")) + ", plus this row's assembly and LM (" +
+                  fmt("%.1f", rest) + " ms): " + fmt("%.1f", with_final) + " ms, " + fmt("%.1f", without) +
+                  " ms without the final figures | " +
+                  (std::min(with_final, without) > goal
+                       ? std::string("out of reach with this hierarchy and assembly, even with the answers known")
+                       : std::string("within reach: the hints and the rest of the pass cost the difference")) +
+                  " |\n";
+        }
+        for (const char* n : {"10000", "100000"}) {
+            const std::vector<size_t> ex = select(closest, {{"impl", "dffd"}, {"points", n}, {"hint", "exact"}});
+            const std::vector<size_t> em = select(closest, {{"impl", "embree"}, {"points", n}});
+            if (ex.empty() || em.empty()) continue;
+            const double ours = closest.num(ex[0], "ns_per_query"), theirs = closest.num(em[0], "ns_per_query");
+            md += "| closest point, " + std::string(n) + " noisy queries: >= 3x Embree | with exact hints " +
+                  fmt("%.0f", ours) + " ns a query (" + fmt("%.1f", closest.num(ex[0], "nodes_per_query")) +
+                  " nodes, " + fmt("%.2f", closest.num(ex[0], "triangles_per_query")) + " triangles); 3x Embree is " +
+                  fmt("%.0f", theirs / 3.0) + " ns | the best ratio this search can reach: " +
+                  fmt("%.2fx", theirs / ours) + " |\n";
+        }
+        for (const char* d : {"uniform", "clustered", "sphere"}) {
+            const std::vector<size_t> big = select(delaunay, {{"impl", "dffd"}, {"distribution", d}, {"n", "1000000"}});
+            const std::vector<size_t> peer = select(delaunay, {{"impl", "cgal"}, {"distribution", d}, {"n", "1000000"}});
+            const std::vector<size_t> small = select(delaunay, {{"impl", "dffd"}, {"distribution", d}, {"n", "30000"}});
+            if (big.empty() || peer.empty() || small.empty()) continue;
+            const double target = 3.0 * delaunay.num(peer[0], "points_per_s");
+            md += std::string("| Delaunay, 10^6 points, ") + d + ": >= 3x CGAL | 3x CGAL is " +
+                  fmt("%.0f", 1e-3 * target) + "k points/s; dffd " + fmt("%.0f", 1e-3 * delaunay.num(big[0], "points_per_s")) +
+                  "k at 10^6, " + fmt("%.0f", 1e-3 * delaunay.num(small[0], "points_per_s")) +
+                  "k at 30000 points (a few MB: mostly in cache); per point " +
+                  fmt("%.1f", delaunay.num(big[0], "cavity_mean")) + " cavity tetrahedra, " +
+                  fmt("%.1f", delaunay.num(big[0], "walk_steps_per_point")) + " walk steps | " +
+                  (delaunay.num(small[0], "points_per_s") < target
+                       ? std::string("the per-point work exceeds the goal even where memory is not the cost; no "
+                                     "bound shown: HXT reaches it elsewhere")
+                       : std::string("memory traffic is the gap")) +
+                  " |\n";
+        }
+        const std::string fr = profile_top(rep.dir, "freeze_68", 3), dl = profile_top(rep.dir, "delaunay_uniform", 4);
+        if (!dl.empty()) md += "| Delaunay, by function (profile.txt, uniform points up to 10^6) | " + dl + " | |\n";
+        md += "| freeze, head: >= 12x CGAL | no floor measured; by function (profile.txt, 68 controls): " +
+              (fr.empty() ? std::string("profile.txt missing") : fr) +
+              " | no bound shown (dffd_sibson_query holds the Sibson volumes, inlined) |\n\n";
     }
 
     // ---- Fig. 6(a) --------------------------------------------------------------------------

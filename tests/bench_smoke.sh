@@ -50,6 +50,12 @@ check_dir() {  # dir
     done
     grep -q '^## Headline ratios' "$d/summary.md" || fail "$d/summary.md: no headline table"
     grep -q '^## Memory' "$d/summary.md" || fail "$d/summary.md: no memory table"
+    # The fit scene's floor: each pass with its own answers as hints, and the table built on it.
+    grep -q '^fit_pass,[0-9]*,exact,' "$d/closest.csv" || fail "closest.csv: no fit_pass rows with exact hints"
+    grep -q '^# fit_floor,[0-9]*,passes=4,hinted_ms=[0-9.]*,exact_hints_ms=[0-9.]*,' "$d/closest.csv" ||
+        fail "closest.csv: no fit_floor line"
+    grep -q '^| fit, 10^4 observations, 1 thread: <= 12 ms | the 4 closest-point passes' "$d/summary.md" ||
+        fail "$d/summary.md: no row of what bounds the fit"
     ls "$d" | grep -q '\.tmp$' && fail "$d: a temporary file was left behind"
     # Fig. 6(a): every lambda starts from the same model, so iteration 0 is the same row but lambda.
     local starts

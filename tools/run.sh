@@ -16,6 +16,9 @@
 #                               the same
 #   tools/run.sh figures        build, then write bench/results/readme_figures.txt: the README's
 #                               figures that are not benchmarks (tools/readme_figures.sh)
+#   tools/run.sh profile        build, then write bench/results/profile.txt: where the time of the
+#                               fit, the closest-point passes, Delaunay and the freeze goes, by
+#                               function (bench/profile.sh, perf from linux-perf)
 #   tools/run.sh baremetal      the core for a Cortex-M7 with a double FPU (arm-none-eabi, newlib
 #                               nano), its example run under qemu-system-arm (MPS2-AN500): the
 #                               same output as the x86-64 build's (tools/baremetal.sh)
@@ -33,7 +36,7 @@ jobs=$(nproc 2>/dev/null || echo 2)
 
 usage() {
     echo "usage: tools/run.sh demo | test | bench [--quick] [--only NAMES] [--no-peers] [--out DIR] |" \
-        "figures | cross aarch64|armhf | baremetal" >&2
+        "figures | profile | cross aarch64|armhf | baremetal" >&2
     exit 2
 }
 
@@ -145,6 +148,21 @@ case "$mode" in
         bash "$root/tools/readme_figures.sh" "$root/build" >"$root/bench/results/readme_figures.txt.tmp"
         mv "$root/bench/results/readme_figures.txt.tmp" "$root/bench/results/readme_figures.txt"
         cat "$root/bench/results/readme_figures.txt"
+        ;;
+    profile)
+        # perf is Debian's linux-perf: installed as root like the peers, else named.
+        if command -v dpkg-query >/dev/null 2>&1 && [ -n "$(missing_pkgs linux-perf)" ]; then
+            if [ "$(id -u)" = 0 ]; then
+                apt_install linux-perf
+            else
+                echo "run.sh: profile needs perf: apt-get install linux-perf (as root)" >&2
+                exit 1
+            fi
+        fi
+        ensure_packages
+        configure_build build
+        mkdir -p "$root/bench/results"
+        exec bash "$root/bench/profile.sh" "$root/build" --out "$root/bench/results/profile.txt"
         ;;
     bench)
         ensure_packages
