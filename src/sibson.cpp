@@ -50,6 +50,8 @@ constexpr uint32_t INF = DFFD_INFINITE_VERTEX;
 constexpr uint32_t kQueryVertex = 0xfffffffdu;  // stands for q in boundary-face records
 constexpr uint32_t kFaceWords = 6;              // as in delaunay.cpp
 constexpr uint32_t kMaxNeighbors = 1024;
+// s->rel's words per natural neighbour: its position relative to q, then its squared length.
+constexpr uint32_t kRelWords = 4;
 // Largest linear-precision residual |sum_i u_i (P_i - q)| accepted, relative to the farthest
 // natural neighbour's distance (see dffd_sibson_query).
 constexpr double kLinearPrecisionTol = 1e-6;
@@ -94,6 +96,8 @@ void centre_terms(const double* o, const double* p1, const double* p2, const dou
     for (int k = 0; k < 3; ++k) K[k] = add(add(mul(xla, xbc[k]), mul(xlb, xca[k])), mul(xlc, xab[k]));
 }
 
+inline double len2(const double* a) { return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]; }
+
 // The circumcentre of (o, p1, p2, p3), relative to o:
 // (|a|^2 (b x c) + |b|^2 (c x a) + |c|^2 (a x b)) / (2 det[a, b, c]) with a = p1 - o, ... A
 // near-degenerate tetrahedron (its determinant small against the product of its edge lengths)
@@ -102,11 +106,10 @@ void centre_terms(const double* o, const double* p1, const double* p2, const dou
 // that is cocircular with a boundary face), and an error there breaks the closed polygons the
 // volumes are summed over. Those are recomputed in double-double from the exact differences.
 bool circumcentre_accurate(const double* o, const double* p1, const double* p2, const double* p3,
-                           const double* a, const double* b, const double* c, double* out) {
-    // a, b, c: p1 - o, p2 - o, p3 - o in doubles. The plain formula first.
-    const double la = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    const double lb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2];
-    const double lc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+                           const double* a, const double* b, const double* c, double la, double lb, double lc,
+                           double* out) {
+    // a, b, c: p1 - o, p2 - o, p3 - o in doubles, la, lb, lc their squared lengths (len2). The
+    // plain formula first.
     const double bc[3] = {b[1] * c[2] - b[2] * c[1], b[2] * c[0] - b[0] * c[2], b[0] * c[1] - b[1] * c[0]};
     const double ca[3] = {c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0]};
     const double ab[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
@@ -349,7 +352,7 @@ dffd_status layout(dffd_sibson* s, dffd_arena* a, const dffd_sibson_limits* l) {
     carve(s->pair_table, (size_t)l->max_neighbors * l->max_neighbors, 4);
     carve(s->stolen, l->max_neighbors, 8);
     carve(s->neighbor, l->max_neighbors, 4);
-    carve(s->rel, 3 * (size_t)l->max_neighbors, 8);
+    carve(s->rel, kRelWords * (size_t)l->max_neighbors, 8);
     carve(s->face_local, 3 * face_cap, 4);
     carve(s->out_index, l->max_neighbors, 4);
     s->grid_n = grid_cells(l->max_tets);
@@ -400,6 +403,30 @@ void sort_with(Key* key, Val* val, uint32_t n) {
     }
 }
 
+// The natural neighbours in increasing index order (their indices are distinct). Up to
+// kRankSortMax of them by rank, without a data-dependent branch: each one's place is the count of
+// smaller indices (the usual 10 to 20 neighbours' insertion sort mispredicts about once an
+// element); more by insertion. The same order either way.
+constexpr uint32_t kRankSortMax = 32;
+void sort_by_index(uint32_t* index, double* weight, uint32_t n) {
+    if (n > kRankSortMax) {
+        sort_with(index, weight, n);
+        return;
+    }
+    uint32_t key[kRankSortMax];
+    double val[kRankSortMax];
+    for (uint32_t i = 0; i < n; ++i) {
+        key[i] = index[i];
+        val[i] = weight[i];
+    }
+    for (uint32_t i = 0; i < n; ++i) {
+        uint32_t rank = 0;
+        for (uint32_t j = 0; j < n; ++j) rank += (uint32_t)(key[j] < key[i]);
+        index[rank] = key[i];
+        weight[rank] = val[i];
+    }
+}
+
 void sort_cavity(dffd_delaunay* dt, uint32_t nc, uint32_t nf) {
     sort_with(dt->cav_tets, dt->cav_inner, nc);  // the inner-face bits move with their tetrahedron
     uint32_t* f = dt->cav_faces;
@@ -436,11 +463,17 @@ dffd_status stolen_volumes(dffd_sibson* s, const double* q, uint32_t nc, uint32_
             const uint32_t v = f[o[k]];
             const uint32_t before = nv;
             if (!local_number(s, v, &nv, &l[k])) return DFFD_ERR_CAPACITY;
-            if (nv != before) sub3(P(dt, v), q, s->rel + 3 * (size_t)l[k]);
+            if (nv != before) {
+                double* r = s->rel + kRelWords * (size_t)l[k];
+                sub3(P(dt, v), q, r);
+                r[3] = len2(r);
+            }
         }
-        if (!circumcentre_accurate(q, P(dt, f[o[0]]), P(dt, f[o[1]]), P(dt, f[o[2]]),
-                                   s->rel + 3 * (size_t)l[0], s->rel + 3 * (size_t)l[1],
-                                   s->rel + 3 * (size_t)l[2], s->face_centre + 3 * (size_t)b))
+        const double* r0 = s->rel + kRelWords * (size_t)l[0];
+        const double* r1 = s->rel + kRelWords * (size_t)l[1];
+        const double* r2 = s->rel + kRelWords * (size_t)l[2];
+        if (!circumcentre_accurate(q, P(dt, f[o[0]]), P(dt, f[o[1]]), P(dt, f[o[2]]), r0, r1, r2, r0[3], r1[3],
+                                   r2[3], s->face_centre + 3 * (size_t)b))
             return DFFD_ERR_NUMERIC;
         for (int k = 0; k < 3; ++k) s->pair_table[l[k] * (size_t)nmax + l[kNext3[k]]] = b;
         s->face_local[3 * (size_t)b] = l[0];
@@ -468,12 +501,21 @@ dffd_status stolen_volumes(dffd_sibson* s, const double* q, uint32_t nc, uint32_
             double cu[3], w[3];
             sub3(s->circumcentre + 3 * (size_t)u, q, cu);
             cross3(cu, ct, w);
+            // Around the face's pairs P -> R (its vertices o[k] -> o[k + 1]): stolen[P] gains
+            // R . w and stolen[R] loses P . w; each vertex's product is computed once, and each
+            // entry receives its terms in the order k = 0, 1, 2 (the same sums, bit for bit).
             const uint8_t* o = kFaceOriented[j];
-            for (int k = 0; k < 3; ++k) {
-                const uint32_t lp = lt[o[k]], lr = lt[o[kNext3[k]]];
-                s->stolen[lp] += dot3(s->rel + 3 * (size_t)lr, w);
-                s->stolen[lr] -= dot3(s->rel + 3 * (size_t)lp, w);
-            }
+            const uint32_t l0 = lt[o[0]], l1 = lt[o[1]], l2 = lt[o[2]];
+            const double d0 = dot3(s->rel + kRelWords * (size_t)l0, w);
+            const double d1 = dot3(s->rel + kRelWords * (size_t)l1, w);
+            const double d2 = dot3(s->rel + kRelWords * (size_t)l2, w);
+            double* st = s->stolen;
+            st[l0] += d1;
+            st[l1] -= d0;
+            st[l1] += d2;
+            st[l2] -= d1;
+            st[l2] += d0;
+            st[l0] -= d2;
         }
     }
     // Boundary faces: around a forward pair P -> R the polygon enters t from c(b); around the
@@ -486,15 +528,18 @@ dffd_status stolen_volumes(dffd_sibson* s, const double* q, uint32_t nc, uint32_
         const double* cb = s->face_centre + 3 * (size_t)b;
         cross3(cb, ct, w1);
         const uint32_t* l = s->face_local + 3 * (size_t)b;
+        // Each vertex's product with w1 once (e[k]); the terms in the order k = 0, 1, 2, as
+        // before, so the same sums bit for bit.
+        double e[3];
+        for (int k = 0; k < 3; ++k) e[k] = dot3(s->rel + kRelWords * (size_t)l[k], w1);
         for (int k = 0; k < 3; ++k) {
             const uint32_t la = l[k], lc = l[kNext3[k]];
-            const double* a = s->rel + 3 * (size_t)la;
-            const double* c = s->rel + 3 * (size_t)lc;
+            const double* a = s->rel + kRelWords * (size_t)la;
             const uint32_t partner = s->pair_table[lc * (size_t)nmax + la];
             double w3[3];
             cross3(cb, s->face_centre + 3 * (size_t)partner, w3);
-            s->stolen[la] += dot3(c, w1);              // a -> c: c(b) -> c_t
-            s->stolen[lc] += dot3(a, w3) - dot3(a, w1);  // c -> a: c_t -> c(b), c(b) -> c(b')
+            s->stolen[la] += e[kNext3[k]];            // a -> c: c(b) -> c_t
+            s->stolen[lc] += dot3(a, w3) - e[k];  // c -> a: c_t -> c(b), c(b) -> c(b')
         }
     }
     *nv_out = nv;
@@ -640,7 +685,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
     for (uint32_t i = 0; i < nv; ++i) {
         index[i] = dffd_delaunay_input_index(dt, s->neighbor[i]);
         weight[i] = s->stolen[i] / total;
-        const double* r = s->rel + 3 * (size_t)i;
+        const double* r = s->rel + kRelWords * (size_t)i;
         for (int k = 0; k < 3; ++k) {
             residual[k] += weight[i] * r[k];
             if (fabs(r[k]) > reach) reach = fabs(r[k]);
@@ -648,7 +693,7 @@ dffd_status dffd_sibson_query(dffd_sibson* s, const double q[3], uint32_t* index
     }
     for (int k = 0; k < 3; ++k)
         if (!(fabs(residual[k]) <= kLinearPrecisionTol * reach)) return DFFD_ERR_NUMERIC;
-    sort_with(index, weight, nv);
+    sort_by_index(index, weight, nv);
     *count = nv;
     *volume = total / 12.0;  // stolen_volumes sums 12 x the volumes
     s->stats.inside++;

@@ -68,7 +68,8 @@ typedef struct dffd_sibson {
     double* face_centre;   /* per query: circumcentre of q with each cavity boundary face */
     uint32_t* pair_table;  /* per query: boundary faces by directed edge, local numbers */
     double* stolen;        /* per query: 12 x the stolen volume of each natural neighbour */
-    double* rel;           /* per query: each natural neighbour's position relative to q */
+    double* rel;           /* per query: each natural neighbour's position relative to q and its
+                              squared length (4 words each) */
     uint32_t* face_local;  /* per query: local numbers of each boundary face's vertices */
     uint32_t* neighbor;    /* per query: vertex id of each local number */
     uint32_t* out_index;   /* max_neighbors: result buffers for callers without their own */
