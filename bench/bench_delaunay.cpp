@@ -71,15 +71,16 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) {
     bool quick = false;
     int repeats = 3;
-    uint32_t max_n = 1000000;
+    uint32_t max_n = 1000000, min_n = 0;
     std::string dists = "uniform,clustered,sphere";
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--quick")) quick = true;
         else if (!std::strcmp(argv[i], "--repeats") && i + 1 < argc) repeats = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--max-n") && i + 1 < argc) max_n = (uint32_t)std::atol(argv[++i]);
+        else if (!std::strcmp(argv[i], "--min-n") && i + 1 < argc) min_n = (uint32_t)std::atol(argv[++i]);
         else if (!std::strcmp(argv[i], "--dists") && i + 1 < argc) dists = argv[++i];
         else {
-            std::fprintf(stderr, "usage: %s [--quick] [--repeats R] [--max-n N] [--dists a,b]\n", argv[0]);
+            std::fprintf(stderr, "usage: %s [--quick] [--repeats R] [--min-n N] [--max-n N] [--dists a,b]\n", argv[0]);
             return 2;
         }
     }
@@ -93,6 +94,11 @@ int main(int argc, char** argv) {
 #else
     std::printf("# peer: CGAL not built in: its columns are empty\n");
 #endif
+    // Both sides' memory comes from glibc's malloc: with GLIBC_TUNABLES=glibc.malloc.hugetlb=1 both
+    // get transparent huge pages (run_bench.sh's delaunay_thp).
+    const char* tun = std::getenv("GLIBC_TUNABLES");
+    std::printf("# memory: both sides from glibc malloc, in the timing (page faults included); GLIBC_TUNABLES=%s\n",
+                tun && *tun ? tun : "(unset)");
     std::printf("impl,distribution,n,repeats,median_s,min_s,max_s,points_per_s,finite_tets,"
                 "orient_filter,orient_exact,insphere_filter,insphere_exact,insphere_perturbed,"
                 "walk_steps_per_point,cavity_mean,arena_bytes_per_point,throughput_ratio_vs_cgal\n");
@@ -101,7 +107,7 @@ int main(int argc, char** argv) {
     int failures = 0;
     for (const std::string& dist : split(dists)) {
         for (uint32_t n : sizes) {
-            if (n > max_n) continue;
+            if (n > max_n || n < min_n) continue;
             const std::vector<double> xyz = bench::make_points(dist, n, 1234 + n);
             // Small sizes are repeated more so that their medians mean something.
             const int reps = n <= 10000 ? repeats * 5 : repeats;

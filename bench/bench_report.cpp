@@ -377,19 +377,23 @@ int main(int argc, char** argv) {
             md += "| closest point, head, " + e.n + " noisy queries, 1 thread: >= 3x Embree a query | " + e.ours +
                   " ns (hinted " + e.hinted + " ns) | Embree " + e.theirs + " ns | " + e.ratio + "x (hinted " +
                   e.ratio_h + "x) | " + yes(std::atof(e.ratio.c_str()) >= 3.0) + " |\n";
-        for (const char* d : {"uniform", "clustered", "sphere"})
-            for (size_t r : select(delaunay, {{"impl", "dffd"}, {"distribution", d}, {"n", "1000000"}})) {
-                const std::vector<size_t> p =
-                    select(delaunay, {{"impl", "cgal"}, {"distribution", d}, {"n", "1000000"}});
-                const double ratio = delaunay.num(r, "throughput_ratio_vs_cgal");
-                const double bpp = delaunay.num(r, "arena_bytes_per_point");
-                md += std::string("| Delaunay, 10^6 points, ") + d + ", 1 thread: >= 3x CGAL, <= 300 B/point | " +
-                      fmt("%.0f", 1e3 * delaunay.num(r, "median_s")) + " ms, " + fmt("%.0f", bpp) + " B/point | " +
-                      (p.empty() ? std::string("CGAL not run | - | -")
-                                 : "CGAL " + fmt("%.0f", 1e3 * delaunay.num(p[0], "median_s")) + " ms | " +
-                                       fmt("%.2fx", ratio) + " | " + yes(ratio >= 3.0 && bpp <= 300.0)) +
-                      " |\n";
-            }
+        // delaunay_thp.csv: the same at 10^6 with transparent huge pages for both sides.
+        const Table thp = load(rep.dir, "delaunay_thp");
+        for (const Table* t : {&delaunay, &thp})
+            for (const char* d : {"uniform", "clustered", "sphere"})
+                for (size_t r : select(*t, {{"impl", "dffd"}, {"distribution", d}, {"n", "1000000"}})) {
+                    const std::vector<size_t> p =
+                        select(*t, {{"impl", "cgal"}, {"distribution", d}, {"n", "1000000"}});
+                    const double ratio = t->num(r, "throughput_ratio_vs_cgal");
+                    const double bpp = t->num(r, "arena_bytes_per_point");
+                    md += std::string("| Delaunay, 10^6 points, ") + d + ", 1 thread" +
+                          (t == &thp ? ", transparent huge pages for both" : "") + ": >= 3x CGAL, <= 300 B/point | " +
+                          fmt("%.0f", 1e3 * t->num(r, "median_s")) + " ms, " + fmt("%.0f", bpp) + " B/point | " +
+                          (p.empty() ? std::string("CGAL not run | - | -")
+                                     : "CGAL " + fmt("%.0f", 1e3 * t->num(p[0], "median_s")) + " ms | " +
+                                           fmt("%.2fx", ratio) + " | " + yes(ratio >= 3.0 && bpp <= 300.0)) +
+                          " |\n";
+                }
         for (size_t r : select(freeze, {{"impl", "dffd"}})) {
             const std::vector<size_t> p = select(freeze, {{"impl", "cgal"}, {"controls", freeze.str(r, "controls")}});
             const double ratio = freeze.num(r, "speedup_vs_cgal");

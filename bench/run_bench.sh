@@ -109,6 +109,11 @@ main() {
         run coherence "$bin/bench_coherence" --points 10000
     fi
     run delaunay "$delaunay" "${quick[@]}"
+    # The same at 10^6 with transparent huge pages for both sides (glibc's malloc asks for them:
+    # Debian's default serves only those who ask), the memory setting the CLI's large arenas use.
+    if [ ${#quick[@]} -eq 0 ]; then
+        run delaunay_thp env GLIBC_TUNABLES=glibc.malloc.hugetlb=1 "$delaunay" --min-n 1000000
+    fi
     # 6. Accuracy against the number of control points.
     run accuracy_controls "$bin/bench_accuracy" --experiment controls "${quick[@]}"
     # 7. The accuracy suite: held-out shapes, the paper's method, the robust kernel, the default.

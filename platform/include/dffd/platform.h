@@ -19,7 +19,9 @@ extern "C" {
 /* Monotonic seconds since an arbitrary origin. */
 double dffd_platform_seconds(void);
 
-/* Init-time memory for arenas: DFFD_ARENA_ALIGN-aligned, zero-filled. NULL on failure. */
+/* Init-time memory for arenas: DFFD_ARENA_ALIGN-aligned, zero-filled. NULL on failure. (On Linux
+ * a block of 8 MiB or more is an anonymous mapping with transparent huge pages asked for: zeroed
+ * by the kernel page by page on first touch, fewer TLB misses in a large arena.) */
 void* dffd_platform_alloc(size_t bytes);
 void dffd_platform_free(void* p);
 
