@@ -36,6 +36,8 @@ target_link_libraries(test_fit PRIVATE dffd_heap_count)
 dffd_add_suite(simple test_simple.cpp)
 target_link_libraries(test_simple PRIVATE dffd_heap_count)
 dffd_add_suite(heap test_heap.cpp)
+# The host platform layer's memory: blocks either side of the huge-page mapping size, file buffers.
+dffd_add_suite(platform test_platform.cpp)
 target_link_libraries(test_heap PRIVATE dffd_heap_count)
 target_link_libraries(test_fit PRIVATE Eigen3::Eigen)
 dffd_add_suite(simplify test_simplify.cpp)
