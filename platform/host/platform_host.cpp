@@ -23,8 +23,9 @@ namespace {
 // length of an anonymous mapping. From kMapMin bytes on Linux the block is such a mapping, with
 // transparent huge pages asked for (madvise: Debian's default setting serves only those who ask):
 // an arena of hundreds of MB is then not cleared byte by byte (the kernel hands out zeroed pages
-// on first touch, only those used), and its random accesses miss the TLB far less (a 10^6-point
-// Delaunay build, 257 MB, about a quarter faster). Smaller blocks come from posix_memalign.
+// on first touch, only those used), and its random accesses miss the TLB far less (bench_delaunay
+// at 10^6 points, page faults included, with huge pages: delaunay_thp.csv against delaunay.csv).
+// Smaller blocks come from posix_memalign.
 constexpr size_t kHeader = 64;  // keeps DFFD_ARENA_ALIGN (16) and cache-line alignment
 constexpr size_t kMapMin = (size_t)8 << 20;
 
@@ -32,7 +33,8 @@ unsigned char* block_alloc(size_t bytes, bool zero) {
     if (bytes > (size_t)-1 - kHeader - 4096) return nullptr;
 #if defined(__linux__)
     if (bytes >= kMapMin) {
-        const size_t page = (size_t)sysconf(_SC_PAGESIZE);
+        const long ps = sysconf(_SC_PAGESIZE);
+        const size_t page = ps > 0 ? (size_t)ps : 4096;
         const size_t total = (bytes + kHeader + page - 1) / page * page;
         void* m = mmap(nullptr, total, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
         if (m != MAP_FAILED) {
