@@ -403,11 +403,12 @@ void sort_with(Key* key, Val* val, uint32_t n) {
     }
 }
 
-// The natural neighbours in increasing index order (their indices are distinct). Up to
-// kRankSortMax of them by rank, without a data-dependent branch: each one's place is the count of
-// smaller indices, equal ones before it counted too, so that even equal indices could not share
-// a place (the usual 10 to 20 neighbours' insertion sort mispredicts about once an element); more
-// by insertion. The same stable order either way.
+// The natural neighbours in increasing index order. Their indices are distinct: each is a vertex
+// of the triangulation, and equal points are kept once (the lowest input index), so no two
+// vertices share an input index. Up to kRankSortMax of them by rank, without a data-dependent
+// branch: each one's place is the count of smaller indices (the usual 10 to 20 neighbours'
+// insertion sort mispredicts about once an element; counting equal ones too, for safety, cost 1%
+// of the freeze); more by insertion. The same order either way.
 constexpr uint32_t kRankSortMax = 32;
 void sort_by_index(uint32_t* index, double* weight, uint32_t n) {
     if (n > kRankSortMax) {
@@ -422,7 +423,7 @@ void sort_by_index(uint32_t* index, double* weight, uint32_t n) {
     }
     for (uint32_t i = 0; i < n; ++i) {
         uint32_t rank = 0;
-        for (uint32_t j = 0; j < n; ++j) rank += (uint32_t)(key[j] < key[i]) | (uint32_t)(key[j] == key[i] && j < i);
+        for (uint32_t j = 0; j < n; ++j) rank += (uint32_t)(key[j] < key[i]);
         index[rank] = key[i];
         weight[rank] = val[i];
     }
