@@ -475,12 +475,14 @@ int main(int argc, char** argv) {
             md += std::string("| Delaunay, 10^6 points, ") + d + ": >= 3x CGAL | 3x CGAL is " +
                   fmt("%.0f", 1e-3 * target) + "k points/s; dffd " + fmt("%.0f", 1e-3 * delaunay.num(big[0], "points_per_s")) +
                   "k at 10^6, " + fmt("%.0f", 1e-3 * delaunay.num(small[0], "points_per_s")) +
-                  "k at 30000 points (a few MB: mostly in cache); per point " +
+                  "k at 30000 points (an arena of " +
+                  fmt("%.0f", 30000 * delaunay.num(small[0], "arena_bytes_per_point") / 1048576.0) +
+                  " MiB); per point " +
                   fmt("%.1f", delaunay.num(big[0], "cavity_mean")) + " cavity tetrahedra, " +
                   fmt("%.1f", delaunay.num(big[0], "walk_steps_per_point")) + " walk steps | " +
                   (delaunay.num(small[0], "points_per_s") < target
-                       ? std::string("the per-point work exceeds the goal even where memory is not the cost; no "
-                                     "bound shown: HXT reaches it elsewhere")
+                       ? std::string("the per-point work exceeds the goal even with a small arena; no bound "
+                                     "shown: HXT reaches it elsewhere")
                        : std::string("memory traffic is the gap")) +
                   " |\n";
         }

@@ -150,16 +150,7 @@ case "$mode" in
         cat "$root/bench/results/readme_figures.txt"
         ;;
     profile)
-        # perf is Debian's linux-perf: installed as root like the peers, else named.
-        if command -v dpkg-query >/dev/null 2>&1 && [ -n "$(missing_pkgs linux-perf)" ]; then
-            if [ "$(id -u)" = 0 ]; then
-                apt_install linux-perf
-            else
-                echo "run.sh: profile needs perf: apt-get install linux-perf (as root)" >&2
-                exit 1
-            fi
-        fi
-        ensure_packages
+        ensure_packages linux-perf  # perf
         configure_build build
         mkdir -p "$root/bench/results"
         exec bash "$root/bench/profile.sh" "$root/build" --out "$root/bench/results/profile.txt"
